@@ -1,0 +1,1 @@
+//! Joint-level control: slave PID, master friction compensation and damping.

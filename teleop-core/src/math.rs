@@ -1,0 +1,297 @@
+//! Small typed maths shared by every part: vectors, rotations, poses, Z-Y-Z Euler angles and
+//! the SO(3) exponential and logarithm.
+//!
+//! Scalar functions come from `libm` in every build, so the `std` and `no_std` builds (and the
+//! FMU and the real-time target) compute bit-identical results.
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+/// A 3-vector in metres, newtons, rad/s... (SI, always).
+pub type Vec3 = Vector3<f64>;
+/// A general 3×3 matrix (e.g. a position gain).
+pub type Mat3 = Matrix3<f64>;
+/// A rotation matrix, element of SO(3).
+pub type Rot3 = Rotation3<f64>;
+
+/// A rigid pose: position `p` (m) and orientation `r` of a frame in its base frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Origin of the frame in the base frame, m.
+    pub p: Vec3,
+    /// Orientation of the frame in the base frame.
+    pub r: Rot3,
+}
+
+impl Pose {
+    /// The identity pose.
+    pub fn identity() -> Self {
+        Pose { p: Vec3::zeros(), r: Rot3::identity() }
+    }
+
+    /// Composition `self * other` (other expressed in self's frame).
+    pub fn compose(&self, other: &Pose) -> Pose {
+        Pose { p: self.p + self.r * other.p, r: self.r * other.r }
+    }
+}
+
+/// `libm` scalar functions, named as in `std`.
+pub mod real {
+    /// Sine.
+    #[inline]
+    pub fn sin(x: f64) -> f64 {
+        libm::sin(x)
+    }
+    /// Cosine.
+    #[inline]
+    pub fn cos(x: f64) -> f64 {
+        libm::cos(x)
+    }
+    /// Square root.
+    #[inline]
+    pub fn sqrt(x: f64) -> f64 {
+        libm::sqrt(x)
+    }
+    /// Four-quadrant arctangent of `y / x`.
+    #[inline]
+    pub fn atan2(y: f64, x: f64) -> f64 {
+        libm::atan2(y, x)
+    }
+    /// Arcsine.
+    #[inline]
+    pub fn asin(x: f64) -> f64 {
+        libm::asin(x)
+    }
+    /// Arccosine.
+    #[inline]
+    pub fn acos(x: f64) -> f64 {
+        libm::acos(x)
+    }
+    /// Hyperbolic tangent.
+    #[inline]
+    pub fn tanh(x: f64) -> f64 {
+        libm::tanh(x)
+    }
+    /// Exponential.
+    #[inline]
+    pub fn exp(x: f64) -> f64 {
+        libm::exp(x)
+    }
+    /// Absolute value.
+    #[inline]
+    pub fn abs(x: f64) -> f64 {
+        libm::fabs(x)
+    }
+}
+
+use real::{acos, atan2, cos, sin, sqrt};
+
+/// `pi`, for readability.
+pub const PI: f64 = core::f64::consts::PI;
+
+/// Wraps an angle into `(-pi, pi]`.
+pub fn wrap_angle(a: f64) -> f64 {
+    let two_pi = 2.0 * PI;
+    let mut w = a - two_pi * libm::floor((a + PI) / two_pi);
+    // floor puts exactly -pi at -pi; the half-open interval wants +pi.
+    if w <= -PI {
+        w += two_pi;
+    }
+    w
+}
+
+/// The skew-symmetric matrix `[v]x` with `[v]x u = v x u`.
+pub fn skew(v: &Vec3) -> Mat3 {
+    Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Rotation about the x axis by `a` rad.
+pub fn rot_x(a: f64) -> Rot3 {
+    let (s, c) = (sin(a), cos(a));
+    Rot3::from_matrix_unchecked(Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c))
+}
+
+/// Rotation about the y axis by `a` rad.
+pub fn rot_y(a: f64) -> Rot3 {
+    let (s, c) = (sin(a), cos(a));
+    Rot3::from_matrix_unchecked(Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c))
+}
+
+/// Rotation about the z axis by `a` rad.
+pub fn rot_z(a: f64) -> Rot3 {
+    let (s, c) = (sin(a), cos(a));
+    Rot3::from_matrix_unchecked(Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0))
+}
+
+/// Builds a rotation from 9 numbers in row-major order (the FMU layout of `R[1..9]`).
+pub fn rot_from_row_major(r: &[f64; 9]) -> Rot3 {
+    Rot3::from_matrix_unchecked(Mat3::new(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]))
+}
+
+/// The 9 entries of a rotation in row-major order.
+pub fn rot_to_row_major(r: &Rot3) -> [f64; 9] {
+    let m = r.matrix();
+    [
+        m[(0, 0)],
+        m[(0, 1)],
+        m[(0, 2)],
+        m[(1, 0)],
+        m[(1, 1)],
+        m[(1, 2)],
+        m[(2, 0)],
+        m[(2, 1)],
+        m[(2, 2)],
+    ]
+}
+
+/// The SO(3) exponential: the rotation by `|w|` rad about `w / |w|`.
+pub fn so3_exp(w: &Vec3) -> Rot3 {
+    let theta = sqrt(w.dot(w));
+    if theta < 1e-12 {
+        // First-order Rodrigues; the second-order term is below f64 resolution here.
+        return Rot3::from_matrix_unchecked(Mat3::identity() + skew(w));
+    }
+    let k = skew(&(w / theta));
+    let m = Mat3::identity() + k * sin(theta) + k * k * (1.0 - cos(theta));
+    Rot3::from_matrix_unchecked(m)
+}
+
+/// The SO(3) logarithm: the rotation vector `w` with `so3_exp(w) = r`, `|w|` in `[0, pi]`.
+///
+/// Near `pi` the axis is taken from the symmetric part of `r`, where the antisymmetric part
+/// has lost its precision.
+pub fn so3_log(r: &Rot3) -> Vec3 {
+    let m = r.matrix();
+    let cos_theta = ((m.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let theta = acos(cos_theta);
+    let vee = Vec3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]);
+    if theta < 1e-6 {
+        // sin(theta)/theta = 1 - theta^2/6 to better than 1e-13 here.
+        return vee * (0.5 * (1.0 + theta * theta / 6.0));
+    }
+    if PI - theta > 1e-4 {
+        return vee * (theta / (2.0 * sin(theta)));
+    }
+    // theta close to pi: r = 2 a a^T - I + O(pi - theta); take the largest diagonal column.
+    let b = (m + Mat3::identity()) * 0.5;
+    let i = if b[(0, 0)] >= b[(1, 1)] && b[(0, 0)] >= b[(2, 2)] {
+        0
+    } else if b[(1, 1)] >= b[(2, 2)] {
+        1
+    } else {
+        2
+    };
+    let mut axis = Vec3::new(b[(0, i)], b[(1, i)], b[(2, i)]) / sqrt(b[(i, i)].max(1e-300));
+    // The symmetric part fixes the axis up to sign; the antisymmetric part, small but still
+    // signed, picks it.
+    if axis.dot(&vee) < 0.0 {
+        axis = -axis;
+    }
+    axis.normalize() * theta
+}
+
+/// The rotation angle between two orientations, rad in `[0, pi]`.
+pub fn rotation_angle(a: &Rot3, b: &Rot3) -> f64 {
+    so3_log(&(a * b.inverse())).norm()
+}
+
+/// Z-Y-Z Euler angles `(alpha, beta, gamma)`, `R = RotZ(alpha) RotY(beta) RotZ(gamma)` (Craig).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EulerZyz {
+    /// First rotation, about z, rad.
+    pub alpha: f64,
+    /// Second rotation, about the new y, rad, in `[0, pi]`.
+    pub beta: f64,
+    /// Third rotation, about the new z, rad.
+    pub gamma: f64,
+}
+
+/// Below this `sin(beta)` the Z-Y-Z decomposition is treated as degenerate.
+pub const ZYZ_DEGENERATE_SIN: f64 = 1e-9;
+
+impl EulerZyz {
+    /// The Z-Y-Z angles of `r` as the paper (after Craig) gives them, with `atan2`:
+    /// `beta = atan2(sqrt(r31^2 + r32^2), r33)`, `alpha = atan2(r23, r13)`,
+    /// `gamma = atan2(r32, -r31)`.
+    ///
+    /// The paper prints `sqrt(r13^2 + r32^2)`; that is a typo for Craig's `r31`: only
+    /// `r31^2 + r32^2` (or `r13^2 + r23^2`) equals `sin^2(beta)` for every rotation.
+    /// Dividing by `sin(beta) > 0` does not change an `atan2`, so it is left out.
+    ///
+    /// At `sin(beta) = 0` only `alpha + gamma` (beta = 0) or `gamma - alpha` (beta = pi) is
+    /// defined. We keep `alpha = alpha_hint` (the caller passes the previous alpha, so the
+    /// angles stay continuous through the singularity; 0 reproduces Craig's choice) and put
+    /// the rest into gamma: `gamma = atan2(-r12, r11) - alpha` or `atan2(r12, -r11) + alpha`.
+    pub fn from_rotation(r: &Rot3, alpha_hint: f64) -> (EulerZyz, bool) {
+        let m = r.matrix();
+        let sb = sqrt(m[(2, 0)] * m[(2, 0)] + m[(2, 1)] * m[(2, 1)]);
+        let beta = atan2(sb, m[(2, 2)]);
+        if sb > ZYZ_DEGENERATE_SIN {
+            let alpha = atan2(m[(1, 2)], m[(0, 2)]);
+            let gamma = atan2(m[(2, 1)], -m[(2, 0)]);
+            (EulerZyz { alpha, beta, gamma }, false)
+        } else if m[(2, 2)] > 0.0 {
+            let alpha = alpha_hint;
+            let gamma = wrap_angle(atan2(-m[(0, 1)], m[(0, 0)]) - alpha);
+            (EulerZyz { alpha, beta: 0.0, gamma }, true)
+        } else {
+            let alpha = alpha_hint;
+            let gamma = wrap_angle(atan2(m[(0, 1)], -m[(0, 0)]) + alpha);
+            (EulerZyz { alpha, beta: PI, gamma }, true)
+        }
+    }
+
+    /// The rotation `RotZ(alpha) RotY(beta) RotZ(gamma)`.
+    ///
+    /// The paper's printed matrix has two sign typos (`r21` and `r22`: it would not be
+    /// orthonormal); this is Craig's matrix, which is.
+    pub fn to_rotation(&self) -> Rot3 {
+        let (sa, ca) = (sin(self.alpha), cos(self.alpha));
+        let (sb, cb) = (sin(self.beta), cos(self.beta));
+        let (sg, cg) = (sin(self.gamma), cos(self.gamma));
+        Rot3::from_matrix_unchecked(Mat3::new(
+            ca * cb * cg - sa * sg,
+            -ca * cb * sg - sa * cg,
+            ca * sb,
+            sa * cb * cg + ca * sg,
+            -sa * cb * sg + ca * cg,
+            sa * sb,
+            -sb * cg,
+            sb * sg,
+            cb,
+        ))
+    }
+
+    /// As a vector `[alpha, beta, gamma]`.
+    pub fn to_vec(&self) -> Vec3 {
+        Vec3::new(self.alpha, self.beta, self.gamma)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_angle_is_half_open() {
+        assert_eq!(wrap_angle(PI), PI);
+        assert_eq!(wrap_angle(-PI), PI);
+        assert!((wrap_angle(3.0 * PI + 0.1) - (-PI + 0.1)).abs() < 1e-12);
+        assert!((wrap_angle(-0.3) + 0.3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn zyz_matrix_is_the_product_of_elementary_rotations() {
+        let e = EulerZyz { alpha: 0.3, beta: 1.1, gamma: -2.0 };
+        let reference = rot_z(0.3) * rot_y(1.1) * rot_z(-2.0);
+        assert!((e.to_rotation().matrix() - reference.matrix()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn so3_exp_matches_nalgebra_axis_angle() {
+        for w in [Vec3::new(0.1, -0.4, 0.7), Vec3::new(3.0, 0.1, 0.0), Vec3::new(0.0, 0.0, 1e-14)] {
+            let ours = so3_exp(&w);
+            let theirs = Rot3::new(w);
+            assert!((ours.matrix() - theirs.matrix()).norm() < 1e-14);
+        }
+    }
+}
