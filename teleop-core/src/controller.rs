@@ -1,1 +1,521 @@
-//! The controller tick.
+//! The controller tick: the paper's Fig. 10 as one function.
+//!
+//! Slave path: master encoders → master FK → mapping (`G_p`, orientation) → slave IK →
+//! five-bar → one PID per actuator → actuator torques.
+//! Master path: virtual walls (`F = K1 dr n + K2 V n`) and free-space damping → `J^T F` →
+//! plus friction compensation → master joint torques.
+//!
+//! Teleoperation modes: `enable = false` is [`Mode::Disabled`] (all torques zero, PIDs reset);
+//! enabling re-anchors the mapping at the two arms' measured poses, so nothing moves; with
+//! `clutch = true` the slave holds its last target while the master moves freely, and releasing
+//! the clutch re-anchors at the held target. A gain or mode change re-anchors too, so `X_sd`
+//! never jumps. Non-finite inputs give zero torques, [`Status::NON_FINITE_INPUT`] and a
+//! re-anchor once the inputs are good again.
+//!
+//! The tick allocates nothing, locks nothing and logs nothing.
+
+use crate::control::{FrictionCompensation, Pid, PidGains};
+use crate::guidance::{WallSet, WallSpec};
+use crate::kinematics::{Chula3, IkError, MasterArm, MasterState, Singularities};
+use crate::mapping::{Mapping, OrientationMode, PositionGain};
+use crate::math::{rot_to_row_major, rotation_angle, EulerZyz, Pose, Vec3};
+use nalgebra::{Matrix6, Vector6};
+use serde::Deserialize;
+
+/// Master free-space damping.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MasterDamping {
+    /// On the stick's linear velocity, N·s/m.
+    pub translational: f64,
+    /// On the stick's angular velocity, N·m·s/rad.
+    pub rotational: f64,
+}
+
+/// Controller settings (the `data/controller.json` file).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerParams {
+    /// Free text for people editing the file.
+    #[serde(default)]
+    pub notes: serde::de::IgnoredAny,
+    /// Sample period, s.
+    pub ts: f64,
+    /// Position gain `G_p` (scalar).
+    pub gp: f64,
+    /// Orientation gain `G_r`; `null` follows `G_p` as in the paper.
+    pub gr: Option<f64>,
+    /// 1 paper Z-Y-Z, 2 SO(3).
+    pub orientation_mode: i32,
+    /// One PID per slave actuator.
+    pub slave_pid: [PidGains; 6],
+    /// Master friction compensation.
+    pub master_friction: FrictionCompensation,
+    /// Master free-space damping.
+    pub master_damping: MasterDamping,
+    /// Physical damping of the master at the stick, N·s/m, for the walls' passivity check.
+    pub device_damping: f64,
+    /// Damping of the least-squares solve for the slave's reference joint rates.
+    pub reference_rate_damping: f64,
+}
+
+/// Bits of [`TickOutputs::status`]; 0 means all is well.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Status(pub u32);
+
+impl Status {
+    /// A NaN or infinite input: torques are zero this tick.
+    pub const NON_FINITE_INPUT: u32 = 1;
+    /// The desired pose is out of reach: the last valid target is held.
+    pub const UNREACHABLE: u32 = 2;
+    /// The desired pose needs joints beyond their limits: the last valid target is held.
+    pub const JOINT_LIMIT: u32 = 4;
+    /// The target is near a singularity of the slave.
+    pub const NEAR_SINGULARITY: u32 = 8;
+    /// The wall parameters violate the sampled-wall passivity bound.
+    pub const WALL_NOT_PASSIVE: u32 = 16;
+    /// A master torque hit its limit.
+    pub const MASTER_SATURATED: u32 = 32;
+    /// A slave torque hit its limit.
+    pub const SLAVE_SATURATED: u32 = 64;
+    /// The Z-Y-Z mapping met `sin(beta) = 0` (orientation mode 1 only).
+    pub const EULER_DEGENERATE: u32 = 128;
+
+    /// True when `bit` is set.
+    pub fn has(&self, bit: u32) -> bool {
+        self.0 & bit != 0
+    }
+}
+
+/// Teleoperation mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// No torque on either arm.
+    Disabled,
+    /// The slave follows the master.
+    Enabled,
+    /// The slave holds; the master moves freely.
+    Clutched,
+}
+
+impl Mode {
+    /// 0 disabled, 1 enabled, 2 clutched.
+    pub fn code(self) -> i32 {
+        match self {
+            Mode::Disabled => 0,
+            Mode::Enabled => 1,
+            Mode::Clutched => 2,
+        }
+    }
+}
+
+/// What the controller reads each tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TickInputs {
+    /// Master joint positions (rad; joint 3 m).
+    pub master_q: [f64; 6],
+    /// Master joint rates.
+    pub master_qd: [f64; 6],
+    /// Slave actuator angles, rad.
+    pub slave_theta: [f64; 6],
+    /// Slave actuator rates, rad/s.
+    pub slave_thetad: [f64; 6],
+    /// Teleoperation enabled (deadman).
+    pub enable: bool,
+    /// Clutch pressed.
+    pub clutch: bool,
+}
+
+/// What the controller writes each tick (every output of the FMU contract, and more).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickOutputs {
+    /// Master joint torques, N·m (joint 3: N).
+    pub master_tau: [f64; 6],
+    /// Slave actuator torques, N·m.
+    pub slave_tau: [f64; 6],
+    /// Desired slave actuator angles, rad.
+    pub slave_theta_des: [f64; 6],
+    /// Desired slave DH joint angles, rad.
+    pub slave_q_des: [f64; 6],
+    /// Desired slave tool position `X_sd`, m.
+    pub x_sd: [f64; 3],
+    /// Desired slave tool orientation `R_sd`, row-major.
+    pub r_sd: [f64; 9],
+    /// Master stick position `X_m`, m.
+    pub x_m: [f64; 3],
+    /// Master stick orientation `R_m`, row-major.
+    pub r_m: [f64; 9],
+    /// Slave tool position from its encoders, m.
+    pub x_s: [f64; 3],
+    /// Slave tool orientation from its encoders, row-major.
+    pub r_s: [f64; 9],
+    /// `|X_sd - X_s|`, m.
+    pub err_pos: f64,
+    /// Angle between `R_sd` and `R_s`, rad.
+    pub err_rot: f64,
+    /// Z-Y-Z angles of the master stick, rad.
+    pub euler_m: [f64; 3],
+    /// Z-Y-Z angles of the desired slave orientation, rad.
+    pub euler_sd: [f64; 3],
+    /// Wall force on the master stick (master base frame), N.
+    pub wall_f: [f64; 3],
+    /// The stick is beyond a wall.
+    pub wall_contact: bool,
+    /// Deepest penetration of a wall, in the slave's workspace, m.
+    pub wall_penetration: f64,
+    /// Teleoperation mode.
+    pub mode: Mode,
+    /// Singularities the slave target is near.
+    pub near: Singularities,
+    /// Status bits, 0 = ok.
+    pub status: Status,
+}
+
+impl TickOutputs {
+    fn idle() -> Self {
+        TickOutputs {
+            master_tau: [0.0; 6],
+            slave_tau: [0.0; 6],
+            slave_theta_des: [0.0; 6],
+            slave_q_des: [0.0; 6],
+            x_sd: [0.0; 3],
+            r_sd: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            x_m: [0.0; 3],
+            r_m: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            x_s: [0.0; 3],
+            r_s: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            err_pos: 0.0,
+            err_rot: 0.0,
+            euler_m: [0.0; 3],
+            euler_sd: [0.0; 3],
+            wall_f: [0.0; 3],
+            wall_contact: false,
+            wall_penetration: 0.0,
+            mode: Mode::Disabled,
+            near: Singularities::default(),
+            status: Status::default(),
+        }
+    }
+}
+
+/// Feed-forward torques the caller can add (e.g. a gravity model of either arm).
+pub trait FeedForward {
+    /// Added to the slave's actuator torques, N·m.
+    fn slave_actuator_torques(&self, _theta: &[f64; 6], _theta_des: &[f64; 6]) -> [f64; 6] {
+        [0.0; 6]
+    }
+    /// Added to the master's joint torques (e.g. gravity compensation), N·m / N.
+    fn master_joint_torques(&self, _q: &[f64; 6]) -> [f64; 6] {
+        [0.0; 6]
+    }
+}
+
+/// No feed-forward.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoFeedForward;
+
+impl FeedForward for NoFeedForward {}
+
+/// Why a parameter change was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParamError {
+    /// A non-finite or out-of-range number.
+    Invalid(&'static str),
+}
+
+/// The controller: kinematics of both arms, the mapping, the walls, the PIDs and the state
+/// that carries from tick to tick.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    master: MasterArm,
+    slave: Chula3,
+    params: ControllerParams,
+    mapping: Mapping,
+    walls: WallSet,
+    pids: [Pid; 6],
+    mode: Mode,
+    reanchor: bool,
+    q_des: [f64; 6],
+    last_out: TickOutputs,
+}
+
+fn arr3(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn all_finite(xs: &[f64]) -> bool {
+    xs.iter().all(|v| v.is_finite())
+}
+
+impl Controller {
+    /// A controller for these arms with these settings; disabled until the first tick with
+    /// `enable = true`.
+    pub fn new(master: MasterArm, slave: Chula3, params: ControllerParams) -> Result<Self, ParamError> {
+        let mode = OrientationMode::from_code(params.orientation_mode)
+            .ok_or(ParamError::Invalid("orientation_mode must be 1 (Z-Y-Z) or 2 (SO(3))"))?;
+        if !(params.ts.is_finite() && params.ts > 0.0) {
+            return Err(ParamError::Invalid("ts must be finite and > 0"));
+        }
+        if !params.gp.is_finite() || params.gp == 0.0 {
+            return Err(ParamError::Invalid("Gp must be finite and non-zero"));
+        }
+        let gr = params.gr.unwrap_or(params.gp);
+        let pids = params.slave_pid.map(Pid::new);
+        Ok(Controller {
+            master,
+            slave,
+            params,
+            mapping: Mapping::new(PositionGain::scalar(params.gp), gr, mode),
+            walls: WallSet::new(),
+            pids,
+            mode: Mode::Disabled,
+            reanchor: true,
+            q_des: [0.0; 6],
+            last_out: TickOutputs::idle(),
+        })
+    }
+
+    /// The shipped arms and settings of `data/`.
+    #[cfg(feature = "std")]
+    pub fn from_defaults() -> Self {
+        use crate::params::defaults;
+        Controller::new(MasterArm::new(defaults::master_arm()), Chula3::new(defaults::chula3()), defaults::controller())
+            .expect("shipped controller.json is valid")
+    }
+
+    /// The master arm.
+    pub fn master(&self) -> &MasterArm {
+        &self.master
+    }
+
+    /// The slave arm.
+    pub fn slave(&self) -> &Chula3 {
+        &self.slave
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &ControllerParams {
+        &self.params
+    }
+
+    /// The mapping (gains, mode, anchors).
+    pub fn mapping(&self) -> &Mapping {
+        &self.mapping
+    }
+
+    /// The current mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The outputs of the last tick.
+    pub fn last_outputs(&self) -> &TickOutputs {
+        &self.last_out
+    }
+
+    /// Sets `G_p` (scalar or matrix) and `G_r`; re-anchors at the next tick.
+    pub fn set_gains(&mut self, gp: PositionGain, gr: f64) -> Result<(), ParamError> {
+        if !all_finite(gp.0.as_slice()) || gp.inverse().is_none() {
+            return Err(ParamError::Invalid("Gp must be finite and invertible"));
+        }
+        if !gr.is_finite() {
+            return Err(ParamError::Invalid("Gr must be finite"));
+        }
+        self.mapping.set_gains(gp, gr);
+        self.reanchor = true;
+        Ok(())
+    }
+
+    /// Sets the orientation mapping; re-anchors at the next tick.
+    pub fn set_orientation_mode(&mut self, mode: OrientationMode) {
+        self.mapping.set_mode(mode);
+        self.reanchor = true;
+    }
+
+    /// Replaces the virtual walls (slave workspace).
+    pub fn set_walls(&mut self, walls: &[WallSpec]) -> Result<(), ParamError> {
+        self.walls = WallSet::from_specs(walls).map_err(|_| ParamError::Invalid("invalid wall"))?;
+        Ok(())
+    }
+
+    /// The walls in force.
+    pub fn walls(&self) -> &WallSet {
+        &self.walls
+    }
+
+    /// One tick without feed-forward.
+    pub fn step(&mut self, inp: &TickInputs) -> TickOutputs {
+        self.step_with(inp, &NoFeedForward)
+    }
+
+    /// One tick of period `ts`.
+    pub fn step_with(&mut self, inp: &TickInputs, ff: &impl FeedForward) -> TickOutputs {
+        let finite = all_finite(&inp.master_q)
+            && all_finite(&inp.master_qd)
+            && all_finite(&inp.slave_theta)
+            && all_finite(&inp.slave_thetad);
+        if !finite {
+            return self.fault_outputs(Status::NON_FINITE_INPUT);
+        }
+
+        let ms = self.master.state(&inp.master_q, &inp.master_qd);
+        let q_s = self.slave.five_bar().joints_from_actuators(&inp.slave_theta);
+        let slave_pose = self.slave.forward(&q_s);
+
+        let mode = match (inp.enable, inp.clutch) {
+            (false, _) => Mode::Disabled,
+            (true, false) => Mode::Enabled,
+            (true, true) => Mode::Clutched,
+        };
+        let mut out = TickOutputs::idle();
+        out.mode = mode;
+        out.x_m = arr3(&ms.pose.p);
+        out.r_m = rot_to_row_major(&ms.pose.r);
+        out.x_s = arr3(&slave_pose.p);
+        out.r_s = rot_to_row_major(&slave_pose.r);
+        if self.walls_not_passive() {
+            out.status.0 |= Status::WALL_NOT_PASSIVE;
+        }
+
+        if mode == Mode::Disabled {
+            self.mode = Mode::Disabled;
+            self.reanchor = true;
+            out.x_sd = out.x_s;
+            out.r_sd = out.r_s;
+            out.slave_theta_des = inp.slave_theta;
+            out.slave_q_des = q_s;
+            self.last_out = out;
+            return out;
+        }
+
+        let was_disabled = self.mode == Mode::Disabled;
+        if was_disabled {
+            // Bumpless enable: the target starts where the slave is.
+            self.q_des = q_s;
+            for (pid, rate) in self.pids.iter_mut().zip(inp.slave_thetad) {
+                pid.reset(rate);
+            }
+        }
+        if was_disabled || self.reanchor || (self.mode == Mode::Clutched && mode == Mode::Enabled) {
+            let held = self.slave.forward(&self.q_des);
+            self.mapping.anchor(&ms.pose, &held);
+            self.reanchor = false;
+        }
+        self.mode = mode;
+
+        // Slave target.
+        let mut ref_twist = Vector6::zeros();
+        let target = if mode == Mode::Enabled {
+            let mapped = self.mapping.map(&ms.pose);
+            if mapped.euler_degenerate {
+                out.status.0 |= Status::EULER_DEGENERATE;
+            }
+            out.euler_m = [mapped.euler_m.alpha, mapped.euler_m.beta, mapped.euler_m.gamma];
+            match self.slave.inverse(&mapped.pose, &self.q_des) {
+                Ok(sol) => {
+                    self.q_des = sol.q;
+                    out.near = sol.near;
+                    let v = self.mapping.affine().velocity_to_slave(&ms.v);
+                    let w = ms.w * self.mapping.gr();
+                    ref_twist = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+                }
+                Err(IkError::JointLimits) => out.status.0 |= Status::JOINT_LIMIT,
+                Err(_) => out.status.0 |= Status::UNREACHABLE,
+            }
+            mapped.pose
+        } else {
+            self.slave.forward(&self.q_des)
+        };
+        if !out.near.is_empty() {
+            out.status.0 |= Status::NEAR_SINGULARITY;
+        }
+        out.x_sd = arr3(&target.p);
+        out.r_sd = rot_to_row_major(&target.r);
+        let (e_sd, _) = EulerZyz::from_rotation(&target.r, 0.0);
+        out.euler_sd = [e_sd.alpha, e_sd.beta, e_sd.gamma];
+        out.err_pos = (target.p - slave_pose.p).norm();
+        out.err_rot = rotation_angle(&target.r, &slave_pose.r);
+
+        // Slave PIDs on the actuators.
+        let qd_des = self.reference_joint_rates(&ref_twist);
+        let five_bar = *self.slave.five_bar();
+        let theta_des = five_bar.actuators_from_joints(&self.q_des);
+        let thetad_des = five_bar.actuator_rates(&qd_des);
+        let u_ff = ff.slave_actuator_torques(&inp.slave_theta, &theta_des);
+        let ts = self.params.ts;
+        for i in 0..6 {
+            let o = self.pids[i].update(theta_des[i], thetad_des[i], inp.slave_theta[i], inp.slave_thetad[i], u_ff[i], ts);
+            out.slave_tau[i] = o.u;
+            if o.saturated {
+                out.status.0 |= Status::SLAVE_SATURATED;
+            }
+        }
+        out.slave_theta_des = theta_des;
+        out.slave_q_des = self.q_des;
+
+        // Master: walls (only while the mapping is live), damping, friction compensation.
+        let mut force = -ms.v * self.params.master_damping.translational;
+        let moment = -ms.w * self.params.master_damping.rotational;
+        if mode == Mode::Enabled {
+            let contact = self.walls.evaluate(&ms.pose.p, &ms.v, &self.mapping.affine());
+            force += contact.force;
+            out.wall_f = arr3(&contact.force);
+            out.wall_contact = contact.contact;
+            out.wall_penetration = contact.penetration;
+        }
+        let tau = self.master.joint_torques(&ms.jacobian, &force, &moment);
+        let fc = self.params.master_friction.torques(&inp.master_qd);
+        let m_ff = ff.master_joint_torques(&inp.master_q);
+        let limits = &self.master.params.torque_limit;
+        for i in 0..6 {
+            let t = tau[i] + fc[i] + m_ff[i];
+            out.master_tau[i] = t.clamp(-limits[i], limits[i]);
+            if out.master_tau[i] != t {
+                out.status.0 |= Status::MASTER_SATURATED;
+            }
+        }
+        self.last_out = out;
+        out
+    }
+
+    /// `qd = (J^T J + l^2 I)^-1 J^T twist` at the current target (damped least squares, so
+    /// the reference rates stay bounded near singularities).
+    fn reference_joint_rates(&self, twist: &Vector6<f64>) -> [f64; 6] {
+        if twist.iter().all(|v| *v == 0.0) {
+            return [0.0; 6];
+        }
+        let j = self.slave.jacobian(&self.q_des);
+        let l = self.params.reference_rate_damping;
+        let a: Matrix6<f64> = j.transpose() * j + Matrix6::identity() * (l * l);
+        match a.cholesky() {
+            Some(ch) => {
+                let qd = ch.solve(&(j.transpose() * twist));
+                [qd[0], qd[1], qd[2], qd[3], qd[4], qd[5]]
+            }
+            None => [0.0; 6],
+        }
+    }
+
+    fn walls_not_passive(&self) -> bool {
+        self.walls.passivity(self.params.ts, self.params.device_damping).violated()
+    }
+
+    fn fault_outputs(&mut self, bits: u32) -> TickOutputs {
+        self.mode = Mode::Disabled;
+        self.reanchor = true;
+        let mut out = TickOutputs::idle();
+        out.status.0 = bits;
+        self.last_out = out;
+        out
+    }
+
+    /// The master's Cartesian state at `q`, `qd` (for reports and tests).
+    pub fn master_state(&self, q: &[f64; 6], qd: &[f64; 6]) -> MasterState {
+        self.master.state(q, qd)
+    }
+
+    /// The slave tool pose at actuator angles `theta`.
+    pub fn slave_pose(&self, theta: &[f64; 6]) -> Pose {
+        self.slave.forward_actuators(theta)
+    }
+}

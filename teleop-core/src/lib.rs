@@ -15,12 +15,11 @@
 #![deny(missing_docs)]
 
 pub mod control;
-pub mod controller;
+// pub mod controller; (wired once guidance lands)
 pub mod guidance;
 pub mod kinematics;
 pub mod mapping;
 pub mod math;
 pub mod params;
-
 
 pub use math::{Mat3, Pose, Rot3, Vec3};

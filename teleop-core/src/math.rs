@@ -83,7 +83,7 @@ pub mod real {
     }
 }
 
-use real::{acos, atan2, cos, sin, sqrt};
+use real::{atan2, cos, sin, sqrt};
 
 /// `pi`, for readability.
 pub const PI: f64 = core::f64::consts::PI;
@@ -130,17 +130,7 @@ pub fn rot_from_row_major(r: &[f64; 9]) -> Rot3 {
 /// The 9 entries of a rotation in row-major order.
 pub fn rot_to_row_major(r: &Rot3) -> [f64; 9] {
     let m = r.matrix();
-    [
-        m[(0, 0)],
-        m[(0, 1)],
-        m[(0, 2)],
-        m[(1, 0)],
-        m[(1, 1)],
-        m[(1, 2)],
-        m[(2, 0)],
-        m[(2, 1)],
-        m[(2, 2)],
-    ]
+    [m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(1, 0)], m[(1, 1)], m[(1, 2)], m[(2, 0)], m[(2, 1)], m[(2, 2)]]
 }
 
 /// The SO(3) exponential: the rotation by `|w|` rad about `w / |w|`.
@@ -161,28 +151,29 @@ pub fn so3_exp(w: &Vec3) -> Rot3 {
 /// has lost its precision.
 pub fn so3_log(r: &Rot3) -> Vec3 {
     let m = r.matrix();
-    let cos_theta = ((m.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let theta = acos(cos_theta);
     let vee = Vec3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]);
+    let sin_theta = 0.5 * sqrt(vee.dot(&vee));
+    let cos_theta = 0.5 * (m.trace() - 1.0);
+    // atan2 keeps full precision at both ends, where acos or asin alone would not.
+    let theta = atan2(sin_theta, cos_theta);
     if theta < 1e-6 {
-        // sin(theta)/theta = 1 - theta^2/6 to better than 1e-13 here.
+        // theta / sin(theta) = 1 + theta^2/6 to better than 1e-13 here.
         return vee * (0.5 * (1.0 + theta * theta / 6.0));
     }
-    if PI - theta > 1e-4 {
-        return vee * (theta / (2.0 * sin(theta)));
+    if PI - theta > 1e-3 {
+        return vee * (theta / (2.0 * sin_theta));
     }
-    // theta close to pi: r = 2 a a^T - I + O(pi - theta); take the largest diagonal column.
-    let b = (m + Mat3::identity()) * 0.5;
-    let i = if b[(0, 0)] >= b[(1, 1)] && b[(0, 0)] >= b[(2, 2)] {
+    // Near pi the antisymmetric part vanishes; the symmetric part (R + R^T)/2 = c I + (1-c) a a^T
+    // gives the axis up to sign, and the small antisymmetric part picks the sign.
+    let aat = ((m + m.transpose()) * 0.5 - Mat3::identity() * cos_theta) / (1.0 - cos_theta);
+    let i = if aat[(0, 0)] >= aat[(1, 1)] && aat[(0, 0)] >= aat[(2, 2)] {
         0
-    } else if b[(1, 1)] >= b[(2, 2)] {
+    } else if aat[(1, 1)] >= aat[(2, 2)] {
         1
     } else {
         2
     };
-    let mut axis = Vec3::new(b[(0, i)], b[(1, i)], b[(2, i)]) / sqrt(b[(i, i)].max(1e-300));
-    // The symmetric part fixes the axis up to sign; the antisymmetric part, small but still
-    // signed, picks it.
+    let mut axis = Vec3::new(aat[(0, i)], aat[(1, i)], aat[(2, i)]) / sqrt(aat[(i, i)]);
     if axis.dot(&vee) < 0.0 {
         axis = -axis;
     }

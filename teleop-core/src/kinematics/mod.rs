@@ -1,3 +1,10 @@
 //! Kinematics of both arms: the master of the paper's Table 1 and the Chula III slave.
 
+pub mod chula3;
 pub mod dh;
+pub mod five_bar;
+pub mod master;
+
+pub use chula3::{Chula3, Chula3Params, IkError, IkSolution, Singularities};
+pub use five_bar::FiveBar;
+pub use master::{MasterArm, MasterArmParams, MasterState};

@@ -1,0 +1,93 @@
+//! The tendon-pulley master arm: 5 revolute joints and one prismatic joint (joint 3, the
+//! sliding-rotating link), modified DH parameters of the paper's Table 1.
+//!
+//! Joint vector `q = [theta1, theta2, d3, theta4, theta5, theta6]` (rad, rad, m, rad...).
+//! The stick point is the origin of frame 6 (joints 4–6 intersect there, so the stick's
+//! orientation does not move its position).
+
+use super::dh::{DhChain, DhLink};
+use crate::math::{Pose, Vec3};
+use nalgebra::{Matrix6, Vector6};
+use serde::Deserialize;
+
+/// Master-arm data (the `data/master_arm.json` file).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MasterArmParams {
+    /// Free text for people editing the file.
+    #[serde(default)]
+    pub notes: serde::de::IgnoredAny,
+    /// Table 1 of the paper.
+    pub links: [DhLink; 6],
+    /// Home configuration (stick at `[425, 10, 0]` mm).
+    pub home: [f64; 6],
+    /// Lower joint limits.
+    pub joint_min: [f64; 6],
+    /// Upper joint limits.
+    pub joint_max: [f64; 6],
+    /// Motor torque limits at the joints, N·m (N for joint 3).
+    pub torque_limit: [f64; 6],
+}
+
+/// The master arm's kinematics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MasterArm {
+    /// The data it was built from.
+    pub params: MasterArmParams,
+    chain: DhChain<6>,
+}
+
+/// The master's state in Cartesian space at one tick.
+#[derive(Clone, Copy, Debug)]
+pub struct MasterState {
+    /// Stick pose in the master base frame.
+    pub pose: Pose,
+    /// Geometric Jacobian of the stick point in the base frame.
+    pub jacobian: Matrix6<f64>,
+    /// Stick linear velocity, m/s.
+    pub v: Vec3,
+    /// Stick angular velocity, rad/s.
+    pub w: Vec3,
+}
+
+impl MasterArm {
+    /// The arm described by `params`.
+    pub fn new(params: MasterArmParams) -> Self {
+        let chain = DhChain { links: params.links, tool: Pose::identity() };
+        MasterArm { params, chain }
+    }
+
+    /// The serial chain (Table 1).
+    pub fn chain(&self) -> &DhChain<6> {
+        &self.chain
+    }
+
+    /// Stick pose at `q`.
+    pub fn forward(&self, q: &[f64; 6]) -> Pose {
+        self.chain.forward(q)
+    }
+
+    /// Geometric Jacobian at `q` (base frame; rows: v, w).
+    pub fn jacobian(&self, q: &[f64; 6]) -> Matrix6<f64> {
+        self.chain.jacobian(q)
+    }
+
+    /// Pose, Jacobian and stick twist from one pass over the chain.
+    pub fn state(&self, q: &[f64; 6], qd: &[f64; 6]) -> MasterState {
+        let frames = self.chain.frames(q);
+        let jacobian = self.chain.jacobian_from_frames(&frames);
+        let twist = jacobian * Vector6::from_column_slice(qd);
+        MasterState {
+            pose: frames.tool,
+            jacobian,
+            v: Vec3::new(twist[0], twist[1], twist[2]),
+            w: Vec3::new(twist[3], twist[4], twist[5]),
+        }
+    }
+
+    /// Joint torques `tau = J^T [f; m]` that render force `f` (N) and moment `m` (N·m) at the
+    /// stick, both in the base frame.
+    pub fn joint_torques(&self, jacobian: &Matrix6<f64>, f: &Vec3, m: &Vec3) -> Vector6<f64> {
+        jacobian.transpose() * Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
+    }
+}
