@@ -1,0 +1,119 @@
+//! Reading chains from JSON.
+//!
+//! A chain file has two parts, each of which also stands alone:
+//!
+//! ```json
+//! {
+//!   "description": "free text: where the numbers come from",
+//!   "kinematics": {
+//!     "links": [ { "alpha": 0.0, "a": 0.0, "d": 0.0, "theta": 0.0, "kind": "revolute" } ],
+//!     "tool": { "p": [0.0, 0.0, 0.1], "r": [1, 0, 0, 0, 1, 0, 0, 0, 1] }
+//!   },
+//!   "dynamics": {
+//!     "gravity": [0.0, 0.0, -9.81],
+//!     "links": [ { "mass": 1.0, "com": [0.1, 0.0, 0.0],
+//!                  "inertia": [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.01]],
+//!                  "armature": 0.0 } ]
+//!   }
+//! }
+//! ```
+//!
+//! SI units throughout: angles in rad, lengths in m, masses in kg, inertias in kg·m² about
+//! the link's centre of mass in the link's DH frame. `tool` is optional (identity), and so is
+//! its row-major rotation `r`.
+
+use super::chain::{Chain, ChainDynamics};
+use super::error::DynamicsError;
+use super::inertia::LinkInertia;
+use serde::Deserialize;
+use teleop_core::kinematics::dh::{DhChain, DhLink};
+use teleop_core::math::{rot_from_row_major, Mat3, Pose, Vec3};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinkFile {
+    mass: f64,
+    com: [f64; 3],
+    inertia: [[f64; 3]; 3],
+    armature: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DynamicsFile {
+    #[serde(default)]
+    #[allow(dead_code)] // documentation for the reader of the file
+    description: String,
+    gravity: [f64; 3],
+    links: Vec<LinkFile>,
+}
+
+const IDENTITY: [f64; 9] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ToolFile {
+    p: [f64; 3],
+    #[serde(default = "identity")]
+    r: [f64; 9],
+}
+
+fn identity() -> [f64; 9] {
+    IDENTITY
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct KinematicsFile {
+    links: Vec<DhLink>,
+    tool: Option<ToolFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ChainFile {
+    #[serde(default)]
+    #[allow(dead_code)] // documentation for the reader of the file
+    description: String,
+    kinematics: KinematicsFile,
+    dynamics: DynamicsFile,
+}
+
+fn exactly<T: Copy, const N: usize>(items: &[T]) -> Result<[T; N], DynamicsError> {
+    items.try_into().map_err(|_| DynamicsError::LinkCount { expected: N, found: items.len() })
+}
+
+impl<const N: usize> ChainDynamics<N> {
+    /// Parses and checks the `dynamics` object of a chain file (see the [module](self) docs).
+    pub fn from_json(text: &str) -> Result<Self, DynamicsError> {
+        Self::from_file(serde_json::from_str(text)?)
+    }
+
+    fn from_file(file: DynamicsFile) -> Result<Self, DynamicsError> {
+        let links: Vec<LinkInertia> = file
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let inertia = Mat3::from_fn(|r, c| l.inertia[r][c]);
+                LinkInertia::new(l.mass, Vec3::from(l.com), inertia)
+                    .map_err(|error| DynamicsError::Link { link: i + 1, error })
+            })
+            .collect::<Result<_, _>>()?;
+        let armature: Vec<f64> = file.links.iter().map(|l| l.armature).collect();
+        Ok(ChainDynamics { links: exactly(&links)?, armature: exactly(&armature)?, gravity: Vec3::from(file.gravity) })
+    }
+}
+
+impl<const N: usize> Chain<N> {
+    /// Parses and checks a whole chain file (see the [module](self) docs): its kinematics must
+    /// have `N` links, its dynamics `N` entries, and every check of [`Chain::new`] and
+    /// [`LinkInertia::new`] must pass.
+    pub fn from_json(text: &str) -> Result<Self, DynamicsError> {
+        let file: ChainFile = serde_json::from_str(text)?;
+        let tool =
+            file.kinematics.tool.map_or(Pose::identity(), |t| Pose { p: Vec3::from(t.p), r: rot_from_row_major(&t.r) });
+        let kinematics = DhChain { links: exactly(&file.kinematics.links)?, tool };
+        Chain::new(kinematics, ChainDynamics::from_file(file.dynamics)?)
+    }
+}
