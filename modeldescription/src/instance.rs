@@ -1,0 +1,367 @@
+//! One FMU instance: the model, its checked table, the state machine, time and logger.
+//! Everything lives here, behind the `fmi2Component` pointer: no global or thread-local state.
+
+use std::ffi::CString;
+use std::path::PathBuf;
+
+use crate::access::{self, Slot};
+use crate::description::{Description, ScalarVariable};
+use crate::ffi::{fmi2Status, FMI2_DISCARD, FMI2_ERROR, FMI2_OK};
+use crate::fmustate::{self, LayerState};
+use crate::logging::{Logger, LOG_DISCARD};
+use crate::model::{Experiment, Model, Setup, StepError};
+use crate::rules::{causality_name, type_name, variability_name};
+use crate::state::{Call, State};
+use crate::variable::{Causality, Initial, Value, Variability};
+
+/// Relative part of the communication-point tolerance.
+pub const TIME_REL_TOL: f64 = 1e-9;
+/// Absolute part of the communication-point tolerance.
+pub const TIME_ABS_TOL: f64 = 1e-12;
+
+/// How far an importer's time may drift from the instance's: `1e-9 * max(1, |t|) + 1e-12`,
+/// i.e. relative for large times and about a nanosecond near zero.
+pub fn time_tolerance(t: f64) -> f64 {
+    TIME_REL_TOL * t.abs().max(1.0) + TIME_ABS_TOL
+}
+
+/// Whether `a` and `b` are the same instant within [`time_tolerance`] of `b`.
+pub fn same_time(a: f64, b: f64) -> bool {
+    (a - b).abs() <= time_tolerance(b)
+}
+
+/// What the layer answers: an FMI status, or a refusal to log (the call changed nothing and
+/// returns `fmi2Error`).
+pub type Answer = Result<fmi2Status, String>;
+
+/// An FMU instance of model `M`.
+pub struct Instance<M: Model> {
+    pub(crate) desc: Description<M>,
+    pub(crate) model: M,
+    pub(crate) layer: LayerState,
+    pub(crate) logger: Logger,
+    instance_name: String,
+    resource_dir: Option<PathBuf>,
+    /// Keeps the strings `fmi2GetString` returned alive until its next call.
+    strings_out: Vec<CString>,
+}
+
+fn describe(v: &ScalarVariable) -> String {
+    format!("`{}` (vr {})", v.name, v.value_reference)
+}
+
+impl<M: Model> Instance<M> {
+    /// Creates the model and applies the table's start values.
+    pub fn new(
+        desc: Description<M>,
+        logger: Logger,
+        instance_name: &str,
+        resource_dir: Option<PathBuf>,
+    ) -> Result<Self, String> {
+        let model = Self::fresh_model(&desc, instance_name, resource_dir.as_deref())?;
+        Ok(Instance {
+            desc,
+            model,
+            layer: LayerState::instantiated(),
+            logger,
+            instance_name: instance_name.to_owned(),
+            resource_dir,
+            strings_out: Vec::new(),
+        })
+    }
+
+    fn fresh_model(
+        desc: &Description<M>,
+        instance_name: &str,
+        resource_dir: Option<&std::path::Path>,
+    ) -> Result<M, String> {
+        let mut model = M::new(&Setup { instance_name, resource_dir })?;
+        for v in &desc.variables {
+            if let Some(start) = &v.start {
+                access::write_value(desc.access(v.value_reference), &mut model, start);
+            }
+        }
+        Ok(model)
+    }
+
+    /// The state machine's state.
+    pub fn state(&self) -> State {
+        self.layer.state
+    }
+
+    /// The current communication point.
+    pub fn time(&self) -> f64 {
+        self.layer.time
+    }
+
+    /// The checked table.
+    pub fn description(&self) -> &Description<M> {
+        &self.desc
+    }
+
+    /// The logger (for the entry points' refusals).
+    pub fn logger(&self) -> &Logger {
+        &self.logger
+    }
+
+    /// Changes the enabled log categories.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Answer {
+        self.logger.set_categories(on, categories).map(|()| FMI2_OK)
+    }
+
+    /// Puts the instance into Error after a failure of the model itself.
+    fn model_failed(&mut self, call: Call, msg: &str) -> fmi2Status {
+        self.layer.state = State::Error;
+        self.logger.error(&format!(
+            "{}: {msg}; the instance is now in state Error (call fmi2Reset, fmi2SetFMUstate or fmi2FreeInstance)",
+            call.name()
+        ));
+        FMI2_ERROR
+    }
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Answer {
+        if !start.is_finite() {
+            return Err(format!("startTime = {start} is not finite"));
+        }
+        if let Some(s) = stop.filter(|s| !s.is_finite() || *s < start) {
+            return Err(format!("stopTime = {s} must be finite and >= startTime = {start}"));
+        }
+        if let Some(t) = tolerance.filter(|t| !t.is_finite() || *t <= 0.0) {
+            return Err(format!("tolerance = {t} must be finite and > 0"));
+        }
+        self.layer.experiment = Experiment { start_time: start, stop_time: stop, tolerance };
+        self.layer.time = start;
+        self.layer.last_successful_time = start;
+        Ok(FMI2_OK)
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization(&mut self) -> Answer {
+        let exp = self.layer.experiment;
+        if let Err(e) = self.model.enter_initialization(&exp) {
+            return Ok(self.model_failed(Call::EnterInitializationMode, &e));
+        }
+        self.layer.state = State::InitializationMode;
+        self.logger.event("fmi2EnterInitializationMode: state InitializationMode");
+        Ok(FMI2_OK)
+    }
+
+    /// `fmi2ExitInitializationMode`.
+    pub fn exit_initialization(&mut self) -> Answer {
+        let exp = self.layer.experiment;
+        if let Err(e) = self.model.exit_initialization(&exp) {
+            return Ok(self.model_failed(Call::ExitInitializationMode, &e));
+        }
+        self.layer.state = State::StepComplete;
+        self.logger.event(&format!("fmi2ExitInitializationMode: state StepComplete at t = {}", exp.start_time));
+        Ok(FMI2_OK)
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> Answer {
+        self.layer.state = State::Terminated;
+        self.logger.event(&format!("fmi2Terminate: terminated at t = {}", self.layer.time));
+        Ok(FMI2_OK)
+    }
+
+    /// `fmi2Reset`: a new model with the start values, time and experiment as after
+    /// `fmi2Instantiate`.
+    pub fn reset(&mut self) -> Answer {
+        match Self::fresh_model(&self.desc, &self.instance_name, self.resource_dir.as_deref()) {
+            Ok(m) => self.model = m,
+            Err(e) => return Ok(self.model_failed(Call::Reset, &format!("the model could not be recreated: {e}"))),
+        }
+        self.layer = LayerState::instantiated();
+        self.logger.event("fmi2Reset: state Instantiated, start values restored");
+        Ok(FMI2_OK)
+    }
+
+    fn lookup<T: Slot<M>>(&self, vr: u32) -> Result<&ScalarVariable, String> {
+        let Some(var) = self.desc.variable(vr) else {
+            return Err(format!(
+                "unknown value reference {vr} (this FMU has value references 0..{})",
+                self.desc.variables.len()
+            ));
+        };
+        if var.var_type != T::TYPE {
+            return Err(format!(
+                "value reference {vr} is {} of type {}, not {}",
+                describe(var),
+                type_name(var.var_type),
+                type_name(T::TYPE)
+            ));
+        }
+        Ok(var)
+    }
+
+    /// `fmi2Get*`: all value references are checked before anything is written to `put`.
+    pub fn get<T: Slot<M>>(&mut self, vrs: &[u32], mut put: impl FnMut(usize, T)) -> Answer {
+        for &vr in vrs {
+            self.lookup::<T>(vr)?;
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            put(i, access::read(self.desc.access(vr), &mut self.model));
+        }
+        Ok(FMI2_OK)
+    }
+
+    /// `fmi2GetString`: the returned pointers stay valid until the next `fmi2GetString`.
+    pub fn get_strings(&mut self, vrs: &[u32], mut put: impl FnMut(usize, *const std::ffi::c_char)) -> Answer {
+        let mut out = Vec::with_capacity(vrs.len());
+        self.get::<String>(vrs, |_, s| out.push(CString::new(s.replace('\0', "")).expect("NULs removed")))?;
+        self.strings_out = out;
+        for (i, s) in self.strings_out.iter().enumerate() {
+            put(i, s.as_ptr());
+        }
+        Ok(FMI2_OK)
+    }
+
+    /// Why `var` may not be set in the current state (FMI 2.0, 4.2.4, notes 1, 3 and 6).
+    fn settable(&self, var: &ScalarVariable) -> Result<(), String> {
+        let why = if var.variability == Variability::Constant {
+            Some("a constant can never be set")
+        } else if var.causality == Causality::Independent {
+            Some("the independent variable is set by fmi2DoStep only")
+        } else {
+            let input = var.causality == Causality::Input;
+            match self.layer.state {
+                State::Instantiated if input || matches!(var.initial, Some(Initial::Exact | Initial::Approx)) => None,
+                State::Instantiated => Some("only variables with a start value (initial exact/approx) or inputs can be set before initialization"),
+                State::InitializationMode if input || var.initial == Some(Initial::Exact) => None,
+                State::InitializationMode => Some("only inputs and variables with initial=exact can be set during initialization"),
+                _ if input || (var.causality == Causality::Parameter && var.variability == Variability::Tunable) => None,
+                _ => Some("only inputs and tunable parameters can be set after initialization"),
+            }
+        };
+        match why {
+            None => Ok(()),
+            Some(why) => Err(format!(
+                "cannot set {} (causality={}, variability={}) in state {:?}: {why}",
+                describe(var),
+                causality_name(var.causality),
+                variability_name(var.variability),
+                self.layer.state
+            )),
+        }
+    }
+
+    /// `fmi2Set*`: every value is checked before any is written, so a refused call changes
+    /// nothing.
+    pub fn set<T: Slot<M>>(&mut self, vrs: &[u32], value: impl Fn(usize) -> T) -> Answer {
+        for (i, &vr) in vrs.iter().enumerate() {
+            let var = self.lookup::<T>(vr)?;
+            self.settable(var)?;
+            let v = value(i);
+            if let Err(why) = v.check(var) {
+                let old: T = access::read(self.desc.access(vr), &mut self.model);
+                return Err(format!(
+                    "value {:?} for {} {why}; the value stays {:?}",
+                    v.to_value(),
+                    describe(&self.desc.variables[vr as usize]),
+                    old.to_value()
+                ));
+            }
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            access::write(self.desc.access(vr), &mut self.model, value(i));
+        }
+        Ok(FMI2_OK)
+    }
+
+    /// `fmi2DoStep`: checks the communication point, step size and stop time, then steps.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Answer {
+        let now = self.layer.time;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!("communicationStepSize = {h} must be finite and > 0"));
+        }
+        if !t.is_finite() || !same_time(t, now) {
+            return Err(format!(
+                "currentCommunicationPoint = {t} is not the instance's time {now} (difference {:e}, \
+                 tolerance {:e}): a step must start where the last one ended",
+                t - now,
+                time_tolerance(now)
+            ));
+        }
+        let end = t + h;
+        if let Some(stop) = self.layer.experiment.stop_time {
+            if end > stop + time_tolerance(stop) {
+                return Err(format!("a step from {t} by {h} to {end} would pass stopTime = {stop}"));
+            }
+        }
+        match self.model.do_step(t, h) {
+            Ok(()) => {
+                self.layer.time = end;
+                self.layer.last_successful_time = end;
+                Ok(FMI2_OK)
+            }
+            Err(StepError::Discard(msg)) => {
+                self.layer.state = State::StepFailed;
+                let text = format!("fmi2DoStep: step from {t} by {h} discarded: {msg}; state StepFailed");
+                self.logger.log(LOG_DISCARD, FMI2_DISCARD, &text);
+                Ok(FMI2_DISCARD)
+            }
+            Err(StepError::Terminate(msg)) => {
+                self.layer.state = State::StepFailed;
+                self.layer.terminated = true;
+                let text = format!("fmi2DoStep: the model ends the simulation at {t}: {msg}");
+                self.logger.log(LOG_DISCARD, FMI2_DISCARD, &text);
+                Ok(FMI2_DISCARD)
+            }
+            Err(StepError::Error(msg)) => {
+                Ok(self.model_failed(Call::DoStep, &format!("step from {t} by {h} failed: {msg}")))
+            }
+        }
+    }
+
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
+    pub fn last_successful_time(&self) -> f64 {
+        self.layer.last_successful_time
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`.
+    pub fn terminated(&self) -> bool {
+        self.layer.terminated
+    }
+
+    /// The instance's state serialized ([`crate::fmustate`]).
+    pub fn save_state(&mut self) -> Vec<u8> {
+        let mut values = Vec::with_capacity(self.desc.variables.len());
+        for vr in 0..self.desc.variables.len() as u32 {
+            values.push(access::read_value(self.desc.access(vr), &mut self.model));
+        }
+        let mut own = Vec::new();
+        self.model.save_state(&mut own);
+        fmustate::encode(self.desc.guid(), &self.layer, &values, &own)
+    }
+
+    /// Checks a serialized state against this build without applying it.
+    pub fn check_state(&self, bytes: &[u8]) -> Result<(), String> {
+        self.decode(bytes).map(|_| ())
+    }
+
+    fn decode<'a>(&self, bytes: &'a [u8]) -> Result<fmustate::Decoded<'a>, String> {
+        let types: Vec<_> = self.desc.variables.iter().map(|v| v.var_type).collect();
+        fmustate::decode(self.desc.guid(), &types, bytes)
+    }
+
+    /// Restores a serialized state; changes nothing if it is refused.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Answer {
+        let d = self.decode(bytes)?;
+        self.model.load_state(d.model).map_err(|e| format!("the model refused its saved bytes: {e}"))?;
+        for (vr, v) in d.values.iter().enumerate() {
+            let ok = access::write_value(self.desc.access(vr as u32), &mut self.model, v);
+            debug_assert!(ok, "decode checked every type");
+        }
+        self.layer = d.layer;
+        self.logger.event(&format!("fmi2SetFMUstate: state {:?} at t = {}", self.layer.state, self.layer.time));
+        Ok(FMI2_OK)
+    }
+
+    /// Every variable's current value, in value-reference order (for tests and tools).
+    pub fn values(&mut self) -> Vec<Value> {
+        (0..self.desc.variables.len() as u32)
+            .map(|vr| access::read_value(self.desc.access(vr), &mut self.model))
+            .collect()
+    }
+}

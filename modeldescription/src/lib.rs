@@ -1,0 +1,34 @@
+//! The generic FMI 2.0 co-simulation export layer of this project.
+//!
+//! A model is a plain struct implementing [`Model`]; its [`Model::declare`] is the one
+//! source of truth for its variables: from that table come the value references,
+//! `modelDescription.xml` (our own emitter, [`Description::xml`]), the GUID (a hash of that
+//! XML) and every check the `fmi2*` functions make. [`export_fmi2!`] generates the C entry
+//! points, which forward to [`api`]. See README.md for an example, the state machine, the
+//! FMU-state format and the communication-point tolerance.
+
+#![deny(missing_docs)]
+
+mod access;
+pub mod api;
+mod description;
+pub mod docs;
+pub mod ffi;
+pub mod fmustate;
+pub mod guid;
+mod instance;
+pub mod logging;
+mod macros;
+mod model;
+pub mod rules;
+mod state;
+pub mod units;
+pub mod uri;
+mod variable;
+pub mod xml;
+
+pub use description::{Description, ScalarVariable, TableError};
+pub use instance::{same_time, time_tolerance, Instance, TIME_ABS_TOL, TIME_REL_TOL};
+pub use model::{DefaultExperiment, Experiment, Model, ModelInfo, Setup, StepError};
+pub use state::{Call, State};
+pub use variable::{Access, Accessor, Causality, Declaration, Declarations, Initial, Value, VarType, Variability};

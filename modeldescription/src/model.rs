@@ -1,0 +1,111 @@
+//! The trait a model implements to become an FMU.
+
+use std::path::Path;
+
+use crate::variable::Declarations;
+
+/// `DefaultExperiment` of the model description.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DefaultExperiment {
+    /// `startTime`.
+    pub start_time: f64,
+    /// `stopTime`, if the model suggests one.
+    pub stop_time: Option<f64>,
+    /// `stepSize`: the communication step the model is meant for.
+    pub step_size: Option<f64>,
+    /// `tolerance`, if relevant.
+    pub tolerance: Option<f64>,
+}
+
+/// The fixed facts about a model that go into `fmiModelDescription` and `CoSimulation`.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelInfo {
+    /// `modelName`.
+    pub model_name: &'static str,
+    /// `modelIdentifier`: the shared library's file name without extension, and the
+    /// `model-identifier` in the crate's `[package.metadata.fmu]`.
+    pub model_identifier: &'static str,
+    /// `description`.
+    pub description: &'static str,
+    /// `author`.
+    pub author: &'static str,
+    /// `version`.
+    pub version: &'static str,
+    /// `DefaultExperiment`.
+    pub default_experiment: DefaultExperiment,
+}
+
+/// What `fmi2Instantiate` tells the model.
+#[derive(Clone, Copy, Debug)]
+pub struct Setup<'a> {
+    /// The importer's `instanceName`.
+    pub instance_name: &'a str,
+    /// The unpacked FMU's `resources/` folder, when the importer gave a file URI.
+    pub resource_dir: Option<&'a Path>,
+}
+
+/// What `fmi2SetupExperiment` recorded (start time, optional stop time and tolerance).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Experiment {
+    /// `startTime`.
+    pub start_time: f64,
+    /// `stopTime` when `stopTimeDefined`.
+    pub stop_time: Option<f64>,
+    /// `tolerance` when `toleranceDefined`.
+    pub tolerance: Option<f64>,
+}
+
+impl Default for Experiment {
+    fn default() -> Self {
+        Experiment { start_time: 0.0, stop_time: None, tolerance: None }
+    }
+}
+
+/// Why a model could not take a step.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepError {
+    /// The step was not taken but the instance is sound (`fmi2Discard`, state StepFailed):
+    /// the importer may restore an FMU state and retry, e.g. with a smaller step.
+    Discard(String),
+    /// The simulation has ended for this model (`fmi2Discard` and
+    /// `fmi2GetBooleanStatus(fmi2Terminated)` = true).
+    Terminate(String),
+    /// The model is broken (`fmi2Error`, state Error): only reset, a saved FMU state or
+    /// freeing the instance help.
+    Error(String),
+}
+
+/// A co-simulation model. The model owns a plain struct of values; [`Model::declare`] maps
+/// each FMU variable to one of its fields. The export layer ([`crate::export_fmi2!`]) does
+/// all the FMI bookkeeping around these few methods.
+pub trait Model: Sized + Send + 'static {
+    /// Names, identifier and default experiment.
+    const INFO: ModelInfo;
+
+    /// Declares every variable, in value-reference order (see [`Declarations`]).
+    fn declare(table: &mut Declarations<Self>);
+
+    /// Creates the model; start values from the table are applied afterwards, so fields
+    /// that are variables may start with any value.
+    fn new(setup: &Setup<'_>) -> Result<Self, String>;
+
+    /// Called by `fmi2EnterInitializationMode`.
+    fn enter_initialization(&mut self, _experiment: &Experiment) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Called by `fmi2ExitInitializationMode`: compute calculated parameters and outputs
+    /// from the parameters and inputs set so far.
+    fn exit_initialization(&mut self, experiment: &Experiment) -> Result<(), String>;
+
+    /// Advances from `t` to `t + h`, reading inputs and writing outputs in the fields.
+    /// Called once per communication step: must not allocate, lock or log.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError>;
+
+    /// Appends the model's state that is not a table variable (integrator states, filter
+    /// memories, ...) to `out`, for `fmi2GetFMUstate`. Table variables are saved by the layer.
+    fn save_state(&self, out: &mut Vec<u8>);
+
+    /// Restores what [`Model::save_state`] wrote. Must change nothing when it fails.
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
+}

@@ -1,0 +1,355 @@
+//! The declaration side of the variable table: what a model writes to describe its variables.
+//!
+//! A model declares each variable (or array `name[1..n]`) once, with an accessor that maps it
+//! to a field of the model's own struct. Everything else — value references, start values,
+//! `modelDescription.xml`, the checks in every `fmi2Set*` — comes from this table.
+
+use std::sync::Arc;
+
+/// `causality` of a variable (FMI 2.0, section 2.2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    /// Set by the importer before (fixed) or between steps (tunable).
+    Parameter,
+    /// Computed from parameters during initialization.
+    CalculatedParameter,
+    /// Set by the importer, typically connected to another FMU's output.
+    Input,
+    /// Computed by the model, read by the importer.
+    Output,
+    /// Internal, exposed for inspection.
+    Local,
+    /// The independent variable (time).
+    Independent,
+}
+
+/// `variability` of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    /// Never changes.
+    Constant,
+    /// Fixed after initialization.
+    Fixed,
+    /// Constant between events: may be changed between steps.
+    Tunable,
+    /// Changes only at events / communication points.
+    Discrete,
+    /// Changes continuously (Real only).
+    Continuous,
+}
+
+/// `initial` of a variable: how its start value is meant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    /// The start value is the value.
+    Exact,
+    /// The start value is a guess the model may change during initialization.
+    Approx,
+    /// The model computes it during initialization; no start value.
+    Calculated,
+}
+
+/// The four FMI 2.0 base types this layer supports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    /// `fmi2Real` (f64).
+    Real,
+    /// `fmi2Integer` (i32).
+    Integer,
+    /// `fmi2Boolean` (bool).
+    Boolean,
+    /// `fmi2String` (String).
+    String,
+}
+
+/// A typed value: a start value or a value saved in an FMU state.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// A Real value.
+    Real(f64),
+    /// An Integer value.
+    Integer(i32),
+    /// A Boolean value.
+    Boolean(bool),
+    /// A String value.
+    String(String),
+}
+
+impl Value {
+    /// The type of this value.
+    pub fn var_type(&self) -> VarType {
+        match self {
+            Value::Real(_) => VarType::Real,
+            Value::Integer(_) => VarType::Integer,
+            Value::Boolean(_) => VarType::Boolean,
+            Value::String(_) => VarType::String,
+        }
+    }
+}
+
+impl From<f64> for Value {
+    fn from(v: f64) -> Self {
+        Value::Real(v)
+    }
+}
+impl From<i32> for Value {
+    fn from(v: i32) -> Self {
+        Value::Integer(v)
+    }
+}
+impl From<bool> for Value {
+    fn from(v: bool) -> Self {
+        Value::Boolean(v)
+    }
+}
+impl From<&str> for Value {
+    fn from(v: &str) -> Self {
+        Value::String(v.to_owned())
+    }
+}
+
+/// Maps a model to the slice holding a variable (a scalar is a slice of one).
+pub type Accessor<M, T> = Arc<dyn for<'a> Fn(&'a mut M) -> &'a mut [T] + Send + Sync>;
+
+/// Where a variable's values live in the model, by type.
+pub enum Access<M> {
+    /// Real storage.
+    Real(Accessor<M, f64>),
+    /// Integer storage.
+    Integer(Accessor<M, i32>),
+    /// Boolean storage.
+    Boolean(Accessor<M, bool>),
+    /// String storage.
+    String(Accessor<M, String>),
+}
+
+impl<M> Clone for Access<M> {
+    fn clone(&self) -> Self {
+        match self {
+            Access::Real(a) => Access::Real(a.clone()),
+            Access::Integer(a) => Access::Integer(a.clone()),
+            Access::Boolean(a) => Access::Boolean(a.clone()),
+            Access::String(a) => Access::String(a.clone()),
+        }
+    }
+}
+
+impl<M> Access<M> {
+    /// The type of the storage.
+    pub fn var_type(&self) -> VarType {
+        match self {
+            Access::Real(_) => VarType::Real,
+            Access::Integer(_) => VarType::Integer,
+            Access::Boolean(_) => VarType::Boolean,
+            Access::String(_) => VarType::String,
+        }
+    }
+}
+
+/// Gives a closure the higher-ranked signature an [`Accessor`] needs.
+fn slice_accessor<M, T, F>(f: F) -> Accessor<M, T>
+where
+    F: for<'a> Fn(&'a mut M) -> &'a mut [T] + Send + Sync + 'static,
+{
+    Arc::new(f)
+}
+
+/// One declared variable or array, as the model wrote it; resolved and checked by
+/// [`crate::Description`].
+pub struct Declaration<M> {
+    pub(crate) name: String,
+    /// `None` for a scalar, `Some(n)` for `name[1..n]`.
+    pub(crate) len: Option<usize>,
+    pub(crate) access: Access<M>,
+    pub(crate) causality: Option<Causality>,
+    pub(crate) variability: Option<Variability>,
+    pub(crate) initial: Option<Initial>,
+    /// One value (for every element) or one per element.
+    pub(crate) start: Vec<Value>,
+    pub(crate) unit: Option<&'static str>,
+    pub(crate) display_unit: Option<&'static str>,
+    pub(crate) min: Option<f64>,
+    pub(crate) max: Option<f64>,
+    pub(crate) description: String,
+    pub(crate) depends_on: Option<Vec<String>>,
+}
+
+impl<M> Declaration<M> {
+    fn new(name: &str, len: Option<usize>, access: Access<M>) -> Self {
+        Declaration {
+            name: name.to_owned(),
+            len,
+            access,
+            causality: None,
+            variability: None,
+            initial: None,
+            start: Vec::new(),
+            unit: None,
+            display_unit: None,
+            min: None,
+            max: None,
+            description: String::new(),
+            depends_on: None,
+        }
+    }
+
+    /// `causality="parameter"` (variability defaults to fixed).
+    pub fn parameter(&mut self) -> &mut Self {
+        self.causality = Some(Causality::Parameter);
+        self
+    }
+    /// `causality="calculatedParameter"` (variability defaults to fixed).
+    pub fn calculated_parameter(&mut self) -> &mut Self {
+        self.causality = Some(Causality::CalculatedParameter);
+        self
+    }
+    /// `causality="input"` (variability defaults to continuous for Real, discrete otherwise).
+    pub fn input(&mut self) -> &mut Self {
+        self.causality = Some(Causality::Input);
+        self
+    }
+    /// `causality="output"`; declare its [`depends_on`](Self::depends_on) too.
+    pub fn output(&mut self) -> &mut Self {
+        self.causality = Some(Causality::Output);
+        self
+    }
+    /// `causality="local"` (the default).
+    pub fn local(&mut self) -> &mut Self {
+        self.causality = Some(Causality::Local);
+        self
+    }
+    /// `causality="independent"`: the time variable.
+    pub fn independent(&mut self) -> &mut Self {
+        self.causality = Some(Causality::Independent);
+        self
+    }
+    /// `variability="constant"`.
+    pub fn constant(&mut self) -> &mut Self {
+        self.variability = Some(Variability::Constant);
+        self
+    }
+    /// `variability="fixed"`.
+    pub fn fixed(&mut self) -> &mut Self {
+        self.variability = Some(Variability::Fixed);
+        self
+    }
+    /// `variability="tunable"`: a parameter the importer may change between steps.
+    pub fn tunable(&mut self) -> &mut Self {
+        self.variability = Some(Variability::Tunable);
+        self
+    }
+    /// `variability="discrete"`.
+    pub fn discrete(&mut self) -> &mut Self {
+        self.variability = Some(Variability::Discrete);
+        self
+    }
+    /// `variability="continuous"`.
+    pub fn continuous(&mut self) -> &mut Self {
+        self.variability = Some(Variability::Continuous);
+        self
+    }
+    /// Sets `initial` explicitly (otherwise the standard's default for the combination).
+    pub fn initial(&mut self, initial: Initial) -> &mut Self {
+        self.initial = Some(initial);
+        self
+    }
+    /// One start value for the variable, or for every element of an array.
+    pub fn start(&mut self, v: impl Into<Value>) -> &mut Self {
+        self.start = vec![v.into()];
+        self
+    }
+    /// One start value per element of an array, in order `[1]`, `[2]`, ...
+    pub fn start_each<V: Into<Value> + Clone>(&mut self, values: &[V]) -> &mut Self {
+        self.start = values.iter().cloned().map(Into::into).collect();
+        self
+    }
+    /// The SI unit (Real only); must be one of [`crate::units::UNITS`].
+    pub fn unit(&mut self, unit: &'static str) -> &mut Self {
+        self.unit = Some(unit);
+        self
+    }
+    /// The unit a person sees (e.g. `mm` for `m`, `deg` for `rad`).
+    pub fn display_unit(&mut self, unit: &'static str) -> &mut Self {
+        self.display_unit = Some(unit);
+        self
+    }
+    /// Lower bound (Real, Integer); `fmi2Set*` refuses values below it.
+    pub fn min(&mut self, min: f64) -> &mut Self {
+        self.min = Some(min);
+        self
+    }
+    /// Upper bound (Real, Integer); `fmi2Set*` refuses values above it.
+    pub fn max(&mut self, max: f64) -> &mut Self {
+        self.max = Some(max);
+        self
+    }
+    /// The `description` attribute.
+    pub fn describe(&mut self, text: &str) -> &mut Self {
+        self.description = text.to_owned();
+        self
+    }
+    /// For an output: the inputs (by name; an array name means all its elements) its value
+    /// depends on directly within a step. `&[]` says it depends on no input.
+    pub fn depends_on(&mut self, inputs: &[&str]) -> &mut Self {
+        self.depends_on = Some(inputs.iter().map(|s| (*s).to_owned()).collect());
+        self
+    }
+}
+
+/// The table a model fills in [`crate::Model::declare`]: variables in value-reference order.
+pub struct Declarations<M> {
+    pub(crate) items: Vec<Declaration<M>>,
+}
+
+impl<M: 'static> Default for Declarations<M> {
+    fn default() -> Self {
+        Declarations { items: Vec::new() }
+    }
+}
+
+impl<M: 'static> Declarations<M> {
+    fn push(&mut self, d: Declaration<M>) -> &mut Declaration<M> {
+        self.items.push(d);
+        self.items.last_mut().expect("just pushed")
+    }
+
+    /// A scalar Real variable stored in the field `f` returns.
+    pub fn real(&mut self, name: &str, f: fn(&mut M) -> &mut f64) -> &mut Declaration<M> {
+        let a = slice_accessor(move |m: &mut M| std::slice::from_mut(f(m)));
+        self.push(Declaration::new(name, None, Access::Real(a)))
+    }
+    /// A Real array `name[1..N]` stored in the array field `f` returns.
+    pub fn real_array<const N: usize>(&mut self, name: &str, f: fn(&mut M) -> &mut [f64; N]) -> &mut Declaration<M> {
+        let a = slice_accessor(move |m: &mut M| &mut f(m)[..]);
+        self.push(Declaration::new(name, Some(N), Access::Real(a)))
+    }
+    /// A scalar Integer variable.
+    pub fn integer(&mut self, name: &str, f: fn(&mut M) -> &mut i32) -> &mut Declaration<M> {
+        let a = slice_accessor(move |m: &mut M| std::slice::from_mut(f(m)));
+        self.push(Declaration::new(name, None, Access::Integer(a)))
+    }
+    /// An Integer array `name[1..N]`.
+    pub fn integer_array<const N: usize>(&mut self, name: &str, f: fn(&mut M) -> &mut [i32; N]) -> &mut Declaration<M> {
+        let a = slice_accessor(move |m: &mut M| &mut f(m)[..]);
+        self.push(Declaration::new(name, Some(N), Access::Integer(a)))
+    }
+    /// A scalar Boolean variable.
+    pub fn boolean(&mut self, name: &str, f: fn(&mut M) -> &mut bool) -> &mut Declaration<M> {
+        let a = slice_accessor(move |m: &mut M| std::slice::from_mut(f(m)));
+        self.push(Declaration::new(name, None, Access::Boolean(a)))
+    }
+    /// A Boolean array `name[1..N]`.
+    pub fn boolean_array<const N: usize>(
+        &mut self,
+        name: &str,
+        f: fn(&mut M) -> &mut [bool; N],
+    ) -> &mut Declaration<M> {
+        let a = slice_accessor(move |m: &mut M| &mut f(m)[..]);
+        self.push(Declaration::new(name, Some(N), Access::Boolean(a)))
+    }
+    /// A scalar String variable.
+    pub fn string(&mut self, name: &str, f: fn(&mut M) -> &mut String) -> &mut Declaration<M> {
+        let a = slice_accessor(move |m: &mut M| std::slice::from_mut(f(m)));
+        self.push(Declaration::new(name, None, Access::String(a)))
+    }
+}
