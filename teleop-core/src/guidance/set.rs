@@ -1,0 +1,230 @@
+//! A set of up to [`MAX_WALLS`] walls rendered together on the master.
+//!
+//! The force is the sum of the walls' forces: each penalty wall contributes the paper's law
+//! on its master-side surface ([`Wall::render`]); the proxy walls share one proxy
+//! ([`super::proxy`]) and contribute `K1 (proxy_m - x_m) + sum_i K2_i V_i n_i`, with `K1` the
+//! largest stiffness of the proxy walls the proxy touches, the damping summed over them, and
+//! `proxy_m - x_m = G_p^-1 (proxy_s - x_s)` (so `K1` is per metre on the master side as for a
+//! penalty wall; an exact master-side distance for `G_p = g I`).
+
+use super::law::viscous;
+use super::passivity::{passivity_margin, PassivityReport};
+use super::proxy::{advance, allowed_normal, proxy_walls, ProxyState};
+use super::spec::WallSpec;
+use super::wall::Wall;
+use super::WallError;
+use crate::mapping::AffineMap;
+use crate::math::real::sqrt;
+use crate::math::Vec3;
+
+/// Most walls a [`WallSet`] holds.
+pub const MAX_WALLS: usize = 8;
+
+/// A proxy this close to a wall (m) counts as touching it.
+const TOUCH: f64 = 1e-6;
+
+/// What the walls do to the master this tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuidanceOutput {
+    /// Total force on the master stick, master base frame, N.
+    pub force: Vec3,
+    /// Some wall is in contact.
+    pub contact: bool,
+    /// Bit `i` set: wall `i` is in contact.
+    pub active: u8,
+    /// Deepest penetration in the slave's workspace, m (0 without contact).
+    pub penetration: f64,
+    /// Deepest penetration on the master side, m (0 without contact).
+    pub penetration_master: f64,
+    /// The wall with the deepest slave-space penetration.
+    pub deepest: Option<usize>,
+    /// The proxy to pass to the next tick.
+    pub proxy: ProxyState,
+    /// `G_p` is singular: the proxy walls gave no force this tick.
+    pub singular_map: bool,
+}
+
+impl GuidanceOutput {
+    fn free(proxy: ProxyState) -> GuidanceOutput {
+        GuidanceOutput {
+            force: Vec3::zeros(),
+            contact: false,
+            active: 0,
+            penetration: 0.0,
+            penetration_master: 0.0,
+            deepest: None,
+            proxy,
+            singular_map: false,
+        }
+    }
+
+    fn add(&mut self, wall: usize, force: &Vec3, depth_master: f64, depth_slave: f64) {
+        self.force += force;
+        self.contact = true;
+        self.active |= 1 << wall;
+        if self.deepest.is_none() || depth_slave > self.penetration {
+            self.penetration = depth_slave;
+            self.deepest = Some(wall);
+        }
+        self.penetration_master = self.penetration_master.max(depth_master);
+    }
+}
+
+/// Up to [`MAX_WALLS`] walls and the proxy state of [`WallSet::evaluate`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallSet {
+    walls: [Option<Wall>; MAX_WALLS],
+    proxy: ProxyState,
+}
+
+impl Default for WallSet {
+    fn default() -> Self {
+        WallSet::new()
+    }
+}
+
+impl WallSet {
+    /// No walls.
+    pub const fn new() -> WallSet {
+        WallSet { walls: [None; MAX_WALLS], proxy: ProxyState::RESET }
+    }
+
+    /// The walls of `walls` (at most [`MAX_WALLS`]).
+    pub fn from_walls(walls: &[Wall]) -> Result<WallSet, WallError> {
+        let mut set = WallSet::new();
+        for w in walls {
+            set.push(*w)?;
+        }
+        Ok(set)
+    }
+
+    /// The walls described by `specs` (at most [`MAX_WALLS`]).
+    pub fn from_specs(specs: &[WallSpec]) -> Result<WallSet, WallError> {
+        let mut set = WallSet::new();
+        for s in specs {
+            set.push(s.wall()?)?;
+        }
+        Ok(set)
+    }
+
+    /// Adds a wall; returns its index.
+    pub fn push(&mut self, wall: Wall) -> Result<usize, WallError> {
+        let i = self.len();
+        let slot = self.walls.get_mut(i).ok_or(WallError::TooManyWalls)?;
+        *slot = Some(wall);
+        self.proxy = ProxyState::RESET;
+        Ok(i)
+    }
+
+    /// Removes every wall.
+    pub fn clear(&mut self) {
+        *self = WallSet::new();
+    }
+
+    /// Number of walls.
+    pub fn len(&self) -> usize {
+        self.walls.iter().take_while(|w| w.is_some()).count()
+    }
+
+    /// No walls at all.
+    pub fn is_empty(&self) -> bool {
+        self.walls[0].is_none()
+    }
+
+    /// Wall `i`.
+    pub fn get(&self, i: usize) -> Option<&Wall> {
+        self.walls.get(i).and_then(|w| w.as_ref())
+    }
+
+    /// The walls in order.
+    pub fn iter(&self) -> impl Iterator<Item = &Wall> {
+        self.walls.iter().flatten()
+    }
+
+    /// The proxy state kept by [`WallSet::evaluate`].
+    pub fn proxy_state(&self) -> ProxyState {
+        self.proxy
+    }
+
+    /// Forgets the proxy (after a jump of the map or of the stick that the proxy must not
+    /// follow); the next evaluation starts it at the allowed point nearest the stick.
+    pub fn reset_proxy(&mut self) {
+        self.proxy = ProxyState::RESET;
+    }
+
+    /// The force on the master stick at `x_m` moving with `v_m` (master base frame) for the
+    /// map `map`, given the previous proxy state. A pure function: the new proxy state is in
+    /// the output.
+    pub fn render(&self, x_m: &Vec3, v_m: &Vec3, map: &AffineMap, prev: &ProxyState) -> GuidanceOutput {
+        let mut out = GuidanceOutput::free(*prev);
+        for (i, w) in self.walls.iter().enumerate() {
+            let Some(w) = w.as_ref().filter(|w| !w.proxy) else { continue };
+            let c = w.render(x_m, v_m, map);
+            if c.master.active {
+                out.add(i, &c.master.force, c.master.dr, c.depth_slave);
+            }
+        }
+        if proxy_walls(&self.walls).next().is_some() {
+            self.add_proxy_force(&mut out, x_m, v_m, map, prev);
+        }
+        out
+    }
+
+    fn add_proxy_force(&self, out: &mut GuidanceOutput, x_m: &Vec3, v_m: &Vec3, map: &AffineMap, prev: &ProxyState) {
+        let x_s = map.to_slave(x_m);
+        let p = advance(&self.walls, prev, &x_s);
+        out.proxy = ProxyState::at(p);
+        let d_s = p - x_s;
+        if d_s.norm_squared() == 0.0 {
+            return;
+        }
+        let Some(gp_inv) = map.gp.try_inverse() else {
+            out.singular_map = true;
+            return;
+        };
+        let d_m = gp_inv * d_s;
+        let gpt = map.gp.transpose();
+        let (mut k1, mut damping, mut touched) = (0.0f64, Vec3::zeros(), 0u8);
+        for (i, w) in proxy_walls(&self.walls) {
+            if w.violation(&p).phi < -TOUCH {
+                continue;
+            }
+            touched |= 1 << i;
+            k1 = k1.max(w.gains.k1);
+            let g = gpt * allowed_normal(w, &p);
+            let n_m = g / sqrt(g.norm_squared());
+            damping += viscous(&n_m, v_m, &w.gains).1;
+        }
+        if touched == 0 {
+            return;
+        }
+        out.force += d_m * k1 + damping;
+        let (depth_m, depth_s) = (sqrt(d_m.norm_squared()), sqrt(d_s.norm_squared()));
+        for i in (0..MAX_WALLS).filter(|i| touched & (1 << i) != 0) {
+            out.add(i, &Vec3::zeros(), depth_m, depth_s);
+        }
+    }
+
+    /// [`WallSet::render`] with the proxy state kept in the set.
+    pub fn evaluate(&mut self, x_m: &Vec3, v_m: &Vec3, map: &AffineMap) -> GuidanceOutput {
+        let out = self.render(x_m, v_m, map, &self.proxy);
+        self.proxy = out.proxy;
+        out
+    }
+
+    /// The passivity bound for the set, conservatively: every penalty wall pressed along the
+    /// same direction at once (their `K1` and `|K2|` add), the proxy walls with the largest
+    /// proxy `K1` and their `|K2|` added.
+    pub fn passivity(&self, ts: f64, b: f64) -> PassivityReport {
+        let (mut k1_sum, mut k1_proxy, mut k2) = (0.0f64, 0.0f64, 0.0f64);
+        for w in self.iter() {
+            if w.proxy {
+                k1_proxy = k1_proxy.max(w.gains.k1);
+            } else {
+                k1_sum += w.gains.k1;
+            }
+            k2 += crate::math::real::abs(w.gains.k2);
+        }
+        passivity_margin(k1_sum + k1_proxy, k2, ts, b)
+    }
+}

@@ -1,0 +1,352 @@
+//! The implicit surfaces `phi(x) = 0` of the virtual walls, with analytic gradients.
+//!
+//! Every shape is a convex *solid* `{ phi <= 0 }` and `phi` is its exact signed distance
+//! function (SDF): negative inside, the distance to the surface outside, `|grad phi| = 1`
+//! wherever it is differentiable. That choice is the paper's `f(x, y, z) = const` with
+//! `f` a distance (the cylinder's `f = |x_perp|` rather than `|x_perp|^2`), so the gradient
+//! never vanishes where a force is needed, the paper's first-order distance `dr` is the exact
+//! distance, and the closest surface point is `x - phi grad phi` for every shape. The force
+//! law itself ([`super::law::wall_force`]) takes any `f`, with any gradient length.
+//!
+//! Which side of the surface is allowed (inside the solid, or kept out of it) belongs to the
+//! wall ([`super::law::Side`]), not to the shape.
+//!
+//! Points where the gradient is undefined (a cylinder's axis, a sphere's centre, a box's
+//! medial planes) get a fixed, documented direction, never a NaN.
+
+use super::ray::Interval;
+use super::WallError;
+use crate::math::real::{abs, atan2, sqrt};
+use crate::math::{so3_exp, Mat3, Vec3};
+use serde::Deserialize;
+
+/// Below this distance (m) from a cylinder's axis or a sphere's centre the radial direction
+/// is meaningless and the fallback direction is used.
+const DEGENERATE: f64 = 1e-12;
+
+/// The kind of a wall shape, with the integer code of the FMU parameter `wall.shape`
+/// (`0` means no wall and has no kind).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShapeKind {
+    /// Code 1: an infinite circular cylinder about an axis.
+    Cylinder,
+    /// Code 2: the paper's circular working area: the semi-infinite cylinder standing on a
+    /// disc in a plane (inside the circle's cylinder and on the normal's side of the plane).
+    CircularArea,
+    /// Code 3: a ball.
+    Sphere,
+    /// Code 4: a half-space bounded by a plane (the solid is behind the normal).
+    HalfSpace,
+    /// Code 5: an oriented box.
+    Box,
+}
+
+impl ShapeKind {
+    /// The FMU code of "no wall".
+    pub const NONE_CODE: i32 = 0;
+
+    /// The FMU code (1 cylinder, 2 circular area, 3 sphere, 4 half-space, 5 box).
+    pub fn code(self) -> i32 {
+        match self {
+            ShapeKind::Cylinder => 1,
+            ShapeKind::CircularArea => 2,
+            ShapeKind::Sphere => 3,
+            ShapeKind::HalfSpace => 4,
+            ShapeKind::Box => 5,
+        }
+    }
+
+    /// The kind of an FMU code: `Ok(None)` for 0 (no wall), an error for an unknown code.
+    pub fn from_code(code: i32) -> Result<Option<ShapeKind>, WallError> {
+        match code {
+            0 => Ok(None),
+            1 => Ok(Some(ShapeKind::Cylinder)),
+            2 => Ok(Some(ShapeKind::CircularArea)),
+            3 => Ok(Some(ShapeKind::Sphere)),
+            4 => Ok(Some(ShapeKind::HalfSpace)),
+            5 => Ok(Some(ShapeKind::Box)),
+            _ => Err(WallError::UnknownShapeCode(code)),
+        }
+    }
+}
+
+/// A level function and its gradient at one point.
+///
+/// From [`Shape::level`]: the signed distance (negative inside the solid, m) and its unit
+/// gradient, pointing out of the solid. Other producers (a wall's signed violation, the
+/// master-side level `phi_m` with gradient `G_p^T grad_s`) say what theirs mean.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Level {
+    /// `phi(x)`, zero on the surface.
+    pub phi: f64,
+    /// `grad phi(x)`.
+    pub grad: Vec3,
+}
+
+/// A convex solid given by its exact signed distance function.
+///
+/// Build shapes with the constructors, which check the numbers and normalise the directions;
+/// the variants' fields are public for reading, and a hand-built variant must keep the
+/// invariants stated on them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// The infinite solid cylinder `|x_perp| <= radius` about the line through `center`
+    /// along `axis`; `phi = |x_perp| - radius`.
+    Cylinder {
+        /// A point of the axis, m.
+        center: Vec3,
+        /// Unit direction of the axis.
+        axis: Vec3,
+        /// Radius, m (> 0).
+        radius: f64,
+    },
+    /// The semi-infinite solid cylinder over the disc of `radius` about `center` in the
+    /// plane with unit `normal`: `|x_perp| <= radius` and `normal . (x - center) >= 0`.
+    /// `phi` is the exact distance in the meridian half-plane (the 2-D quadrant SDF of
+    /// `(|x_perp| - radius, -normal . (x - center))`), so the rim is rounded outside.
+    CircularArea {
+        /// Centre of the disc, m.
+        center: Vec3,
+        /// Unit normal of the plane, pointing into the allowed side (up from the floor).
+        normal: Vec3,
+        /// Radius of the circle, m (> 0).
+        radius: f64,
+    },
+    /// The ball `|x - center| <= radius`; `phi = |x - center| - radius`.
+    Sphere {
+        /// Centre, m.
+        center: Vec3,
+        /// Radius, m (> 0).
+        radius: f64,
+    },
+    /// The half-space `normal . (x - point) <= 0` (the solid lies behind the unit normal);
+    /// `phi = normal . (x - point)`.
+    HalfSpace {
+        /// A point of the bounding plane, m.
+        point: Vec3,
+        /// Unit normal, pointing out of the solid.
+        normal: Vec3,
+    },
+    /// The box `|axes^T (x - center)|_i <= half_i`, exact SDF: outside, the distance to the
+    /// nearest point of the box; inside, minus the distance to the nearest face.
+    Box {
+        /// Centre, m.
+        center: Vec3,
+        /// Half-extents along the box's own axes, m (each > 0).
+        half: Vec3,
+        /// Rotation whose columns are the box's axes in the wall's frame.
+        axes: Mat3,
+    },
+}
+
+/// `v / |v|`, or an error for a zero or non-finite `v`.
+fn unit(v: &Vec3) -> Result<Vec3, WallError> {
+    let n = sqrt(v.dot(v));
+    if n.is_finite() && n > 0.0 {
+        Ok(v / n)
+    } else {
+        Err(WallError::BadAxis)
+    }
+}
+
+fn finite_point(p: &Vec3) -> Result<Vec3, WallError> {
+    if p.iter().all(|c| c.is_finite()) {
+        Ok(*p)
+    } else {
+        Err(WallError::NonFinite)
+    }
+}
+
+fn positive_length(r: f64) -> Result<f64, WallError> {
+    if r.is_finite() && r > 0.0 {
+        Ok(r)
+    } else {
+        Err(WallError::BadSize)
+    }
+}
+
+/// A unit vector perpendicular to the unit vector `a`, fixed for a given `a`: the radial
+/// direction used on a cylinder's axis.
+fn any_perpendicular(a: &Vec3) -> Vec3 {
+    // Cross with the coordinate axis least aligned with `a`, so the result is well scaled.
+    let e = if abs(a.x) <= abs(a.y) && abs(a.x) <= abs(a.z) {
+        Vec3::x()
+    } else if abs(a.y) <= abs(a.z) {
+        Vec3::y()
+    } else {
+        Vec3::z()
+    };
+    let p = a.cross(&e);
+    p / sqrt(p.dot(&p))
+}
+
+/// The radial part of `d` off the unit axis `a`: its length and unit direction (the fixed
+/// [`any_perpendicular`] on the axis).
+fn radial(d: &Vec3, a: &Vec3) -> (f64, Vec3) {
+    let perp = d - a * a.dot(d);
+    let rho = sqrt(perp.dot(&perp));
+    if rho > DEGENERATE {
+        (rho, perp / rho)
+    } else {
+        (rho, any_perpendicular(a))
+    }
+}
+
+/// `{ t : |radial part of m + t d off the unit axis a| <= r }`: a line in a cylinder.
+fn radial_ball(m: &Vec3, d: &Vec3, a: &Vec3, r: f64) -> Interval {
+    Interval::ball(&(m - a * a.dot(m)), &(d - a * a.dot(d)), r)
+}
+
+/// Exact SDF of the negative orthant `{ q <= 0 }` in `N` dimensions and its gradient.
+/// Outside: `|max(q, 0)|`; inside: `max_i q_i` (ties go to the first index).
+fn orthant_sdf<const N: usize>(q: &[f64; N]) -> (f64, [f64; N]) {
+    let mut g = [0.0; N];
+    let mut out2 = 0.0;
+    for &qi in q {
+        let m = qi.max(0.0);
+        out2 += m * m;
+    }
+    if out2 > 0.0 {
+        let len = sqrt(out2);
+        for (gi, &qi) in g.iter_mut().zip(q) {
+            *gi = qi.max(0.0) / len;
+        }
+        (len, g)
+    } else {
+        let mut k = 0;
+        for i in 1..N {
+            if q[i] > q[k] {
+                k = i;
+            }
+        }
+        g[k] = 1.0;
+        (q[k], g)
+    }
+}
+
+/// The rotation vector that turns `+z` onto the unit vector `a` by the shortest arc (a half
+/// turn about `x` for `a = -z`).
+pub(crate) fn rotation_vector_z_to(a: &Vec3) -> Vec3 {
+    let k = Vec3::z().cross(a);
+    let s = sqrt(k.dot(&k));
+    let c = a.z;
+    if s > DEGENERATE {
+        k * (atan2(s, c) / s)
+    } else if c > 0.0 {
+        Vec3::zeros()
+    } else {
+        Vec3::new(core::f64::consts::PI, 0.0, 0.0)
+    }
+}
+
+impl Shape {
+    /// A cylinder of `radius` about the line through `center` along `axis` (any length).
+    pub fn cylinder(center: Vec3, axis: Vec3, radius: f64) -> Result<Shape, WallError> {
+        Ok(Shape::Cylinder { center: finite_point(&center)?, axis: unit(&axis)?, radius: positive_length(radius)? })
+    }
+
+    /// The circular working area: the disc of `radius` about `center` in the plane with
+    /// normal `normal` (any length), extended along the normal.
+    pub fn circular_area(center: Vec3, normal: Vec3, radius: f64) -> Result<Shape, WallError> {
+        Ok(Shape::CircularArea {
+            center: finite_point(&center)?,
+            normal: unit(&normal)?,
+            radius: positive_length(radius)?,
+        })
+    }
+
+    /// A ball.
+    pub fn sphere(center: Vec3, radius: f64) -> Result<Shape, WallError> {
+        Ok(Shape::Sphere { center: finite_point(&center)?, radius: positive_length(radius)? })
+    }
+
+    /// The half-space behind the plane through `point` with normal `normal` (any length).
+    pub fn half_space(point: Vec3, normal: Vec3) -> Result<Shape, WallError> {
+        Ok(Shape::HalfSpace { point: finite_point(&point)?, normal: unit(&normal)? })
+    }
+
+    /// A box of half-extents `half`, turned by the rotation vector `rotation` (axis times
+    /// angle, rad; zero for an axis-aligned box).
+    pub fn cuboid(center: Vec3, half: Vec3, rotation: Vec3) -> Result<Shape, WallError> {
+        let half = Vec3::new(positive_length(half.x)?, positive_length(half.y)?, positive_length(half.z)?);
+        let axes = *so3_exp(&finite_point(&rotation)?).matrix();
+        Ok(Shape::Box { center: finite_point(&center)?, half, axes })
+    }
+
+    /// The kind (and FMU code) of this shape.
+    pub fn kind(&self) -> ShapeKind {
+        match self {
+            Shape::Cylinder { .. } => ShapeKind::Cylinder,
+            Shape::CircularArea { .. } => ShapeKind::CircularArea,
+            Shape::Sphere { .. } => ShapeKind::Sphere,
+            Shape::HalfSpace { .. } => ShapeKind::HalfSpace,
+            Shape::Box { .. } => ShapeKind::Box,
+        }
+    }
+
+    /// Signed distance and gradient at `x`.
+    ///
+    /// Fallback directions where the gradient is undefined: on a cylinder's (or the circular
+    /// area's) axis a fixed perpendicular of the axis; at a sphere's centre `+z`; on a box's
+    /// medial planes the first of the tied axes, and a zero coordinate counts as positive.
+    pub fn level(&self, x: &Vec3) -> Level {
+        match self {
+            Shape::Cylinder { center, axis, radius } => {
+                let (rho, e) = radial(&(x - center), axis);
+                Level { phi: rho - radius, grad: e }
+            }
+            Shape::CircularArea { center, normal, radius } => {
+                let d = x - center;
+                let (rho, e) = radial(&d, normal);
+                let (phi, g) = orthant_sdf(&[rho - radius, -normal.dot(&d)]);
+                Level { phi, grad: e * g[0] - normal * g[1] }
+            }
+            Shape::Sphere { center, radius } => {
+                let d = x - center;
+                let r = sqrt(d.dot(&d));
+                let grad = if r > DEGENERATE { d / r } else { Vec3::z() };
+                Level { phi: r - radius, grad }
+            }
+            Shape::HalfSpace { point, normal } => Level { phi: normal.dot(&(x - point)), grad: *normal },
+            Shape::Box { center, half, axes } => {
+                let l = axes.transpose() * (x - center);
+                let sign = l.map(|c| if c < 0.0 { -1.0 } else { 1.0 });
+                let q = [abs(l.x) - half.x, abs(l.y) - half.y, abs(l.z) - half.z];
+                let (phi, g) = orthant_sdf(&q);
+                let g_local = Vec3::new(g[0] * sign.x, g[1] * sign.y, g[2] * sign.z);
+                Level { phi, grad: axes * g_local }
+            }
+        }
+    }
+
+    /// The closest point of the surface to `x` (`x - phi grad phi`, exact for these SDFs).
+    pub fn closest_surface_point(&self, x: &Vec3) -> Vec3 {
+        let l = self.level(x);
+        x - l.grad * l.phi
+    }
+
+    /// The parameters `t` at which the line `p + t d` lies in the solid.
+    pub fn line_interval(&self, p: &Vec3, d: &Vec3) -> Interval {
+        match self {
+            Shape::Cylinder { center, axis, radius } => radial_ball(&(p - center), d, axis, *radius),
+            Shape::CircularArea { center, normal, radius } => {
+                let m = p - center;
+                radial_ball(&m, d, normal, *radius).intersect(&Interval::linear(-normal.dot(&m), -normal.dot(d)))
+            }
+            Shape::Sphere { center, radius } => Interval::ball(&(p - center), d, *radius),
+            Shape::HalfSpace { point, normal } => Interval::linear(normal.dot(&(p - point)), normal.dot(d)),
+            Shape::Box { center, half, axes } => {
+                let l = axes.transpose() * (p - center);
+                let e = axes.transpose() * d;
+                let mut i = Interval::ALL;
+                for k in 0..3 {
+                    i = i
+                        .intersect(&Interval::linear(l[k] - half[k], e[k]))
+                        .intersect(&Interval::linear(-l[k] - half[k], -e[k]));
+                }
+                i
+            }
+        }
+    }
+}
