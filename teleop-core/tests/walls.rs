@@ -447,6 +447,28 @@ fn degenerate_points_give_finite_forces() {
 }
 
 #[test]
+fn a_non_finite_sample_gives_no_force_and_keeps_the_proxy() {
+    let slab = Shape::cuboid(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.001), Vec3::zeros()).unwrap();
+    for proxy in [false, true] {
+        let mut set = WallSet::from_walls(&[wall(slab, Side::Outside, GAINS, proxy)]).unwrap();
+        let pressed = Vec3::new(0.0, 0.0, 0.0005);
+        set.evaluate(&Vec3::new(0.0, 0.0, 0.01), &Vec3::zeros(), &identity_map());
+        let before = set.evaluate(&pressed, &Vec3::zeros(), &identity_map());
+        for bad in [f64::NAN, f64::INFINITY] {
+            let out = set.evaluate(&Vec3::new(0.0, bad, 0.0), &Vec3::zeros(), &identity_map());
+            assert!(!out.contact && out.force == Vec3::zeros());
+            // A bad velocity drops only the viscous term.
+            let out = set.evaluate(&pressed, &Vec3::new(0.0, 0.0, -bad), &identity_map());
+            assert_eq!(out.force, before.force);
+        }
+        // Back to good samples: the same force as before the bad ones.
+        let after = set.evaluate(&pressed, &Vec3::zeros(), &identity_map());
+        assert_eq!(after.force, before.force);
+        assert!(after.force.z > 0.0);
+    }
+}
+
+#[test]
 fn wall_set_sums_walls_and_reports_the_deepest() {
     let c = Vec3::new(0.357, 0.0, 0.160);
     let walls = [

@@ -82,8 +82,12 @@ impl WallForce {
 }
 
 /// The viscous term `(K2 V) n` for the unit normal `n` and velocity `v`: returns `(V, force)`.
+/// A non-finite velocity (a bad sample) drops the term rather than the whole force.
 pub(crate) fn viscous(n: &Vec3, v: &Vec3, gains: &WallGains) -> (f64, Vec3) {
     let mut speed_in = -v.dot(n);
+    if !speed_in.is_finite() {
+        speed_in = 0.0;
+    }
     if gains.one_sided_damping {
         speed_in = speed_in.max(0.0);
     }
@@ -93,7 +97,8 @@ pub(crate) fn viscous(n: &Vec3, v: &Vec3, gains: &WallGains) -> (f64, Vec3) {
 /// The paper's force for a wall `f = c` at a stick where `f - c = level`, `grad f = grad`,
 /// moving with velocity `v` (all in one frame). See the module documentation for the signs.
 ///
-/// A zero or non-finite gradient gives no force (`normal` zero, `active` false).
+/// A zero or non-finite gradient or level gives no force (`normal` zero, `active` false); a
+/// non-finite velocity drops the viscous term only.
 pub fn wall_force(level: f64, grad: &Vec3, side: Side, v: &Vec3, gains: &WallGains) -> WallForce {
     let g2 = grad.dot(grad);
     let gn = sqrt(g2);

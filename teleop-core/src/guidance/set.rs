@@ -172,6 +172,10 @@ impl WallSet {
 
     fn add_proxy_force(&self, out: &mut GuidanceOutput, x_m: &Vec3, v_m: &Vec3, map: &AffineMap, prev: &ProxyState) {
         let x_s = map.to_slave(x_m);
+        if !x_s.iter().all(|c| c.is_finite()) {
+            // A bad sample must not poison the proxy: keep the previous one, no force.
+            return;
+        }
         let p = advance(&self.walls, prev, &x_s);
         out.proxy = ProxyState::at(p);
         let d_s = p - x_s;
