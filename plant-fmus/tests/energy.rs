@@ -4,9 +4,9 @@
 
 mod common;
 
-use common::{anthropomorphic, dot, master_arm, test_chains, Rng};
+use common::{anthropomorphic, dot, for_random_states, test_chains, Rng};
 use nalgebra::{SMatrix, SVector};
-use plant_fmus::dynamics::{rk4_step, Chain, JointState};
+use plant_fmus::dynamics::{rk4_step, Chain, Integrable, JointState};
 use teleop_core::Vec3;
 
 /// 10 s at the plant models' slowest internal step.
@@ -46,7 +46,7 @@ fn energy_is_conserved_without_gravity() {
 #[test]
 fn kinetic_plus_potential_is_conserved_with_gravity() {
     // The master arm's rod would slide out of its guide under gravity without joint limits, so
-    // the gravity case runs on the 6R arm, released from rest in a general pose.
+    // the gravity case runs on the 6R arm, in a general pose and slowly moving at the start.
     let chain = anthropomorphic();
     let mut rng = Rng::new(21);
     let q = rng.configuration(&chain);
@@ -65,27 +65,23 @@ fn kinetic_plus_potential_is_conserved_with_gravity() {
 /// joint torques and by the tool wrench (tool twist from teleop-core's Jacobian).
 #[test]
 fn energy_rate_equals_input_power() {
-    for (name, chain) in test_chains() {
-        let mut rng = Rng::new(22);
-        for _ in 0..50 {
-            let x = JointState { q: rng.configuration(&chain), qd: rng.rates(&chain, 2.0) };
-            let tau = rng.symmetric::<6>(3.0);
-            let wrench = rng.wrench(10.0, 1.0);
-            let rate = chain.state_rate(&x, &tau, Some(&wrench));
-            let eps = 1e-6;
-            let energy_at = |s: f64| {
-                let q: [f64; 6] = core::array::from_fn(|i| x.q[i] + s * rate.q[i]);
-                let qd: [f64; 6] = core::array::from_fn(|i| x.qd[i] + s * rate.qd[i]);
-                chain.energy(&q, &qd).total()
-            };
-            let de_dt = (energy_at(eps) - energy_at(-eps)) / (2.0 * eps);
-            let twist = chain.kinematics().jacobian(&x.q) * SVector::<f64, 6>::from(x.qd);
-            let v = Vec3::new(twist[0], twist[1], twist[2]);
-            let w = Vec3::new(twist[3], twist[4], twist[5]);
-            let power = dot(&x.qd, &tau) + wrench.force.dot(&v) + wrench.moment.dot(&w);
-            assert!((de_dt - power).abs() < 1e-6 * (1.0 + power.abs()), "{name}: dE/dt {de_dt} vs power {power}");
-        }
-    }
+    for_random_states(22, 50, |name, chain, rng| {
+        let x = JointState { q: rng.configuration(chain), qd: rng.rates(chain, 2.0) };
+        let tau = rng.symmetric::<6>(3.0);
+        let wrench = rng.wrench(10.0, 1.0);
+        let rate = chain.state_rate(&x, &tau, Some(&wrench));
+        let eps = 1e-6;
+        let energy_at = |s: f64| {
+            let moved = x.add_scaled(s, &rate);
+            chain.energy(&moved.q, &moved.qd).total()
+        };
+        let de_dt = (energy_at(eps) - energy_at(-eps)) / (2.0 * eps);
+        let twist = chain.kinematics().jacobian(&x.q) * SVector::<f64, 6>::from(x.qd);
+        let v = Vec3::new(twist[0], twist[1], twist[2]);
+        let w = Vec3::new(twist[3], twist[4], twist[5]);
+        let power = dot(&x.qd, &tau) + wrench.force.dot(&v) + wrench.moment.dot(&w);
+        assert!((de_dt - power).abs() < 1e-6 * (1.0 + power.abs()), "{name}: dE/dt {de_dt} vs power {power}");
+    });
 }
 
 /// `dM/dq_k` by central differences of CRBA's `M`.
@@ -105,38 +101,35 @@ fn mass_matrix_gradient(chain: &Chain<6>, q: &[f64; 6]) -> [SMatrix<f64, 6, 6>; 
 /// `qd^T (dM/dt - 2C) qd = 0` holds for RNEA's Coriolis torques too.
 #[test]
 fn rnea_coriolis_equals_christoffel_form_and_mdot_minus_2c_is_skew() {
-    for (name, chain) in [("master arm", master_arm()), ("6R", anthropomorphic())] {
-        let mut rng = Rng::new(23);
-        for _ in 0..30 {
-            let q = rng.configuration(&chain);
-            let qd = rng.rates(&chain, 2.0);
-            let dm = mass_matrix_gradient(&chain, &q);
-            let mut c = SMatrix::<f64, 6, 6>::zeros();
-            for k in 0..6 {
-                for j in 0..6 {
-                    c[(k, j)] = (0..6).map(|i| 0.5 * (dm[i][(k, j)] + dm[j][(k, i)] - dm[k][(i, j)]) * qd[i]).sum();
-                }
+    for_random_states(23, 30, |name, chain, rng| {
+        let q = rng.configuration(chain);
+        let qd = rng.rates(chain, 2.0);
+        let dm = mass_matrix_gradient(chain, &q);
+        let mut c = SMatrix::<f64, 6, 6>::zeros();
+        for k in 0..6 {
+            for j in 0..6 {
+                c[(k, j)] = (0..6).map(|i| 0.5 * (dm[i][(k, j)] + dm[j][(k, i)] - dm[k][(i, j)]) * qd[i]).sum();
             }
-            let m_dot: SMatrix<f64, 6, 6> = (0..6).map(|i| dm[i] * qd[i]).sum();
-            let n = m_dot - 2.0 * c;
-            assert!((n + n.transpose()).amax() < 1e-8, "{name}: dM/dt - 2C not skew");
-
-            let qd_v = SVector::<f64, 6>::from(qd);
-            let coriolis = c * qd_v;
-            let h = chain.bias_torques(&q, &qd);
-            let g = chain.gravity_torques(&q);
-            for i in 0..6 {
-                let from_rnea = h[i] - g[i];
-                assert!(
-                    (from_rnea - coriolis[i]).abs() < 1e-7 * (1.0 + coriolis.amax()),
-                    "{name}: joint {i}: RNEA {from_rnea} vs Christoffel {}",
-                    coriolis[i]
-                );
-            }
-            // The energy form with RNEA's own velocity torques.
-            let rnea_c: [f64; 6] = core::array::from_fn(|i| h[i] - g[i]);
-            let quad = qd_v.dot(&(m_dot * qd_v)) - 2.0 * dot(&qd, &rnea_c);
-            assert!(quad.abs() < 1e-7 * (1.0 + qd_v.dot(&(m_dot * qd_v)).abs()), "{name}: {quad}");
         }
-    }
+        let m_dot: SMatrix<f64, 6, 6> = (0..6).map(|i| dm[i] * qd[i]).sum();
+        let n = m_dot - 2.0 * c;
+        assert!((n + n.transpose()).amax() < 1e-8, "{name}: dM/dt - 2C not skew");
+
+        let qd_v = SVector::<f64, 6>::from(qd);
+        let coriolis = c * qd_v;
+        let (h, g) = (chain.bias_torques(&q, &qd), chain.gravity_torques(&q));
+        let rnea_coriolis: [f64; 6] = core::array::from_fn(|i| h[i] - g[i]);
+        for i in 0..6 {
+            assert!(
+                (rnea_coriolis[i] - coriolis[i]).abs() < 1e-7 * (1.0 + coriolis.amax()),
+                "{name}: joint {i}: RNEA {} vs Christoffel {}",
+                rnea_coriolis[i],
+                coriolis[i]
+            );
+        }
+        // The energy form with RNEA's own velocity torques.
+        let m_dot_quad = qd_v.dot(&(m_dot * qd_v));
+        let quad = m_dot_quad - 2.0 * dot(&qd, &rnea_coriolis);
+        assert!(quad.abs() < 1e-7 * (1.0 + m_dot_quad.abs()), "{name}: {quad}");
+    });
 }

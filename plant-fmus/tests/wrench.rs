@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{dot, max_abs, max_diff, test_chains, Rng};
+use common::{dot, for_random_states, max_abs, max_diff, test_chains, Rng};
 use nalgebra::SMatrix;
 use plant_fmus::dynamics::{Chain, Wrench};
 use teleop_core::math::{skew, so3_log};
@@ -23,41 +23,35 @@ fn wrench_torques(chain: &Chain<6>, rng: &mut Rng) -> ([f64; 6], [f64; 6], Wrenc
 
 #[test]
 fn wrench_enters_as_jacobian_transpose() {
-    for (name, chain) in test_chains() {
-        let mut rng = Rng::new(30);
-        for _ in 0..100 {
-            let (q, _qd, w, tau_w) = wrench_torques(&chain, &mut rng);
-            let jt: [f64; 6] = chain.kinematics().joint_torques(&q, &w.force, &w.moment).into();
-            assert!(max_diff(&tau_w, &jt) < 1e-12 * (1.0 + max_abs(&jt)), "{name}: {tau_w:?} vs {jt:?}");
-            // The same wrench in forward dynamics equals adding J^T w to the joint torques.
-            let tau = rng.symmetric::<6>(3.0);
-            let tau_plus: [f64; 6] = core::array::from_fn(|i| tau[i] + jt[i]);
-            let qd = rng.rates(&chain, 1.0);
-            let a = chain.forward_dynamics(&q, &qd, &tau, Some(&w));
-            let b = chain.forward_dynamics(&q, &qd, &tau_plus, None);
-            assert!(max_diff(&a, &b) < 1e-10 * (1.0 + max_abs(&b)), "{name}");
-        }
-    }
+    for_random_states(30, 100, |name, chain, rng| {
+        let (q, _qd, w, tau_w) = wrench_torques(chain, rng);
+        let jt: [f64; 6] = chain.kinematics().joint_torques(&q, &w.force, &w.moment).into();
+        assert!(max_diff(&tau_w, &jt) < 1e-12 * (1.0 + max_abs(&jt)), "{name}: {tau_w:?} vs {jt:?}");
+        // The same wrench in forward dynamics equals adding J^T w to the joint torques.
+        let tau = rng.symmetric::<6>(3.0);
+        let tau_plus: [f64; 6] = core::array::from_fn(|i| tau[i] + jt[i]);
+        let qd = rng.rates(chain, 1.0);
+        let a = chain.forward_dynamics(&q, &qd, &tau, Some(&w));
+        let b = chain.forward_dynamics(&q, &qd, &tau_plus, None);
+        assert!(max_diff(&a, &b) < 1e-10 * (1.0 + max_abs(&b)), "{name}");
+    });
 }
 
 /// `qd . tau_w = F . v + M . w`, with `v` and `w` of the tool from central differences of the
 /// forward kinematics along `qd`: independent of both the Jacobian and the dynamics.
 #[test]
 fn wrench_power_equals_joint_power() {
-    for (name, chain) in test_chains() {
-        let mut rng = Rng::new(31);
-        for _ in 0..100 {
-            let (q, qd, w, tau_w) = wrench_torques(&chain, &mut rng);
-            let eps = 1e-6;
-            let at = |s: f64| chain.kinematics().forward(&core::array::from_fn(|i| q[i] + s * qd[i]));
-            let (plus, minus) = (at(eps), at(-eps));
-            let v = (plus.p - minus.p) / (2.0 * eps);
-            let omega = so3_log(&(plus.r * minus.r.inverse())) / (2.0 * eps);
-            let power = w.force.dot(&v) + w.moment.dot(&omega);
-            let joint_power = dot(&qd, &tau_w);
-            assert!((joint_power - power).abs() < 1e-7 * (1.0 + power.abs()), "{name}: {joint_power} vs {power}");
-        }
-    }
+    for_random_states(31, 100, |name, chain, rng| {
+        let (q, qd, w, tau_w) = wrench_torques(chain, rng);
+        let eps = 1e-6;
+        let at = |s: f64| chain.kinematics().forward(&core::array::from_fn(|i| q[i] + s * qd[i]));
+        let (plus, minus) = (at(eps), at(-eps));
+        let v = (plus.p - minus.p) / (2.0 * eps);
+        let omega = so3_log(&(plus.r * minus.r.inverse())) / (2.0 * eps);
+        let power = w.force.dot(&v) + w.moment.dot(&omega);
+        let joint_power = dot(&qd, &tau_w);
+        assert!((joint_power - power).abs() < 1e-7 * (1.0 + power.abs()), "{name}: {joint_power} vs {power}");
+    });
 }
 
 /// A payload point mass `m` at a point of the tool frame adds `-J_p^T m g` to the gravity

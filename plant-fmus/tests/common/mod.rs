@@ -27,6 +27,17 @@ pub fn test_chains() -> [(&'static str, Chain<6>); 2] {
     [("master arm", master_arm()), ("6R", anthropomorphic())]
 }
 
+/// Runs `check(name, chain, rng)` `count` times on each 6-DOF test chain, the generator seeded
+/// with `seed` afresh for each chain.
+pub fn for_random_states(seed: u64, count: usize, mut check: impl FnMut(&str, &Chain<6>, &mut Rng)) {
+    for (name, chain) in test_chains() {
+        let mut rng = Rng::new(seed);
+        for _ in 0..count {
+            check(name, &chain, &mut rng);
+        }
+    }
+}
+
 /// SplitMix64: small, deterministic, good enough to scatter test states.
 pub struct Rng(u64);
 

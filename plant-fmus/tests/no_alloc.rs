@@ -1,0 +1,61 @@
+//! Per-step code must not allocate: every dynamics call a plant model makes per internal step is
+//! run under an allocator that counts this thread's allocations.
+
+mod common;
+
+use plant_fmus::dynamics::{rk4_advance, JointState, Wrench};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use teleop_core::Vec3;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+#[test]
+fn dynamics_calls_do_not_allocate() {
+    // The counter sees this thread's allocations at all.
+    assert_eq!(allocations_in(|| drop(std::hint::black_box(Vec::<u8>::with_capacity(8)))), 1);
+    for (name, chain) in common::test_chains() {
+        let (q, qd) = ([0.3, 1.2, 0.425, -0.7, 0.5, 0.9], [0.4, -0.3, 0.05, 0.8, -0.6, 0.2]);
+        let tau = [0.5, -0.2, 1.0, 0.05, -0.03, 0.02];
+        let wrench = Wrench { force: Vec3::new(2.0, -1.0, 3.0), moment: Vec3::new(0.1, 0.0, -0.05) };
+        let mut sink = 0.0;
+        let n = allocations_in(|| {
+            sink += chain.forward_dynamics(&q, &qd, &tau, Some(&wrench))[0];
+            sink += chain.forward_dynamics_crba(&q, &qd, &tau, Some(&wrench))[0];
+            sink += chain.rnea(&q, &qd, &tau, Some(&wrench))[0];
+            sink += chain.gravity_torques(&q)[0] + chain.bias_torques(&q, &qd)[0];
+            sink += chain.mass_matrix(&q)[(0, 0)];
+            sink += chain.energy(&q, &qd).total();
+            let rate = |_t: f64, x: &JointState<6>| chain.state_rate(x, &tau, Some(&wrench));
+            sink += rk4_advance(rate, 0.0, &JointState { q, qd }, 1e-3, 0.25e-3).q[0];
+        });
+        assert!(sink.is_finite());
+        assert_eq!(n, 0, "{name}: {n} allocations in the per-step calls");
+    }
+}
