@@ -34,13 +34,12 @@ unsafe fn with<M: Model>(c: fmi2Component, call: Call, f: impl FnOnce(&mut Insta
     }
     // SAFETY: a non-NULL component comes from our fmi2Instantiate (the importer's contract).
     let inst = unsafe { &mut *(c as *mut Instance<M>) };
-    let result = catch_unwind(AssertUnwindSafe(|| {
-        let state = inst.state();
-        if !call.allows(state) {
-            return Err(call.refusal(state));
-        }
-        f(&mut *inst)
-    }));
+    let state = inst.state();
+    if !call.allows(state) {
+        inst.logger().error(&call.refusal(state));
+        return FMI2_ERROR;
+    }
+    let result = catch_unwind(AssertUnwindSafe(|| f(&mut *inst)));
     match result {
         Ok(Ok(status)) => status,
         Ok(Err(msg)) => {

@@ -25,8 +25,8 @@ pub const LOG_ERROR: usize = 3;
 /// Index of `logStatusFatal`.
 pub const LOG_FATAL: usize = 4;
 
-/// The categories every FMU of this layer declares. Errors and fatal errors are always
-/// reported, even with logging off: they are the only explanation of an `fmi2Error`.
+/// The categories every FMU of this layer declares. Discards, errors and fatal errors are
+/// always reported, even with logging off: they are the only explanation of a failed call.
 pub const CATEGORIES: &[Category] = &[
     Category {
         name: "logEvents",
@@ -42,7 +42,7 @@ pub const CATEGORIES: &[Category] = &[
     Category { name: "logAll", description: "all of the above" },
 ];
 
-const ALWAYS: u32 = (1 << LOG_ERROR) | (1 << LOG_FATAL);
+const ALWAYS: u32 = (1 << LOG_DISCARD) | (1 << LOG_ERROR) | (1 << LOG_FATAL);
 const ALL: u32 = (1 << (CATEGORIES.len() - 1)) - 1;
 
 /// The importer's logger and the enabled categories.
