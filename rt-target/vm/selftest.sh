@@ -1,0 +1,118 @@
+#!/usr/bin/env bash
+# Self-test of the VM harness: prepares it (setup-vm.sh), builds the probe (probe/, static), and
+# checks that real SocketCAN works in the VM and that run-in-vm.sh reports exit statuses,
+# timeouts and kernel panics. Prints timings, and "N passed, N failed" last; exit status 0 only
+# when every check passed.
+set -euo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+cache=${VM_CACHE_DIR:-$repo/target/vm-cache}
+export VM_CACHE_DIR=$cache
+run="$here/run-in-vm.sh"
+out="$cache/selftest"
+rm -rf "$out"
+mkdir -p "$out"
+
+now() { date +%s.%N; }
+since() { awk -v s="$1" -v e="$(now)" 'BEGIN { printf "%.1f", e - s }'; }
+t_all=$(now)
+
+t=$(now)
+"$here/setup-vm.sh"
+echo "selftest: setup-vm.sh took $(since "$t") s"
+
+# Static, for a VM without libc. The probe has its own workspace and target dir; the caller's
+# rustflags are left out so that nothing but crt-static changes the build.
+t=$(now)
+(
+  cd "$here/probe"
+  unset CARGO_ENCODED_RUSTFLAGS
+  CARGO_TARGET_DIR="$cache/probe-target" RUSTFLAGS="-C target-feature=+crt-static" \
+    cargo build --quiet --release --locked --target x86_64-unknown-linux-gnu
+)
+probe="$cache/probe-target/x86_64-unknown-linux-gnu/release/vm-probe"
+echo "selftest: probe built in $(since "$t") s"
+if readelf -l "$probe" | grep -q 'program interpreter'; then
+  echo "selftest: $probe is not static" >&2
+  exit 1
+fi
+
+passed=0
+failed=0
+
+# check NAME WANT_STATUS 'PATTERN...' -- RUN-IN-VM ARGS...
+# Passes when run-in-vm.sh exits with WANT_STATUS and its output (stdout and stderr) has a line
+# matching each extended regular expression in PATTERN... (separated by newlines).
+check() {
+  local name=$1 want=$2 patterns=$3 status log t pattern missing=
+  shift 4
+  log="$out/$name.log"
+  t=$(now)
+  set +e
+  "$run" "$@" >"$log" 2>&1
+  status=$?
+  set -e
+  local took
+  took=$(since "$t")
+  while IFS= read -r pattern; do
+    [ -z "$pattern" ] || grep -Eq -- "$pattern" "$log" || missing="$missing [$pattern]"
+  done <<<"$patterns"
+  if [ "$status" = "$want" ] && [ -z "$missing" ]; then
+    echo "selftest: ok   $name (exit $status, $took s)"
+    passed=$((passed + 1))
+  else
+    echo "selftest: FAIL $name: exit $status (want $want), missing lines:${missing:- none} ($took s)"
+    sed 's/^/  | /' "$log"
+    failed=$((failed + 1))
+  fi
+}
+
+# Boot time: a VM that runs `true`, median of three.
+boots=()
+for _ in 1 2 3; do
+  t=$(now)
+  "$run" --quiet -- true
+  boots+=("$(since "$t")")
+done
+boot_median=$(printf '%s\n' "${boots[@]}" | sort -n | sed -n 2p)
+echo "selftest: boot + power-off with \`true\`: ${boots[*]} s, median $boot_median s"
+
+check probe 0 '^PROBE-OK$
+^probe: 1000 classic frames on vcan0 received in order
+^probe: vcan1 is isolated from vcan0
+^probe: CAN FD frame .* received whole' \
+  -- --file "$probe" -- vm-probe
+
+check classic-mtu 0 '^PROBE-OK$
+CAN mtu 16: vcan0 vcan1$
+^probe: vcan0 has mtu 16: CAN FD not checked' \
+  -- --can-mtu 16 --file "$probe:/opt/probe/" -- /opt/probe/vm-probe
+
+# Two guest processes: a receiver in the background, a sender once the receiver is bound.
+check two-processes 0 '^probe: received 1000 frames from another process on vcan1
+^probe: sent 1000 frames on vcan1' \
+  -- --file "$probe" -- sh -c 'vm-probe recv vcan1 1000 /tmp/rx-ready & rx=$!
+    while [ ! -e /tmp/rx-ready ] && kill -0 $rx 2>/dev/null; do sleep 0.05; done
+    vm-probe send vcan1 1000 && wait $rx'
+
+# A failing guest: the probe fails on a missing interface, the shell's own status comes back,
+# and an argument with a quote and a $ survives the trip.
+check failing-guest 3 '^PROBE-FAIL: open .* vcan7
+^probe-status=1$
+^it'\''s \$HOME$' \
+  -- --file "$probe" -- sh -c 'vm-probe selftest vcan7 vcan1 10; echo "probe-status=$?"; echo "$0"; exit 3' "it's \$HOME"
+
+check timeout 124 '| VM-READY: kernel
+TIMEOUT: the VM did not finish within 15 s' \
+  -- --quiet --timeout 15 -- sleep 600
+
+check kernel-panic 125 'KERNEL PANIC in the VM' \
+  -- --quiet -- sh -c 'echo c >/proc/sysrq-trigger'
+
+check missing-file 2 'no such file' \
+  -- --file /nonexistent/vm-probe -- true
+
+echo "selftest: total $(since "$t_all") s (logs in $out)"
+echo "$passed passed, $failed failed"
+[ "$failed" = 0 ]
