@@ -13,6 +13,7 @@ echo "== teleop-core as no_std"
 cargo build -p teleop-core --no-default-features
 echo "== cargo test"
 cargo test --workspace --release
+echo "== cargo xtask dist --examples" && cargo xtask dist --examples
 if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
   echo "== pytest"
   .venv/bin/python -m pytest -q tests/python

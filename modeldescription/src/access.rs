@@ -11,9 +11,7 @@ pub trait Slot<M>: Sized + Clone {
     /// The storage slice behind `access`, if it holds this type.
     fn slice<'a>(access: &Access<M>, model: &'a mut M) -> Option<&'a mut [Self]>;
     /// Why `fmi2Set*` must refuse this value for `var` (not finite, out of bounds).
-    fn check(&self, _var: &ScalarVariable) -> Result<(), String> {
-        Ok(())
-    }
+    fn check(&self, var: &ScalarVariable) -> Result<(), String>;
     /// As a [`Value`] (for FMU states and messages).
     fn to_value(&self) -> Value;
     /// From a [`Value`] of the right type.
@@ -30,90 +28,46 @@ fn bounds(x: f64, var: &ScalarVariable) -> Result<(), String> {
     Ok(())
 }
 
-impl<M> Slot<M> for f64 {
-    const TYPE: VarType = VarType::Real;
-    fn slice<'a>(access: &Access<M>, model: &'a mut M) -> Option<&'a mut [Self]> {
-        match access {
-            Access::Real(f) => Some(f(model)),
-            _ => None,
+/// Implements [`Slot`] for a Rust type stored as `Access::$variant` / `Value::$variant`,
+/// with `$check` as the value check of `fmi2Set*`.
+macro_rules! slot {
+    ($rust:ty, $variant:ident, $check:expr) => {
+        impl<M> Slot<M> for $rust {
+            const TYPE: VarType = VarType::$variant;
+            fn slice<'a>(access: &Access<M>, model: &'a mut M) -> Option<&'a mut [Self]> {
+                match access {
+                    Access::$variant(f) => Some(f(model)),
+                    _ => None,
+                }
+            }
+            fn check(&self, var: &ScalarVariable) -> Result<(), String> {
+                let check: fn(&Self, &ScalarVariable) -> Result<(), String> = $check;
+                check(self, var)
+            }
+            fn to_value(&self) -> Value {
+                Value::$variant(self.clone())
+            }
+            fn from_value(v: &Value) -> Option<Self> {
+                match v {
+                    Value::$variant(x) => Some(x.clone()),
+                    _ => None,
+                }
+            }
         }
-    }
-    fn check(&self, var: &ScalarVariable) -> Result<(), String> {
-        if !self.is_finite() {
-            return Err("is not finite".into());
-        }
-        bounds(*self, var)
-    }
-    fn to_value(&self) -> Value {
-        Value::Real(*self)
-    }
-    fn from_value(v: &Value) -> Option<Self> {
-        match v {
-            Value::Real(x) => Some(*x),
-            _ => None,
-        }
-    }
+    };
 }
 
-impl<M> Slot<M> for i32 {
-    const TYPE: VarType = VarType::Integer;
-    fn slice<'a>(access: &Access<M>, model: &'a mut M) -> Option<&'a mut [Self]> {
-        match access {
-            Access::Integer(f) => Some(f(model)),
-            _ => None,
-        }
+fn finite_in_bounds(x: &f64, var: &ScalarVariable) -> Result<(), String> {
+    if !x.is_finite() {
+        return Err("is not finite".into());
     }
-    fn check(&self, var: &ScalarVariable) -> Result<(), String> {
-        bounds(f64::from(*self), var)
-    }
-    fn to_value(&self) -> Value {
-        Value::Integer(*self)
-    }
-    fn from_value(v: &Value) -> Option<Self> {
-        match v {
-            Value::Integer(x) => Some(*x),
-            _ => None,
-        }
-    }
+    bounds(*x, var)
 }
 
-impl<M> Slot<M> for bool {
-    const TYPE: VarType = VarType::Boolean;
-    fn slice<'a>(access: &Access<M>, model: &'a mut M) -> Option<&'a mut [Self]> {
-        match access {
-            Access::Boolean(f) => Some(f(model)),
-            _ => None,
-        }
-    }
-    fn to_value(&self) -> Value {
-        Value::Boolean(*self)
-    }
-    fn from_value(v: &Value) -> Option<Self> {
-        match v {
-            Value::Boolean(x) => Some(*x),
-            _ => None,
-        }
-    }
-}
-
-impl<M> Slot<M> for String {
-    const TYPE: VarType = VarType::String;
-    fn slice<'a>(access: &Access<M>, model: &'a mut M) -> Option<&'a mut [Self]> {
-        match access {
-            Access::String(f) => Some(f(model)),
-            _ => None,
-        }
-    }
-    fn to_value(&self) -> Value {
-        Value::String(self.clone())
-    }
-    fn from_value(v: &Value) -> Option<Self> {
-        match v {
-            Value::String(x) => Some(x.clone()),
-            _ => None,
-        }
-    }
-}
+slot!(f64, Real, finite_in_bounds);
+slot!(i32, Integer, |i, var| bounds(f64::from(*i), var));
+slot!(bool, Boolean, |_, _| Ok(()));
+slot!(String, String, |_, _| Ok(()));
 
 /// Reads the value of the variable `access` points at.
 pub fn read<M, T: Slot<M>>(access: &(Access<M>, usize), model: &mut M) -> T {

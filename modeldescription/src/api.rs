@@ -232,50 +232,47 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe { with::<M>(c, Call::Reset, |i| i.reset()) }
 }
 
-/// `fmi2GetReal`.
-pub unsafe fn get_real<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        with::<M>(c, Call::GetReal, |i| {
-            let (vrs, out) = (slice(vr, nvr, "vr[]")?, slice_mut(value, nvr, "value[]")?);
-            i.get::<f64>(vrs, |k, v| out[k] = v)
-        })
-    }
+/// Generates the `fmi2Get*`/`fmi2Set*` bodies of the types passed by value.
+macro_rules! value_fns {
+    (@fn $doc:literal, $name:ident, $call:ident, $arg:ty, |$i:ident, $vrs:ident, $value:ident| $body:expr) => {
+        #[doc = $doc]
+        pub unsafe fn $name<M: Model>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            $value: $arg,
+        ) -> fmi2Status {
+            unsafe {
+                with::<M>(c, Call::$call, |$i| {
+                    let $vrs = slice(vr, nvr, "vr[]")?;
+                    $body
+                })
+            }
+        }
+    };
+    (get $doc:literal, $name:ident, $call:ident, $c:ty, $rust:ty, |$v:ident| $conv:expr) => {
+        value_fns!(@fn $doc, $name, $call, *mut $c, |i, vrs, value| {
+            let out = slice_mut(value, vrs.len(), "value[]")?;
+            i.get::<$rust>(vrs, |k, $v| out[k] = $conv)
+        });
+    };
+    (set $doc:literal, $name:ident, $call:ident, $c:ty, $rust:ty, |$v:ident| $conv:expr) => {
+        value_fns!(@fn $doc, $name, $call, *const $c, |i, vrs, value| {
+            let vals = slice(value, vrs.len(), "value[]")?;
+            i.set::<$rust>(vrs, |k| {
+                let $v = vals[k];
+                $conv
+            })
+        });
+    };
 }
 
-/// `fmi2GetInteger`.
-pub unsafe fn get_integer<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        with::<M>(c, Call::GetInteger, |i| {
-            let (vrs, out) = (slice(vr, nvr, "vr[]")?, slice_mut(value, nvr, "value[]")?);
-            i.get::<i32>(vrs, |k, v| out[k] = v)
-        })
-    }
-}
-
-/// `fmi2GetBoolean`.
-pub unsafe fn get_boolean<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        with::<M>(c, Call::GetBoolean, |i| {
-            let (vrs, out) = (slice(vr, nvr, "vr[]")?, slice_mut(value, nvr, "value[]")?);
-            i.get::<bool>(vrs, |k, v| out[k] = v as fmi2Boolean)
-        })
-    }
-}
+value_fns!(get "`fmi2GetReal`.", get_real, GetReal, fmi2Real, f64, |v| v);
+value_fns!(get "`fmi2GetInteger`.", get_integer, GetInteger, fmi2Integer, i32, |v| v);
+value_fns!(get "`fmi2GetBoolean`.", get_boolean, GetBoolean, fmi2Boolean, bool, |v| v as fmi2Boolean);
+value_fns!(set "`fmi2SetReal`.", set_real, SetReal, fmi2Real, f64, |v| v);
+value_fns!(set "`fmi2SetInteger`.", set_integer, SetInteger, fmi2Integer, i32, |v| v);
+value_fns!(set "`fmi2SetBoolean`.", set_boolean, SetBoolean, fmi2Boolean, bool, |v| v != 0);
 
 /// `fmi2GetString`.
 pub unsafe fn get_string<M: Model>(
@@ -288,51 +285,6 @@ pub unsafe fn get_string<M: Model>(
         with::<M>(c, Call::GetString, |i| {
             let (vrs, out) = (slice(vr, nvr, "vr[]")?, slice_mut(value, nvr, "value[]")?);
             i.get_strings(vrs, |k, p| out[k] = p)
-        })
-    }
-}
-
-/// `fmi2SetReal`.
-pub unsafe fn set_real<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    unsafe {
-        with::<M>(c, Call::SetReal, |i| {
-            let (vrs, vals) = (slice(vr, nvr, "vr[]")?, slice(value, nvr, "value[]")?);
-            i.set::<f64>(vrs, |k| vals[k])
-        })
-    }
-}
-
-/// `fmi2SetInteger`.
-pub unsafe fn set_integer<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        with::<M>(c, Call::SetInteger, |i| {
-            let (vrs, vals) = (slice(vr, nvr, "vr[]")?, slice(value, nvr, "value[]")?);
-            i.set::<i32>(vrs, |k| vals[k])
-        })
-    }
-}
-
-/// `fmi2SetBoolean`.
-pub unsafe fn set_boolean<M: Model>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        with::<M>(c, Call::SetBoolean, |i| {
-            let (vrs, vals) = (slice(vr, nvr, "vr[]")?, slice(value, nvr, "value[]")?);
-            i.set::<bool>(vrs, |k| vals[k] != 0)
         })
     }
 }

@@ -48,3 +48,50 @@ pub fn write_fmu(
     let bytes = zip.finish().map_err(zerr)?.into_inner();
     std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Read;
+
+    fn docs() -> Documents {
+        Documents { xml: "<x guid=\"{g}\"/>".into(), html: "<html/>".into(), guid: "{g}".into() }
+    }
+
+    #[test]
+    fn the_same_inputs_give_the_same_bytes_and_read_back() {
+        let dir = std::env::temp_dir().join(format!("xtask-archive-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let res = dir.join("table.json");
+        std::fs::write(&res, b"{\"a\": 1}").unwrap();
+        let resources = vec![("data/table.json".to_owned(), res.clone())];
+        let (a, b) = (dir.join("a.fmu"), dir.join("b.fmu"));
+        write_fmu(&a, "m", &docs(), b"\x7fELF binary", &resources).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1100)); // a later clock changes nothing
+        write_fmu(&b, "m", &docs(), b"\x7fELF binary", &resources).unwrap();
+        let bytes = std::fs::read(&a).unwrap();
+        assert_eq!(bytes, std::fs::read(&b).unwrap());
+
+        let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
+        assert_eq!(zip.len(), 4);
+        let mut found = Vec::new();
+        for i in 0..zip.len() {
+            let mut f = zip.by_index(i).unwrap();
+            let name = f.name().unwrap().into_owned();
+            assert_eq!(f.last_modified(), Some(DateTime::default()), "{name}");
+            let mut content = Vec::new();
+            f.read_to_end(&mut content).unwrap();
+            found.push((name, content));
+        }
+        assert_eq!(
+            found,
+            vec![
+                ("modelDescription.xml".to_owned(), b"<x guid=\"{g}\"/>".to_vec()),
+                ("binaries/linux64/m.so".to_owned(), b"\x7fELF binary".to_vec()),
+                ("documentation/index.html".to_owned(), b"<html/>".to_vec()),
+                ("resources/data/table.json".to_owned(), b"{\"a\": 1}".to_vec()),
+            ]
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

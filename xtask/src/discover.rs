@@ -185,3 +185,42 @@ pub fn workspace(cargo: &mut Command) -> Result<Workspace, String> {
     }
     Ok(Workspace { root, target_dir, targets })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn target(dir: &Path, resources: Option<Vec<String>>) -> FmuTarget {
+        FmuTarget {
+            package: "p".into(),
+            target_name: "my-fmu".into(),
+            model_identifier: "my_fmu".into(),
+            kind: Kind::Lib,
+            dir: dir.to_path_buf(),
+            resources,
+        }
+    }
+
+    #[test]
+    fn resources_come_from_the_list_or_the_resources_folder() {
+        let dir = std::env::temp_dir().join(format!("xtask-discover-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("resources/sub")).unwrap();
+        std::fs::create_dir_all(dir.join("data/walls")).unwrap();
+        std::fs::write(dir.join("resources/a.txt"), "a").unwrap();
+        std::fs::write(dir.join("resources/sub/b.txt"), "b").unwrap();
+        std::fs::write(dir.join("data/arm.json"), "{}").unwrap();
+        std::fs::write(dir.join("data/walls/w.json"), "{}").unwrap();
+
+        let names = |t: &FmuTarget| t.resource_files().unwrap().into_iter().map(|(n, _)| n).collect::<Vec<_>>();
+        assert_eq!(names(&target(&dir, None)), ["a.txt", "sub/b.txt"]);
+        let listed = target(&dir, Some(vec!["data/arm.json".into(), "data/walls".into()]));
+        assert_eq!(names(&listed), ["arm.json", "walls/w.json"]);
+        let missing = target(&dir, Some(vec!["data/none.json".into()]));
+        assert!(missing.resource_files().unwrap_err().contains("does not exist"));
+        let twice = target(&dir, Some(vec!["data/arm.json".into(), "data/../data/arm.json".into()]));
+        assert!(twice.resource_files().unwrap_err().contains("would both be resources/arm.json"));
+        assert_eq!(target(&dir, None).library_path(Path::new("/t")), PathBuf::from("/t/release/libmy_fmu.so"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -105,3 +105,16 @@ pub fn documents(so: &Path, model_identifier: &str) -> Result<Documents, String>
     let guid = attribute(&xml, "guid").ok_or("the XML has no guid")?.to_owned();
     Ok(Documents { xml, html, guid })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn attributes_are_read_from_the_first_element_that_has_them() {
+        let xml = "<a guid=\"{1}\" x=\"2\"><b modelIdentifier=\"m\" guid=\"no\"/></a>";
+        assert_eq!(attribute(xml, "guid"), Some("{1}"));
+        assert_eq!(attribute(xml, "modelIdentifier"), Some("m"));
+        assert_eq!(attribute(xml, "none"), None);
+    }
+}

@@ -14,9 +14,11 @@ use std::process::{Command, ExitCode};
 
 use discover::{FmuTarget, Kind};
 
-const USAGE: &str = "usage: cargo xtask dist [--examples]\n\
-  dist        build every crate with [package.metadata.fmu] and write dist/<id>.fmu\n\
-  --examples  also package [package.metadata.fmu-examples] into target/test-fmus/<id>.fmu";
+const USAGE: &str = concat!(
+    "usage: cargo xtask dist [--examples]\n",
+    "  dist        build every crate with [package.metadata.fmu] and write dist/<id>.fmu\n",
+    "  --examples  also package [package.metadata.fmu-examples] into target/test-fmus/<id>.fmu",
+);
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
