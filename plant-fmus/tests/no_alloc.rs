@@ -3,7 +3,7 @@
 
 mod common;
 
-use plant_fmus::dynamics::{rk4_advance, JointState, Wrench};
+use plant_fmus::dynamics::{rk4_advance, JointState, Transmission, Wrench};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use teleop_core::Vec3;
@@ -52,6 +52,11 @@ fn dynamics_calls_do_not_allocate() {
             sink += chain.gravity_torques(&q)[0] + chain.bias_torques(&q, &qd)[0];
             sink += chain.mass_matrix(&q)[(0, 0)];
             sink += chain.energy(&q, &qd).total();
+            let five_bar = Transmission {
+                t: teleop_core::kinematics::five_bar::FiveBar { phi3_offset: 0.0 }.jacobian(),
+                rotor: [0.01; 6],
+            };
+            sink += chain.actuator_forward_dynamics(&five_bar, &q, &qd, &tau, Some(&wrench))[0];
             let rate = |_t: f64, x: &JointState<6>| chain.state_rate(x, &tau, Some(&wrench));
             sink += rk4_advance(rate, 0.0, &JointState { q, qd }, 1e-3, 0.25e-3).q[0];
         });

@@ -11,6 +11,9 @@
 //!   [`Chain::forward_dynamics_crba`] by `M(q)` and Cholesky;
 //! - [`Chain::mass_matrix`]: `M(q)` by the composite-rigid-body algorithm;
 //! - [`Chain::energy`]: kinetic and potential energy;
+//! - [`Chain::actuator_forward_dynamics`] / [`Chain::actuator_inverse_dynamics`]: the same seen
+//!   from actuators behind a constant linear [`Transmission`] `q = T a + c` (the Chula III's
+//!   five-bar), rotor inertias on the actuator side;
 //! - [`rk4`]: a fixed-step RK4 integrator over [`JointState`] (or any [`Integrable`] state),
 //!   driven by [`Chain::state_rate`].
 //!
@@ -30,8 +33,10 @@ mod mass_matrix;
 pub mod params;
 pub mod rk4;
 mod spatial;
+mod transmission;
 
 pub use chain::{Chain, ChainDynamics, Energy, JointState, Wrench};
 pub use error::{DynamicsError, InertiaError};
 pub use inertia::LinkInertia;
 pub use rk4::{rk4_advance, rk4_step, Integrable};
+pub use transmission::Transmission;

@@ -80,6 +80,7 @@ impl Xform {
     }
 
     /// The 6×6 motion transform `X = [E 0; -E [p]x E]`.
+    #[cfg(test)]
     fn matrix(&self) -> SMat {
         let mut x = SMat::zeros();
         x.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.e);
@@ -89,11 +90,25 @@ impl Xform {
     }
 
     /// An inertia (rigid or articulated) in child coordinates, in parent coordinates:
-    /// `X^T I X`.
+    /// `X^T I X`, by 3×3 blocks. With `I = [A B; B^T C]` rotated into parent axes
+    /// (`A' = E^T A E`, ...) and `P = [p]x`: `A'' = A' - B' P + P B'^T - P C' P`,
+    /// `B'' = B' + P C'`, `C'' = C'`; about 60 % of the flops of the two 6×6 products.
     #[inline]
     pub(crate) fn inertia_to_parent(&self, i: &SMat) -> SMat {
-        let x = self.matrix();
-        x.tr_mul(&(i * x))
+        let rotate = |m: Mat3| self.e.tr_mul(&(m * self.e));
+        let a = rotate(i.fixed_view::<3, 3>(0, 0).into_owned());
+        let b = rotate(i.fixed_view::<3, 3>(0, 3).into_owned());
+        let c = rotate(i.fixed_view::<3, 3>(3, 3).into_owned());
+        let p = skew(&self.p);
+        let pc = p * c;
+        let b_out = b + pc;
+        let a_out = a - b * p + p * b.transpose() - pc * p;
+        let mut out = SMat::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a_out);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b_out);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b_out.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&c);
+        out
     }
 }
 
@@ -116,6 +131,16 @@ mod tests {
         // Power is frame independent: (X m) . f_child == m . (X^T f_child).
         let power_child = x.motion_to_child(&m).dot(&f);
         assert!((power_child - m.dot(&x.force_to_parent(&f))).abs() < 1e-14);
+    }
+
+    #[test]
+    fn block_inertia_transform_equals_the_6x6_product() {
+        let x = Xform::from_pose(&pose());
+        // A symmetric articulated-style inertia with every block populated.
+        let g = SMat::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64 * 0.1 - 0.4);
+        let i = g * g.transpose() + SMat::identity();
+        let reference = x.matrix().transpose() * i * x.matrix();
+        assert!((x.inertia_to_parent(&i) - reference).amax() < 1e-13 * reference.amax());
     }
 
     #[test]
