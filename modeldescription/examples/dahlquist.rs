@@ -40,10 +40,6 @@ impl Dahlquist {
         self.der_x = -self.k * self.x + self.forcing();
         let elapsed = self.time - self.t_start;
         self.mean_x = if elapsed > 0.0 { self.integral / elapsed } else { self.x };
-        self.status = match &self.resource_note {
-            Some(note) => format!("{} ok ({note})", self.label),
-            None => format!("{} ok", self.label),
-        };
     }
 }
 
@@ -94,13 +90,18 @@ impl Model for Dahlquist {
         Ok(Dahlquist { resource_note, ..Default::default() })
     }
 
-    fn exit_initialization(&mut self, experiment: &Experiment) -> Result<(), String> {
+    fn initialize(&mut self, experiment: &Experiment) -> Result<(), String> {
         self.time = experiment.start_time;
         self.t_start = experiment.start_time;
         self.x = self.x0;
         self.integral = 0.0;
         self.steps = 0;
         self.update_outputs();
+        // Only here: a step must not allocate.
+        self.status = match &self.resource_note {
+            Some(note) => format!("{} ok ({note})", self.label),
+            None => format!("{} ok", self.label),
+        };
         Ok(())
     }
 

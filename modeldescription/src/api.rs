@@ -253,7 +253,7 @@ macro_rules! value_fns {
     (get $doc:literal, $name:ident, $call:ident, $c:ty, $rust:ty, |$v:ident| $conv:expr) => {
         value_fns!(@fn $doc, $name, $call, *mut $c, |i, vrs, value| {
             let out = slice_mut(value, vrs.len(), "value[]")?;
-            i.get::<$rust>(vrs, |k, $v| out[k] = $conv)
+            i.get::<$rust>(Call::$call, vrs, |k, $v| out[k] = $conv)
         });
     };
     (set $doc:literal, $name:ident, $call:ident, $c:ty, $rust:ty, |$v:ident| $conv:expr) => {

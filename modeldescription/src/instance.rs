@@ -44,6 +44,8 @@ pub struct Instance<M: Model> {
     resource_dir: Option<PathBuf>,
     /// Keeps the strings `fmi2GetString` returned alive until its next call.
     strings_out: Vec<CString>,
+    /// Values were set in Initialization Mode since `Model::initialize` last ran.
+    dirty: bool,
 }
 
 fn describe(v: &ScalarVariable) -> String {
@@ -67,6 +69,7 @@ impl<M: Model> Instance<M> {
             instance_name: instance_name.to_owned(),
             resource_dir,
             strings_out: Vec::new(),
+            dirty: true,
         })
     }
 
@@ -150,12 +153,29 @@ impl<M: Model> Instance<M> {
     /// `fmi2ExitInitializationMode`.
     pub fn exit_initialization(&mut self) -> Answer {
         let exp = self.layer.experiment;
-        if let Err(e) = self.model.exit_initialization(&exp) {
+        if let Err(e) = self.model.initialize(&exp) {
             return Ok(self.model_failed(Call::ExitInitializationMode, &e));
         }
+        self.dirty = false;
         self.layer.state = State::StepComplete;
         self.logger.event(&format!("fmi2ExitInitializationMode: state StepComplete at t = {}", exp.start_time));
         Ok(FMI2_OK)
+    }
+
+    /// In Initialization Mode, recomputes what depends on values set since the last time;
+    /// `Some(status)` if the model failed.
+    fn refresh(&mut self, call: Call) -> Option<fmi2Status> {
+        if self.layer.state != State::InitializationMode || !self.dirty {
+            return None;
+        }
+        let exp = self.layer.experiment;
+        match self.model.initialize(&exp) {
+            Ok(()) => {
+                self.dirty = false;
+                None
+            }
+            Err(e) => Some(self.model_failed(call, &e)),
+        }
     }
 
     /// `fmi2Terminate`.
@@ -173,6 +193,7 @@ impl<M: Model> Instance<M> {
             Err(e) => return Ok(self.model_failed(Call::Reset, &format!("the model could not be recreated: {e}"))),
         }
         self.layer = LayerState::instantiated();
+        self.dirty = true;
         self.logger.event("fmi2Reset: state Instantiated, start values restored");
         Ok(FMI2_OK)
     }
@@ -196,9 +217,12 @@ impl<M: Model> Instance<M> {
     }
 
     /// `fmi2Get*`: all value references are checked before anything is written to `put`.
-    pub fn get<T: Slot<M>>(&mut self, vrs: &[u32], mut put: impl FnMut(usize, T)) -> Answer {
+    pub fn get<T: Slot<M>>(&mut self, call: Call, vrs: &[u32], mut put: impl FnMut(usize, T)) -> Answer {
         for &vr in vrs {
             self.lookup::<T>(vr)?;
+        }
+        if let Some(status) = self.refresh(call) {
+            return Ok(status);
         }
         for (i, &vr) in vrs.iter().enumerate() {
             put(i, access::read(self.desc.access(vr), &mut self.model));
@@ -209,7 +233,9 @@ impl<M: Model> Instance<M> {
     /// `fmi2GetString`: the returned pointers stay valid until the next `fmi2GetString`.
     pub fn get_strings(&mut self, vrs: &[u32], mut put: impl FnMut(usize, *const std::ffi::c_char)) -> Answer {
         let mut out = Vec::with_capacity(vrs.len());
-        self.get::<String>(vrs, |_, s| out.push(CString::new(s.replace('\0', "")).expect("NULs removed")))?;
+        self.get::<String>(Call::GetString, vrs, |_, s| {
+            out.push(CString::new(s.replace('\0', "")).expect("NULs removed"))
+        })?;
         self.strings_out = out;
         for (i, s) in self.strings_out.iter().enumerate() {
             put(i, s.as_ptr());
@@ -266,6 +292,7 @@ impl<M: Model> Instance<M> {
         for (i, &vr) in vrs.iter().enumerate() {
             access::write(self.desc.access(vr), &mut self.model, value(i));
         }
+        self.dirty |= !vrs.is_empty();
         Ok(FMI2_OK)
     }
 
@@ -354,6 +381,7 @@ impl<M: Model> Instance<M> {
             debug_assert!(ok, "decode checked every type");
         }
         self.layer = d.layer;
+        self.dirty = true;
         self.logger.event(&format!("fmi2SetFMUstate: state {:?} at t = {}", self.layer.state, self.layer.time));
         Ok(FMI2_OK)
     }

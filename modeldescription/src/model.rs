@@ -94,9 +94,11 @@ pub trait Model: Sized + Send + 'static {
         Ok(())
     }
 
-    /// Called by `fmi2ExitInitializationMode`: compute calculated parameters and outputs
-    /// from the parameters and inputs set so far.
-    fn exit_initialization(&mut self, experiment: &Experiment) -> Result<(), String>;
+    /// Computes calculated parameters and outputs from the parameters and inputs set so far.
+    /// Called by `fmi2ExitInitializationMode`, and by `fmi2Get*` in Initialization Mode when
+    /// values were set since the last call (so an importer can read consistent outputs while
+    /// it initializes a loop of FMUs): it must give the same result however often it is called.
+    fn initialize(&mut self, experiment: &Experiment) -> Result<(), String>;
 
     /// Advances from `t` to `t + h`, reading inputs and writing outputs in the fields.
     /// Called once per communication step: must not allocate, lock or log.

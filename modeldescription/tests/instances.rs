@@ -92,9 +92,9 @@ impl Model for Panicky {
     fn new(_: &Setup<'_>) -> Result<Self, String> {
         Ok(Panicky::default())
     }
-    fn exit_initialization(&mut self, _: &Experiment) -> Result<(), String> {
+    fn initialize(&mut self, _: &Experiment) -> Result<(), String> {
         if self.when == 1 {
-            panic!("boom in exit_initialization");
+            panic!("boom in initialize");
         }
         Ok(())
     }
@@ -133,7 +133,7 @@ fn a_panic_becomes_fmi2error_with_a_log_line_and_reset_recovers() {
         assert_eq!(api::set_integer::<Panicky>(c, when.as_ptr(), 1, [1].as_ptr()), FMI2_OK);
         assert_eq!(api::enter_initialization_mode::<Panicky>(c), FMI2_OK);
         assert_eq!(api::exit_initialization_mode::<Panicky>(c), FMI2_ERROR);
-        assert!(log.0.lock().unwrap().last().unwrap().message.contains("boom in exit_initialization"));
+        assert!(log.0.lock().unwrap().last().unwrap().message.contains("boom in initialize"));
         api::free_instance::<Panicky>(c);
     }
 }

@@ -41,6 +41,20 @@ fn full_life_cycle_follows_the_closed_form() {
 }
 
 #[test]
+fn outputs_read_during_initialization_follow_what_was_set() {
+    let f = Fmu::new("init");
+    assert_eq!(f.setup(None, 0.0, None), FMI2_OK);
+    assert_eq!(f.enter(), FMI2_OK);
+    assert_eq!(f.real("x"), 1.0, "from the start value of x0");
+    assert_eq!(f.set_real(&[vr("x0"), vr("u")], &[2.0, 0.5]), FMI2_OK);
+    assert_eq!(f.get_real(&[vr("x"), vr("der_x")]).1, vec![2.0, -2.0 + 0.5]);
+    assert_eq!(f.set_real(&[vr("k")], &[3.0]), FMI2_OK);
+    assert_eq!(f.real("der_x"), -6.0 + 0.5);
+    assert_eq!(f.exit(), FMI2_OK);
+    assert_eq!(f.get_real(&[vr("x"), vr("der_x")]).1, vec![2.0, -6.0 + 0.5]);
+}
+
+#[test]
 fn every_type_reads_and_writes() {
     let f = Fmu::new("types");
     assert_eq!(f.set_boolean(&[vr("frozen")], &[1]), FMI2_OK);
