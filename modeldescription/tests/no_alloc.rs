@@ -1,10 +1,10 @@
 //! The per-step path (set inputs, step, get outputs) must not allocate: counted with a
 //! counting global allocator in this test binary (which has this one test only).
 
+mod common;
 #[path = "../examples/dahlquist.rs"]
 #[allow(dead_code)]
 mod dahlquist;
-mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -60,4 +60,3 @@ fn a_communication_step_does_not_allocate() {
     assert_eq!(f.step(5.0, 1e-3), modeldescription::ffi::FMI2_ERROR);
     assert!(ALLOCATIONS.load(Ordering::Relaxed) > after);
 }
-
