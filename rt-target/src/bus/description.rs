@@ -1,0 +1,317 @@
+//! The bus description: which CAN interfaces the rig has, which drive sits on which bus, how
+//! its PDOs are mapped and how drive units relate to joint SI units. Read from JSON
+//! (`rt-target/data/bus*.json`) and checked before anything touches a bus.
+
+use serde::Deserialize;
+
+use crate::canopen::cia402::OperationMode;
+use crate::canopen::od::{Direction, PdoObject};
+use crate::canopen::pdo::MAX_PDOS;
+
+/// The most drives one bus (one [`crate::canopen::master::CanopenMaster`]) handles.
+pub const MAX_AXES: usize = 16;
+
+/// The whole rig: cycle rate, load limit, timeouts and the buses.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BusDescription {
+    /// Why the rig is laid out this way (free text).
+    #[serde(default)]
+    pub comment: String,
+    /// SYNC / control rate, Hz.
+    pub cycle_hz: f64,
+    /// Highest accepted worst-case bus load, as a fraction (0.7 = 70 %).
+    pub load_limit: f64,
+    /// Timeouts of the boot sequence and the cyclic exchange.
+    pub timeouts: Timeouts,
+    /// The CAN buses.
+    pub buses: Vec<BusConfig>,
+}
+
+/// Timeouts, in ms or cycles as named.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timeouts {
+    /// One SDO request → response.
+    pub sdo_ms: u32,
+    /// NMT reset → every node's boot-up message.
+    pub boot_ms: u32,
+    /// NMT start → every drive in "operation enabled".
+    pub enable_ms: u32,
+    /// Cycles without a TPDO from a node before its feedback is reported stale.
+    pub pdo_cycles: u32,
+}
+
+/// One CAN bus and the drives on it.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BusConfig {
+    /// Name used in reports (e.g. `"master-a"`).
+    pub name: String,
+    /// `"vcan0"`, `"can0"`, ... (SocketCAN) or `"inproc"` (the in-process bus).
+    pub interface: String,
+    /// Nominal (arbitration) bit rate, bit/s.
+    pub bitrate: u32,
+    /// Present for a CAN FD bus.
+    #[serde(default)]
+    pub fd: Option<FdConfig>,
+    /// The drives.
+    pub nodes: Vec<NodeConfig>,
+}
+
+/// CAN FD settings of a bus.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FdConfig {
+    /// Data-phase bit rate, bit/s (bit-rate switch on when above the nominal rate).
+    pub data_bitrate: u32,
+}
+
+/// Which arm a drive belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Arm {
+    /// The operator's master arm.
+    Master,
+    /// The Chula III slave arm.
+    Slave,
+}
+
+/// Revolute (rad, N·m) or prismatic (m, N) joint.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// Rotation in rad, torque in N·m.
+    #[default]
+    Revolute,
+    /// Translation in m, force in N.
+    Prismatic,
+}
+
+/// One drive (CANopen node).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeConfig {
+    /// CANopen node id, 1..=127.
+    pub node_id: u8,
+    /// The arm it drives.
+    pub arm: Arm,
+    /// The joint, 1..=6.
+    pub joint: u8,
+    /// Revolute by default.
+    #[serde(default)]
+    pub kind: JointKind,
+    /// CST (torque) or CSP (position).
+    pub mode: OperationMode,
+    /// Objects of each RPDO (master → drive), in order; RPDO n is at 0x1400 + n - 1.
+    pub rpdo: Vec<Vec<PdoObject>>,
+    /// Objects of each TPDO (drive → master), in order; TPDO n is at 0x1800 + n - 1.
+    pub tpdo: Vec<Vec<PdoObject>>,
+    /// Encoder increments per motor revolution.
+    pub counts_per_rev: u32,
+    /// Motor revolutions per joint revolution (revolute) or per metre of travel (prismatic).
+    pub gear_ratio: f64,
+    /// Motor rated torque, N·m (object 0x6076 holds it in mN·m); the unit of torque per mille.
+    pub rated_torque: f64,
+    /// Joint limits in SI.
+    pub limits: Limits,
+    /// Producer heartbeat period of the drive, ms (object 0x1017).
+    pub heartbeat_ms: u16,
+    /// The master reports the drive silent after this long without a heartbeat, ms.
+    pub heartbeat_timeout_ms: u16,
+    /// Quick stop option code (0x605A): 1-4 end in "switch on disabled", 5-8 hold.
+    pub quick_stop_option: i16,
+    /// Parameters of the emulated axis, when this node is emulated.
+    #[serde(default)]
+    pub sim: Option<SimAxis>,
+}
+
+/// Joint limits in SI (rad or m; N·m or N at the joint).
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    /// Lowest position.
+    pub position_min: f64,
+    /// Highest position.
+    pub position_max: f64,
+    /// Largest torque (force) magnitude, at the joint.
+    pub torque_max: f64,
+}
+
+/// The built-in emulated axis: an inertia with viscous friction, seen at the joint.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimAxis {
+    /// Inertia (kg·m²) or mass (kg) at the joint.
+    pub inertia: f64,
+    /// Viscous friction, N·m·s/rad or N·s/m.
+    pub damping: f64,
+    /// CSP position loop stiffness, N·m/rad.
+    pub position_gain: f64,
+    /// CSP and quick-stop velocity loop gain, N·m·s/rad.
+    pub velocity_gain: f64,
+    /// Start position.
+    pub initial_position: f64,
+}
+
+/// A description that cannot be used, with the reason.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DescriptionError(pub String);
+
+impl core::fmt::Display for DescriptionError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "bus description: {}", self.0)
+    }
+}
+
+impl std::error::Error for DescriptionError {}
+
+impl BusDescription {
+    /// Parses and validates a description.
+    pub fn from_json(text: &str) -> Result<BusDescription, DescriptionError> {
+        let d: BusDescription = serde_json::from_str(text).map_err(|e| DescriptionError(e.to_string()))?;
+        d.validate()?;
+        Ok(d)
+    }
+
+    /// Reads, parses and validates a description file.
+    pub fn load(path: &std::path::Path) -> Result<BusDescription, DescriptionError> {
+        let text = std::fs::read_to_string(path).map_err(|e| DescriptionError(format!("{}: {e}", path.display())))?;
+        BusDescription::from_json(&text).map_err(|e| DescriptionError(format!("{}: {}", path.display(), e.0)))
+    }
+
+    /// The cycle period in µs.
+    pub fn cycle_us(&self) -> u64 {
+        (1e6 / self.cycle_hz).round() as u64
+    }
+
+    /// Checks everything the master relies on (ids, joints, PDO contents and sizes, units).
+    pub fn validate(&self) -> Result<(), DescriptionError> {
+        let err = |m: String| Err(DescriptionError(m));
+        if !(self.cycle_hz > 0.0 && self.cycle_hz <= 10_000.0) {
+            return err(format!("cycle_hz {} outside (0, 10000]", self.cycle_hz));
+        }
+        if !(self.load_limit > 0.0 && self.load_limit <= 1.0) {
+            return err(format!("load_limit {} outside (0, 1]", self.load_limit));
+        }
+        let t = &self.timeouts;
+        if t.sdo_ms == 0 || t.boot_ms == 0 || t.enable_ms == 0 || t.pdo_cycles == 0 {
+            return err("timeouts must be positive".into());
+        }
+        let mut joints = Vec::new();
+        for bus in &self.buses {
+            bus.validate()?;
+            for n in &bus.nodes {
+                if joints.contains(&(n.arm, n.joint)) {
+                    return err(format!("{:?} joint {} is driven by two nodes", n.arm, n.joint));
+                }
+                joints.push((n.arm, n.joint));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl BusConfig {
+    /// True for a CAN FD bus.
+    pub fn is_fd(&self) -> bool {
+        self.fd.is_some()
+    }
+
+    /// True when FD frames switch to the data bit rate.
+    pub fn brs(&self) -> bool {
+        self.fd.is_some_and(|fd| fd.data_bitrate > self.bitrate)
+    }
+
+    fn validate(&self) -> Result<(), DescriptionError> {
+        let e = |m: String| Err(DescriptionError(format!("bus `{}`: {m}", self.name)));
+        if self.bitrate == 0 || self.bitrate > 1_000_000 {
+            return e(format!("nominal bitrate {} outside (0, 1 Mbit/s]", self.bitrate));
+        }
+        if let Some(fd) = self.fd {
+            if fd.data_bitrate < self.bitrate || fd.data_bitrate > 12_000_000 {
+                return e(format!("data bitrate {} below nominal or above 12 Mbit/s", fd.data_bitrate));
+            }
+        }
+        if self.nodes.is_empty() || self.nodes.len() > MAX_AXES {
+            return e(format!("{} nodes (1..={MAX_AXES} per bus)", self.nodes.len()));
+        }
+        for (i, n) in self.nodes.iter().enumerate() {
+            if self.nodes[..i].iter().any(|m| m.node_id == n.node_id) {
+                return e(format!("node id {} used twice", n.node_id));
+            }
+            n.validate(self.is_fd())
+                .map_err(|m| DescriptionError(format!("bus `{}`, node {}: {m}", self.name, n.node_id)))?;
+        }
+        Ok(())
+    }
+}
+
+impl NodeConfig {
+    fn validate(&self, fd: bool) -> Result<(), String> {
+        if !(1..=127).contains(&self.node_id) {
+            return Err("node id outside 1..=127".into());
+        }
+        if !(1..=6).contains(&self.joint) {
+            return Err(format!("joint {} outside 1..=6", self.joint));
+        }
+        if self.counts_per_rev == 0 || !positive(self.gear_ratio) || !positive(self.rated_torque) {
+            return Err("counts_per_rev, gear_ratio and rated_torque must be positive".into());
+        }
+        let l = &self.limits;
+        if !positive(l.position_max - l.position_min) || !positive(l.torque_max) || !l.position_min.is_finite() {
+            return Err("limits need position_min < position_max and torque_max > 0".into());
+        }
+        if self.heartbeat_ms == 0 || self.heartbeat_timeout_ms <= self.heartbeat_ms {
+            return Err("heartbeat_timeout_ms must exceed a non-zero heartbeat_ms".into());
+        }
+        if !(1..=8).contains(&self.quick_stop_option) {
+            return Err(format!("quick_stop_option {} outside 1..=8", self.quick_stop_option));
+        }
+        let max_bytes = if fd { 64 } else { 8 };
+        for (kind, pdos, dir) in [("rpdo", &self.rpdo, Direction::Command), ("tpdo", &self.tpdo, Direction::Feedback)] {
+            if pdos.is_empty() || pdos.len() > MAX_PDOS {
+                return Err(format!("{} {kind}s (1..={MAX_PDOS})", pdos.len()));
+            }
+            for (i, objs) in pdos.iter().enumerate() {
+                let bytes: usize = objs.iter().map(|o| usize::from(o.bits()) / 8).sum();
+                if objs.is_empty() || bytes > max_bytes || objs.len() > 8 {
+                    return Err(format!(
+                        "{kind} {}: {} objects, {bytes} bytes (max 8 objects, {max_bytes} bytes)",
+                        i + 1,
+                        objs.len()
+                    ));
+                }
+                if let Some(o) = objs.iter().find(|o| o.direction() != dir) {
+                    return Err(format!("{kind} {} cannot carry {o:?}", i + 1));
+                }
+            }
+        }
+        let has = |pdos: &Vec<Vec<PdoObject>>, o: PdoObject| pdos.iter().flatten().filter(|&&x| x == o).count();
+        let target = match self.mode {
+            OperationMode::Cst => PdoObject::TargetTorque,
+            OperationMode::Csp => PdoObject::TargetPosition,
+        };
+        for (pdos, o) in [
+            (&self.rpdo, PdoObject::Controlword),
+            (&self.rpdo, target),
+            (&self.tpdo, PdoObject::Statusword),
+            (&self.tpdo, PdoObject::PositionActual),
+        ] {
+            if has(pdos, o) != 1 {
+                return Err(format!("{o:?} must be mapped exactly once for {:?}", self.mode));
+            }
+        }
+        for o in PdoObject::ALL {
+            if has(&self.rpdo, o) + has(&self.tpdo, o) > 1 {
+                return Err(format!("{o:?} mapped twice"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// True for a finite number above zero (false for NaN).
+fn positive(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}

@@ -1,0 +1,352 @@
+//! One emulated CiA 402 drive: NMT slave, SDO server over its [`Dictionary`], synchronous
+//! RPDOs/TPDOs, heartbeat producer, EMCY producer, and the drive state machine with quick stop,
+//! fault and fault reset. Nothing here allocates.
+
+use super::axis::Axis;
+use super::dictionary::Dictionary;
+use crate::bus::description::{BusConfig, NodeConfig};
+use crate::bus::{CanBus, Frame};
+use crate::canopen::cia402::{self, Command, DriveState, OperationMode};
+use crate::canopen::cob::Cob;
+use crate::canopen::emcy::{code, register, Emcy};
+use crate::canopen::nmt::{self, NmtCommand, NmtState};
+use crate::canopen::od::PdoObject;
+use crate::canopen::pdo::MAX_PDOS;
+use crate::canopen::sdo::{SdoRequest, SdoResponse};
+use crate::canopen::units::Scaling;
+
+/// An emulated drive around an [`Axis`].
+pub struct DriveEmulator<A: Axis> {
+    node: u8,
+    fd: bool,
+    brs: bool,
+    od: Dictionary,
+    defaults: Dictionary,
+    nmt: NmtState,
+    state: DriveState,
+    axis: A,
+    scaling: Scaling,
+    brake_gain: f64,
+    needs_boot_up: bool,
+    last_heartbeat_us: u64,
+    previous_cw: u16,
+    rpdo_pending: [Option<Frame>; MAX_PDOS],
+    pending_fault: Option<(u16, [u8; 5])>,
+    pending_emcy_reset: bool,
+    sync_count: u32,
+    sent_failed: u64,
+}
+
+impl<A: Axis> DriveEmulator<A> {
+    /// A drive at `node` with `axis`, scaled as `node` describes, on `bus` (FD or classic).
+    /// `brake_gain` (N·m·s/rad) sets the quick-stop deceleration `τ = −brake_gain · q̇`.
+    pub fn new(node: &NodeConfig, bus: &BusConfig, axis: A, brake_gain: f64) -> DriveEmulator<A> {
+        let rated_mnm = (node.rated_torque * 1000.0).round() as u32;
+        let max_bytes = if bus.is_fd() { 64 } else { 8 };
+        let od = Dictionary::new(node.node_id, rated_mnm, node.quick_stop_option, max_bytes);
+        DriveEmulator {
+            node: node.node_id,
+            fd: bus.is_fd(),
+            brs: bus.brs(),
+            defaults: od.clone(),
+            od,
+            nmt: NmtState::BootUp,
+            state: DriveState::NotReadyToSwitchOn,
+            axis,
+            scaling: Scaling::of(node),
+            brake_gain,
+            needs_boot_up: true,
+            last_heartbeat_us: 0,
+            previous_cw: 0,
+            rpdo_pending: [None; MAX_PDOS],
+            pending_fault: None,
+            pending_emcy_reset: false,
+            sync_count: 0,
+            sent_failed: 0,
+        }
+    }
+
+    /// Node id.
+    pub fn node(&self) -> u8 {
+        self.node
+    }
+    /// CiA 402 state.
+    pub fn state(&self) -> DriveState {
+        self.state
+    }
+    /// NMT state.
+    pub fn nmt_state(&self) -> NmtState {
+        self.nmt
+    }
+    /// The object dictionary (for tests and diagnostics).
+    pub fn dictionary(&self) -> &Dictionary {
+        &self.od
+    }
+    /// The axis.
+    pub fn axis(&self) -> &A {
+        &self.axis
+    }
+    /// The axis, mutably (to disturb it or to exchange values with a plant).
+    pub fn axis_mut(&mut self) -> &mut A {
+        &mut self.axis
+    }
+    /// Frames the bus refused to send.
+    pub fn send_failures(&self) -> u64 {
+        self.sent_failed
+    }
+
+    /// Makes the drive fault with emergency error code `code` at its next poll: fault reaction,
+    /// EMCY, then Fault until a fault reset.
+    pub fn inject_fault(&mut self, code: u16, manufacturer: [u8; 5]) {
+        self.pending_fault = Some((code, manufacturer));
+    }
+
+    fn send<B: CanBus + ?Sized>(&mut self, bus: &mut B, f: &Frame) {
+        if bus.send(f).is_err() {
+            self.sent_failed += 1;
+        }
+    }
+
+    fn emcy<B: CanBus + ?Sized>(&mut self, bus: &mut B, code: u16, manufacturer: [u8; 5]) {
+        let e = Emcy { code, register: self.od.error_register, manufacturer };
+        self.send(bus, &e.frame(self.node));
+    }
+
+    /// Time-driven duties: boot-up message, heartbeat, pending faults.
+    pub fn poll<B: CanBus + ?Sized>(&mut self, bus: &mut B, now_us: u64) {
+        if self.needs_boot_up {
+            self.needs_boot_up = false;
+            self.nmt = NmtState::PreOperational;
+            self.state = DriveState::SwitchOnDisabled;
+            self.last_heartbeat_us = now_us;
+            self.send(bus, &nmt::heartbeat_frame(self.node, NmtState::BootUp));
+        }
+        let period = u64::from(self.od.heartbeat_ms) * 1000;
+        if period > 0 && now_us.saturating_sub(self.last_heartbeat_us) >= period {
+            self.last_heartbeat_us = now_us;
+            self.send(bus, &nmt::heartbeat_frame(self.node, self.nmt));
+        }
+        if let Some((c, m)) = self.pending_fault.take() {
+            if !matches!(self.state, DriveState::Fault | DriveState::FaultReactionActive) {
+                self.state = DriveState::FaultReactionActive;
+                self.od.error_code = c;
+                self.od.error_register |= register::GENERIC | error_class_bit(c);
+                self.emcy(bus, c, m);
+            }
+        }
+        self.od.statusword = self.statusword();
+    }
+
+    /// Handles one received frame.
+    pub fn handle<B: CanBus + ?Sized>(&mut self, frame: &Frame, bus: &mut B, now_us: u64) {
+        if frame.id() == self.od.sync_cob_id & 0x7FF && frame.id() != 0 {
+            if self.nmt == NmtState::Operational {
+                self.on_sync(bus);
+            }
+            return;
+        }
+        match Cob::classify(frame.id()) {
+            Cob::Nmt => {
+                if let Some(c) = nmt::decode_nmt(frame, self.node) {
+                    self.on_nmt(c, now_us);
+                }
+            }
+            Cob::SdoRx(n) if n == self.node && self.nmt != NmtState::Stopped && !self.needs_boot_up => {
+                let response = match SdoRequest::decode(frame) {
+                    Ok(SdoRequest::Upload { index, sub }) => match self.od.read(index, sub) {
+                        Ok((value, len)) => SdoResponse::Uploaded { index, sub, value, len },
+                        Err(code) => SdoResponse::Abort { index, sub, code },
+                    },
+                    Ok(SdoRequest::Download { index, sub, value, len }) => {
+                        match self.od.write(index, sub, value, len) {
+                            Ok(()) => SdoResponse::Downloaded { index, sub },
+                            Err(code) => SdoResponse::Abort { index, sub, code },
+                        }
+                    }
+                    Err((index, sub, code)) => SdoResponse::Abort { index, sub, code },
+                };
+                self.send(bus, &response.frame(self.node));
+            }
+            _ if self.nmt == NmtState::Operational => {
+                let id = frame.id();
+                if let Some(i) = self.od.rpdo.iter().position(|p| p.active() && p.cob_id & 0x7FF == id) {
+                    self.on_rpdo(i, frame, bus);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn on_nmt(&mut self, c: NmtCommand, now_us: u64) {
+        match c {
+            NmtCommand::Start if self.nmt != NmtState::BootUp => self.nmt = NmtState::Operational,
+            NmtCommand::Stop => self.nmt = NmtState::Stopped,
+            NmtCommand::PreOperational => self.nmt = NmtState::PreOperational,
+            NmtCommand::ResetNode => {
+                // The application restarts too: targets and drive state from scratch; the
+                // mechanics keep their position.
+                self.od = self.defaults.clone();
+                self.restart(now_us);
+            }
+            NmtCommand::ResetCommunication => {
+                let defaults = self.defaults.clone();
+                self.od.reset_communication(&defaults);
+                self.restart(now_us);
+            }
+            NmtCommand::Start => {}
+        }
+    }
+
+    fn restart(&mut self, now_us: u64) {
+        self.needs_boot_up = true;
+        self.nmt = NmtState::BootUp;
+        self.state = DriveState::NotReadyToSwitchOn;
+        self.rpdo_pending = [None; MAX_PDOS];
+        self.previous_cw = 0;
+        self.last_heartbeat_us = now_us;
+        self.axis.apply_torque(0.0);
+    }
+
+    fn on_rpdo<B: CanBus + ?Sized>(&mut self, i: usize, frame: &Frame, bus: &mut B) {
+        let need = self.od.rpdo[i].layout.len();
+        let expected = if frame.is_fd() { crate::bus::frame::fd_padded_len(need).unwrap_or(need) } else { need };
+        if frame.len() < need {
+            // CiA 301: a PDO shorter than its mapping is not processed; EMCY 0x8210.
+            self.emcy(bus, code::PDO_LENGTH, [0; 5]);
+            return;
+        }
+        if frame.len() > expected {
+            self.emcy(bus, code::PDO_LENGTH_EXCEEDED, [0; 5]);
+        }
+        // Synchronous RPDO: its data takes effect at the next SYNC.
+        self.rpdo_pending[i] = Some(*frame);
+    }
+
+    fn on_sync<B: CanBus + ?Sized>(&mut self, bus: &mut B) {
+        self.sync_count = self.sync_count.wrapping_add(1);
+        for i in 0..MAX_PDOS {
+            if let Some(f) = self.rpdo_pending[i].take() {
+                let layout = self.od.rpdo[i].layout;
+                let od = &mut self.od;
+                layout.unpack(f.data(), |o, v| match o {
+                    PdoObject::Controlword => od.controlword = v as u16,
+                    PdoObject::TargetTorque => od.target_torque = v as i16,
+                    PdoObject::TargetPosition => od.target_position = v as i32,
+                    _ => {}
+                });
+            }
+        }
+        self.run_state_machine();
+        if core::mem::take(&mut self.pending_emcy_reset) {
+            // CiA 301: an EMCY with code 0000 tells the consumers that the error is gone.
+            self.emcy(bus, code::NO_ERROR, [0; 5]);
+        }
+        self.sample_inputs();
+        for i in 0..MAX_PDOS {
+            let p = self.od.tpdo[i];
+            if p.active() && self.sync_count.is_multiple_of(u32::from(p.transmission)) {
+                let mut buf = [0u8; 64];
+                let n = p.layout.len();
+                let od = &self.od;
+                p.layout.pack(&mut buf[..n], |o| match o {
+                    PdoObject::Statusword => i64::from(od.statusword),
+                    PdoObject::PositionActual => i64::from(od.position_actual),
+                    PdoObject::VelocityActual => i64::from(od.velocity_actual),
+                    PdoObject::TorqueActual => i64::from(od.torque_actual),
+                    PdoObject::ModesDisplay => i64::from(od.mode_display),
+                    _ => 0,
+                });
+                let id = (p.cob_id & 0x7FF) as u16;
+                let f = if self.fd { Frame::fd(id, &buf[..n], self.brs) } else { Frame::classic(id, &buf[..n]) };
+                self.send(bus, &f);
+            }
+        }
+        self.actuate();
+    }
+
+    fn run_state_machine(&mut self) {
+        let cw = self.od.controlword;
+        let command = Command::from_controlword(cw, self.previous_cw);
+        self.previous_cw = cw;
+        if self.state == DriveState::FaultReactionActive {
+            // The fault reaction (power stage off) completes within one cycle.
+            self.state = DriveState::Fault;
+        } else if let Some(c) = command {
+            let next = cia402::transition(self.state, c, self.od.quick_stop_option);
+            if self.state == DriveState::Fault && next != DriveState::Fault {
+                self.od.error_code = 0;
+                self.od.error_register = 0;
+                self.pending_emcy_reset = true;
+            }
+            self.state = next;
+        }
+        if self.state == DriveState::QuickStopActive && !cia402::quick_stop_holds(self.od.quick_stop_option) {
+            // Option codes 1-4: once stopped, continue to "switch on disabled" (transition 12).
+            let dt = self.dt();
+            if (self.axis.velocity() * dt * self.scaling.counts_per_unit).abs() < 1.0 {
+                self.state = DriveState::SwitchOnDisabled;
+            }
+        }
+        self.od.mode_display = if self.state == DriveState::NotReadyToSwitchOn { 0 } else { self.od.mode };
+        self.od.statusword = self.statusword();
+    }
+
+    fn statusword(&self) -> u16 {
+        use crate::canopen::cia402::sw;
+        let mut word = self.state.statusword_bits() | sw::REMOTE;
+        if self.state.power_on() || matches!(self.state, DriveState::ReadyToSwitchOn | DriveState::SwitchedOn) {
+            word |= sw::VOLTAGE_ENABLED;
+        }
+        if self.od.error_register != 0 && !matches!(self.state, DriveState::Fault | DriveState::FaultReactionActive) {
+            word |= sw::WARNING;
+        }
+        word
+    }
+
+    fn sample_inputs(&mut self) {
+        let s = self.scaling;
+        self.od.position_actual = s.position_to_counts(self.axis.position());
+        self.od.velocity_actual = s.velocity_to_counts(self.axis.velocity());
+        self.od.torque_actual = s.torque_to_permille(self.axis.torque_actual());
+    }
+
+    fn dt(&self) -> f64 {
+        f64::from(self.od.cycle_period_us.max(1)) * 1e-6
+    }
+
+    fn actuate(&mut self) {
+        let s = self.scaling;
+        let limit = s.permille_to_torque(self.od.max_torque.min(i16::MAX as u16) as i16);
+        let dt = self.dt();
+        match self.state {
+            DriveState::OperationEnabled => match OperationMode::from_code(self.od.mode) {
+                Some(OperationMode::Cst) => {
+                    self.axis.apply_torque(s.permille_to_torque(self.od.target_torque).clamp(-limit, limit));
+                }
+                Some(OperationMode::Csp) => {
+                    let [lo, hi] = self.od.position_limit;
+                    let target = self.od.target_position.clamp(lo, hi);
+                    self.axis.apply_position_target(s.counts_to_position(target), limit);
+                }
+                None => self.axis.apply_torque(0.0),
+            },
+            DriveState::QuickStopActive => {
+                let brake = (-self.brake_gain * self.axis.velocity()).clamp(-limit, limit);
+                self.axis.apply_torque(brake);
+            }
+            _ => self.axis.apply_torque(0.0),
+        }
+        self.axis.advance(dt);
+    }
+}
+
+/// The error register bit for an emergency error code's class.
+fn error_class_bit(code: u16) -> u8 {
+    match code >> 12 {
+        0x2 => register::CURRENT,
+        0x3 => register::VOLTAGE,
+        0x4 => register::TEMPERATURE,
+        0x8 => register::COMMUNICATION,
+        _ => register::MANUFACTURER,
+    }
+}
