@@ -24,6 +24,7 @@ mount -t tmpfs tmpfs /tmp
 hostname vm
 
 # VCAN_COUNT and CAN_MTU, from run-in-vm.sh.
+# shellcheck source=/dev/null
 . /etc/vm.conf
 
 while read -r m; do
@@ -42,7 +43,7 @@ while [ "$i" -lt "$VCAN_COUNT" ]; do
 done
 
 echo "VM-READY: kernel $(uname -r), CAN mtu $CAN_MTU:$ifaces"
-cd /root
+cd /root || setup_failed "cd /root"
 sh /run.sh </dev/null
 rc=$?
 # The command's output may not end with a newline: the marker gets a line of its own.

@@ -29,7 +29,7 @@ cache=${VM_CACHE_DIR:-$repo/target/vm-cache}
 
 usage() {
   sed -n '2,/^set -euo/{/^#/s/^# \{0,1\}//p}' "${BASH_SOURCE[0]}" >&2
-  exit 2
+  exit "${1:-2}"
 }
 fail() { echo "run-in-vm: $*" >&2; exit 2; }
 
@@ -50,7 +50,7 @@ while [ $# -gt 0 ]; do
     --can-mtu) can_mtu=${2:?}; shift 2 ;;
     --mem) mem=${2:?}; shift 2 ;;
     --) shift; break ;;
-    -h | --help) usage ;;
+    -h | --help) usage 0 ;;
     *) fail "unknown option $1 (the guest command goes after --)" ;;
   esac
 done

@@ -3,6 +3,8 @@
 # checks that real SocketCAN works in the VM and that run-in-vm.sh reports exit statuses,
 # timeouts and kernel panics. Prints timings, and "N passed, N failed" last; exit status 0 only
 # when every check passed.
+# The guest commands and patterns below are single-quoted on purpose: the guest's sh expands them.
+# shellcheck disable=SC2016
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)

@@ -256,6 +256,6 @@ start=$(date +%s.%N)
 elapsed() { awk -v s="$start" -v e="$(date +%s.%N)" 'BEGIN { printf "%.1f", e - s }'; }
 install_qemu
 install_tools
-[ -x /bin/busybox ] && /bin/busybox --help 2>&1 | head -1 | grep -q BusyBox || die "/bin/busybox is not usable"
+if ! /bin/busybox --help 2>&1 | head -1 | grep -q BusyBox; then die "/bin/busybox is not usable"; fi
 setup_kernel
 say "done in $(elapsed) s (cache: $cache)"
