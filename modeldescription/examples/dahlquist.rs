@@ -11,6 +11,7 @@ use modeldescription::{Model, ModelInfo, Setup, StepError};
 /// The model's values; the table below maps each FMU variable to one field.
 #[derive(Default)]
 pub struct Dahlquist {
+    /// The independent variable: kept at the communication point by the layer.
     time: f64,
     k: f64,
     x0: f64,
@@ -36,9 +37,9 @@ impl Dahlquist {
         self.u + self.w[0] + self.w[1]
     }
 
-    fn update_outputs(&mut self) {
+    fn update_outputs(&mut self, now: f64) {
         self.der_x = -self.k * self.x + self.forcing();
-        let elapsed = self.time - self.t_start;
+        let elapsed = now - self.t_start;
         self.mean_x = if elapsed > 0.0 { self.integral / elapsed } else { self.x };
     }
 }
@@ -91,12 +92,11 @@ impl Model for Dahlquist {
     }
 
     fn initialize(&mut self, experiment: &Experiment) -> Result<(), String> {
-        self.time = experiment.start_time;
         self.t_start = experiment.start_time;
         self.x = self.x0;
         self.integral = 0.0;
         self.steps = 0;
-        self.update_outputs();
+        self.update_outputs(experiment.start_time);
         // Only here: a step must not allocate.
         self.status = match &self.resource_note {
             Some(note) => format!("{} ok ({note})", self.label),
@@ -127,9 +127,8 @@ impl Model for Dahlquist {
         } else {
             self.integral += self.x * h;
         }
-        self.time = t + h;
         self.steps += 1;
-        self.update_outputs();
+        self.update_outputs(t + h);
         Ok(())
     }
 

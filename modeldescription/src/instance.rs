@@ -46,6 +46,8 @@ pub struct Instance<M: Model> {
     strings_out: Vec<CString>,
     /// Values were set in Initialization Mode since `Model::initialize` last ran.
     dirty: bool,
+    /// The value reference of the independent variable, which the layer keeps at `time`.
+    independent: Option<u32>,
 }
 
 fn describe(v: &ScalarVariable) -> String {
@@ -61,6 +63,8 @@ impl<M: Model> Instance<M> {
         resource_dir: Option<PathBuf>,
     ) -> Result<Self, String> {
         let model = Self::fresh_model(&desc, instance_name, resource_dir.as_deref())?;
+        let independent =
+            desc.variables.iter().find(|v| v.causality == Causality::Independent).map(|v| v.value_reference);
         Ok(Instance {
             desc,
             model,
@@ -70,6 +74,7 @@ impl<M: Model> Instance<M> {
             resource_dir,
             strings_out: Vec::new(),
             dirty: true,
+            independent,
         })
     }
 
@@ -112,6 +117,14 @@ impl<M: Model> Instance<M> {
         self.logger.set_categories(on, categories).map(|()| FMI2_OK)
     }
 
+    /// Sets the time and the independent variable (if the table has one) together.
+    fn set_time(&mut self, t: f64) {
+        self.layer.time = t;
+        if let Some(vr) = self.independent {
+            access::write(self.desc.access(vr), &mut self.model, t);
+        }
+    }
+
     /// Puts the instance into Error after a failure of the model itself.
     fn model_failed(&mut self, call: Call, msg: &str) -> fmi2Status {
         self.layer.state = State::Error;
@@ -134,7 +147,7 @@ impl<M: Model> Instance<M> {
             return Err(format!("tolerance = {t} must be finite and > 0"));
         }
         self.layer.experiment = Experiment { start_time: start, stop_time: stop, tolerance };
-        self.layer.time = start;
+        self.set_time(start);
         self.layer.last_successful_time = start;
         Ok(FMI2_OK)
     }
@@ -318,7 +331,7 @@ impl<M: Model> Instance<M> {
         }
         match self.model.do_step(t, h) {
             Ok(()) => {
-                self.layer.time = end;
+                self.set_time(end);
                 self.layer.last_successful_time = end;
                 Ok(FMI2_OK)
             }

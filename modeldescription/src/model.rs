@@ -100,7 +100,8 @@ pub trait Model: Sized + Send + 'static {
     /// it initializes a loop of FMUs): it must give the same result however often it is called.
     fn initialize(&mut self, experiment: &Experiment) -> Result<(), String>;
 
-    /// Advances from `t` to `t + h`, reading inputs and writing outputs in the fields.
+    /// Advances from `t` to `t + h`, reading inputs and writing outputs in the fields (the
+    /// layer itself sets the independent variable, if declared, to `t + h` afterwards).
     /// Called once per communication step: must not allocate, lock or log.
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError>;
 
