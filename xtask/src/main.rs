@@ -73,19 +73,19 @@ fn dist(examples: bool) -> Result<(), String> {
     Ok(())
 }
 
+/// One `cargo build` per target: target-selection flags apply to every `-p` of a command.
 fn build(targets: &[FmuTarget]) -> Result<(), String> {
-    let mut cmd = cargo();
-    cmd.args(["build", "--release"]);
     for t in targets {
-        cmd.args(["-p", &t.package]);
+        let mut cmd = cargo();
+        cmd.args(["build", "--release", "-p", &t.package]);
         match t.kind {
             Kind::Lib => cmd.arg("--lib"),
             Kind::Example => cmd.args(["--example", &t.target_name]),
         };
-    }
-    let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !status.success() {
-        return Err(format!("`{cmd:?}` failed"));
+        let status = cmd.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+        if !status.success() {
+            return Err(format!("`{cmd:?}` failed"));
+        }
     }
     Ok(())
 }
