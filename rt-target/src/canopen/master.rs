@@ -696,6 +696,18 @@ impl Node {
             self.malformed += 1;
             return;
         }
+        // A statusword that codes no CiA 402 state is a damaged frame: drop the whole PDO
+        // rather than act on it (an unknown state would make the master disable the drive).
+        let mut statusword = None;
+        layout.unpack(f.data(), |o, v| {
+            if o == PdoObject::Statusword {
+                statusword = Some(v as u16);
+            }
+        });
+        if statusword.is_some_and(|w| DriveState::from_statusword(w).is_none()) {
+            self.malformed += 1;
+            return;
+        }
         let mut position = None;
         layout.unpack(f.data(), |o, v| match o {
             PdoObject::Statusword => {
