@@ -33,7 +33,7 @@ fn boot_and_1000_cycles_follow_the_commanded_torques() {
     // Each axis gets its own torque: a tenth of its limit, alternating in sign.
     let torque = |b: usize, i: usize| {
         let n = &desc.buses[b].nodes[i];
-        n.limits.torque_max * 0.1 * if (b + i) % 2 == 0 { 1.0 } else { -1.0 }
+        n.limits.torque_max * 0.1 * if (b + i).is_multiple_of(2) { 1.0 } else { -1.0 }
     };
     let dt = 1.0 / desc.cycle_hz;
     for c in 0..1000 {
@@ -263,7 +263,7 @@ fn quick_stop_brakes_every_axis_then_disable_and_re_enable() {
     for _ in 0..300 {
         rig.cycle(|b, _, cmd| {
             for i in 0..3 {
-                cmd.axes[i].torque = 0.05 * if b % 2 == 0 { 1.0 } else { -1.0 };
+                cmd.axes[i].torque = 0.05 * if b.is_multiple_of(2) { 1.0 } else { -1.0 };
             }
         });
     }
