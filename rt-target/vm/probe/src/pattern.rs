@@ -46,7 +46,7 @@ pub fn check_classic(seq: u32, got: &CanAnyFrame) -> Result<(), String> {
 }
 
 /// Identifier of the CAN FD test frame (29-bit).
-const FD_ID: u32 = 0x1234_567;
+const FD_ID: u32 = 0x0123_4567;
 
 /// Payload of the CAN FD test frame: the largest an FD frame carries.
 fn fd_payload() -> Vec<u8> {
