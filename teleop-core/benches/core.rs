@@ -1,1 +1,48 @@
-fn main() {}
+//! Criterion benchmarks of the controller core: the whole tick, and its kinematic parts.
+//!
+//! `cargo bench -p teleop-core --bench core`
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use teleop_core::kinematics::{Chula3, MasterArm};
+use teleop_core::params::defaults;
+use teleop_core::{Controller, TickInputs};
+
+fn kinematics(c: &mut Criterion) {
+    let master = MasterArm::new(defaults::master_arm());
+    let slave = Chula3::new(defaults::chula3());
+    let qm = master.params.home;
+    let qs = slave.home_joints().unwrap().q;
+    let target = slave.forward(&[0.1, -0.6, 0.1, 0.2, 0.7, -0.1]);
+    c.bench_function("master_fk", |b| b.iter(|| master.forward(black_box(&qm))));
+    c.bench_function("master_jacobian", |b| b.iter(|| master.jacobian(black_box(&qm))));
+    c.bench_function("master_state_fk_jacobian_twist", |b| {
+        b.iter(|| master.state(black_box(&qm), black_box(&[0.1; 6])))
+    });
+    c.bench_function("chula3_fk", |b| b.iter(|| slave.forward(black_box(&qs))));
+    c.bench_function("chula3_ik_nearest", |b| b.iter(|| slave.inverse(black_box(&target), black_box(&qs))));
+}
+
+fn tick(c: &mut Criterion) {
+    let mut ctl = Controller::from_defaults();
+    let qm = ctl.master().params.home;
+    let qs = ctl.slave().home_joints().unwrap().q;
+    let theta = ctl.slave().five_bar().actuators_from_joints(&qs);
+    let mut inp = TickInputs { master_q: qm, slave_theta: theta, enable: true, ..Default::default() };
+    ctl.step(&inp);
+    // A moving master, so every tick maps, solves IK and runs the PIDs on a fresh target.
+    let mut k = 0u32;
+    c.bench_function("controller_tick", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let s = (k % 1000) as f64 * 1e-5;
+            inp.master_q[0] = qm[0] + s;
+            inp.master_q[2] = qm[2] + s;
+            inp.master_qd[0] = 0.01;
+            black_box(ctl.step(black_box(&inp)))
+        })
+    });
+}
+
+criterion_group!(benches, kinematics, tick);
+criterion_main!(benches);

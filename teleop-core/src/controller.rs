@@ -15,11 +15,10 @@
 //! The tick allocates nothing, locks nothing and logs nothing.
 
 use crate::control::{FrictionCompensation, Pid, PidGains};
-use crate::guidance::{WallSet, WallSpec};
+use crate::guidance::{WallError, WallSet, WallSpec};
 use crate::kinematics::{Chula3, IkError, MasterArm, MasterState, Singularities};
 use crate::mapping::{Mapping, OrientationMode, PositionGain};
-use crate::math::{rot_to_row_major, rotation_angle, EulerZyz, Pose, Vec3};
-use nalgebra::{Matrix6, Vector6};
+use crate::math::{rot_from_row_major, rot_to_row_major, rotation_angle, EulerZyz, Pose, Vec3};
 use serde::Deserialize;
 
 /// Master free-space damping.
@@ -153,10 +152,6 @@ pub struct TickOutputs {
     pub err_pos: f64,
     /// Angle between `R_sd` and `R_s`, rad.
     pub err_rot: f64,
-    /// Z-Y-Z angles of the master stick, rad.
-    pub euler_m: [f64; 3],
-    /// Z-Y-Z angles of the desired slave orientation, rad.
-    pub euler_sd: [f64; 3],
     /// Wall force on the master stick (master base frame), N.
     pub wall_f: [f64; 3],
     /// The stick is beyond a wall.
@@ -172,6 +167,22 @@ pub struct TickOutputs {
 }
 
 impl TickOutputs {
+    /// Z-Y-Z angles `[alpha, beta, gamma]` of the master stick, rad (computed on demand: the
+    /// tick itself needs them only in the paper's orientation mode).
+    pub fn euler_m(&self) -> [f64; 3] {
+        EulerZyz::from_rotation(&rot_from_row_major(&self.r_m), 0.0).0.to_array()
+    }
+
+    /// Z-Y-Z angles of the desired slave orientation, rad.
+    pub fn euler_sd(&self) -> [f64; 3] {
+        EulerZyz::from_rotation(&rot_from_row_major(&self.r_sd), 0.0).0.to_array()
+    }
+
+    /// Z-Y-Z angles of the measured slave orientation, rad.
+    pub fn euler_s(&self) -> [f64; 3] {
+        EulerZyz::from_rotation(&rot_from_row_major(&self.r_s), 0.0).0.to_array()
+    }
+
     fn idle() -> Self {
         TickOutputs {
             master_tau: [0.0; 6],
@@ -186,8 +197,6 @@ impl TickOutputs {
             r_s: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
             err_pos: 0.0,
             err_rot: 0.0,
-            euler_m: [0.0; 3],
-            euler_sd: [0.0; 3],
             wall_f: [0.0; 3],
             wall_contact: false,
             wall_penetration: 0.0,
@@ -221,6 +230,17 @@ impl FeedForward for NoFeedForward {}
 pub enum ParamError {
     /// A non-finite or out-of-range number.
     Invalid(&'static str),
+    /// A wall that cannot be built.
+    Wall(WallError),
+}
+
+impl core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ParamError::Invalid(why) => f.write_str(why),
+            ParamError::Wall(e) => write!(f, "{e}"),
+        }
+    }
 }
 
 /// The controller: kinematics of both arms, the mapping, the walls, the PIDs and the state
@@ -235,8 +255,8 @@ pub struct Controller {
     pids: [Pid; 6],
     mode: Mode,
     reanchor: bool,
+    walls_passive: bool,
     q_des: [f64; 6],
-    last_out: TickOutputs,
 }
 
 fn arr3(v: &Vec3) -> [f64; 3] {
@@ -270,8 +290,8 @@ impl Controller {
             pids,
             mode: Mode::Disabled,
             reanchor: true,
+            walls_passive: true,
             q_des: [0.0; 6],
-            last_out: TickOutputs::idle(),
         })
     }
 
@@ -308,11 +328,6 @@ impl Controller {
         self.mode
     }
 
-    /// The outputs of the last tick.
-    pub fn last_outputs(&self) -> &TickOutputs {
-        &self.last_out
-    }
-
     /// Sets `G_p` (scalar or matrix) and `G_r`; re-anchors at the next tick.
     pub fn set_gains(&mut self, gp: PositionGain, gr: f64) -> Result<(), ParamError> {
         if !all_finite(gp.0.as_slice()) || gp.inverse().is_none() {
@@ -334,7 +349,8 @@ impl Controller {
 
     /// Replaces the virtual walls (slave workspace).
     pub fn set_walls(&mut self, walls: &[WallSpec]) -> Result<(), ParamError> {
-        self.walls = WallSet::from_specs(walls).map_err(|_| ParamError::Invalid("invalid wall"))?;
+        self.walls = WallSet::from_specs(walls).map_err(ParamError::Wall)?;
+        self.walls_passive = !self.walls.passivity(self.params.ts, self.params.device_damping).violated();
         Ok(())
     }
 
@@ -360,7 +376,8 @@ impl Controller {
 
         let ms = self.master.state(&inp.master_q, &inp.master_qd);
         let q_s = self.slave.five_bar().joints_from_actuators(&inp.slave_theta);
-        let slave_pose = self.slave.forward(&q_s);
+        let slave_frames = self.slave.chain().frames(&q_s);
+        let slave_pose = slave_frames.tool;
 
         let mode = match (inp.enable, inp.clutch) {
             (false, _) => Mode::Disabled,
@@ -373,7 +390,7 @@ impl Controller {
         out.r_m = rot_to_row_major(&ms.pose.r);
         out.x_s = arr3(&slave_pose.p);
         out.r_s = rot_to_row_major(&slave_pose.r);
-        if self.walls_not_passive() {
+        if !self.walls_passive {
             out.status.0 |= Status::WALL_NOT_PASSIVE;
         }
 
@@ -384,7 +401,6 @@ impl Controller {
             out.r_sd = out.r_s;
             out.slave_theta_des = inp.slave_theta;
             out.slave_q_des = q_s;
-            self.last_out = out;
             return out;
         }
 
@@ -399,25 +415,25 @@ impl Controller {
         if was_disabled || self.reanchor || (self.mode == Mode::Clutched && mode == Mode::Enabled) {
             let held = self.slave.forward(&self.q_des);
             self.mapping.anchor(&ms.pose, &held);
+            self.walls.reset_proxy();
             self.reanchor = false;
         }
         self.mode = mode;
 
         // Slave target.
-        let mut ref_twist = Vector6::zeros();
+        let mut ref_twist = None;
         let target = if mode == Mode::Enabled {
             let mapped = self.mapping.map(&ms.pose);
             if mapped.euler_degenerate {
                 out.status.0 |= Status::EULER_DEGENERATE;
             }
-            out.euler_m = [mapped.euler_m.alpha, mapped.euler_m.beta, mapped.euler_m.gamma];
             match self.slave.inverse(&mapped.pose, &self.q_des) {
                 Ok(sol) => {
                     self.q_des = sol.q;
                     out.near = sol.near;
                     let v = self.mapping.affine().velocity_to_slave(&ms.v);
                     let w = ms.w * self.mapping.gr();
-                    ref_twist = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+                    ref_twist = Some((v, w));
                 }
                 Err(IkError::JointLimits) => out.status.0 |= Status::JOINT_LIMIT,
                 Err(_) => out.status.0 |= Status::UNREACHABLE,
@@ -431,20 +447,24 @@ impl Controller {
         }
         out.x_sd = arr3(&target.p);
         out.r_sd = rot_to_row_major(&target.r);
-        let (e_sd, _) = EulerZyz::from_rotation(&target.r, 0.0);
-        out.euler_sd = [e_sd.alpha, e_sd.beta, e_sd.gamma];
         out.err_pos = (target.p - slave_pose.p).norm();
         out.err_rot = rotation_angle(&target.r, &slave_pose.r);
 
         // Slave PIDs on the actuators.
-        let qd_des = self.reference_joint_rates(&ref_twist);
+        // Reference rates from the mapped master twist, with the Jacobian at the measured
+        // configuration (the target's, to within the tracking error; its frames are at hand).
+        let qd_des = match ref_twist {
+            Some((v, w)) => self.slave.joint_rates(&slave_frames, &v, &w, self.params.reference_rate_damping),
+            None => [0.0; 6],
+        };
         let five_bar = *self.slave.five_bar();
         let theta_des = five_bar.actuators_from_joints(&self.q_des);
         let thetad_des = five_bar.actuator_rates(&qd_des);
         let u_ff = ff.slave_actuator_torques(&inp.slave_theta, &theta_des);
         let ts = self.params.ts;
         for i in 0..6 {
-            let o = self.pids[i].update(theta_des[i], thetad_des[i], inp.slave_theta[i], inp.slave_thetad[i], u_ff[i], ts);
+            let o =
+                self.pids[i].update(theta_des[i], thetad_des[i], inp.slave_theta[i], inp.slave_thetad[i], u_ff[i], ts);
             out.slave_tau[i] = o.u;
             if o.saturated {
                 out.status.0 |= Status::SLAVE_SATURATED;
@@ -474,30 +494,7 @@ impl Controller {
                 out.status.0 |= Status::MASTER_SATURATED;
             }
         }
-        self.last_out = out;
         out
-    }
-
-    /// `qd = (J^T J + l^2 I)^-1 J^T twist` at the current target (damped least squares, so
-    /// the reference rates stay bounded near singularities).
-    fn reference_joint_rates(&self, twist: &Vector6<f64>) -> [f64; 6] {
-        if twist.iter().all(|v| *v == 0.0) {
-            return [0.0; 6];
-        }
-        let j = self.slave.jacobian(&self.q_des);
-        let l = self.params.reference_rate_damping;
-        let a: Matrix6<f64> = j.transpose() * j + Matrix6::identity() * (l * l);
-        match a.cholesky() {
-            Some(ch) => {
-                let qd = ch.solve(&(j.transpose() * twist));
-                [qd[0], qd[1], qd[2], qd[3], qd[4], qd[5]]
-            }
-            None => [0.0; 6],
-        }
-    }
-
-    fn walls_not_passive(&self) -> bool {
-        self.walls.passivity(self.params.ts, self.params.device_damping).violated()
     }
 
     fn fault_outputs(&mut self, bits: u32) -> TickOutputs {
@@ -505,7 +502,6 @@ impl Controller {
         self.reanchor = true;
         let mut out = TickOutputs::idle();
         out.status.0 = bits;
-        self.last_out = out;
         out
     }
 

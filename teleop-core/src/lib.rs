@@ -15,11 +15,12 @@
 #![deny(missing_docs)]
 
 pub mod control;
-// pub mod controller; (wired once guidance lands)
+pub mod controller;
 pub mod guidance;
 pub mod kinematics;
 pub mod mapping;
 pub mod math;
 pub mod params;
 
+pub use controller::{Controller, Status, TickInputs, TickOutputs};
 pub use math::{Mat3, Pose, Rot3, Vec3};

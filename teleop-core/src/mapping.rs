@@ -95,8 +95,6 @@ impl AffineMap {
 pub struct MappedPose {
     /// `X_sd`, `R_sd`.
     pub pose: Pose,
-    /// Z-Y-Z angles of `R_m` (the master), rad.
-    pub euler_m: EulerZyz,
     /// True when a Z-Y-Z decomposition met `sin(beta) = 0` this time (PaperZyz mode only).
     pub euler_degenerate: bool,
 }
@@ -186,14 +184,14 @@ impl Mapping {
     /// The desired slave pose for a master pose.
     pub fn map(&mut self, master: &Pose) -> MappedPose {
         let p = self.affine().to_slave(&master.p);
-        let (euler_m, degenerate_m) = EulerZyz::from_rotation(&master.r, self.last_alpha_m);
-        self.last_alpha_m = euler_m.alpha;
         let (r, degenerate) = match self.mode {
             OrientationMode::So3 => {
                 let rel = master.r * self.master_ref.r.inverse();
                 (so3_exp(&(so3_log(&rel) * self.gr)) * self.slave_ref.r, false)
             }
             OrientationMode::PaperZyz => {
+                let (euler_m, degenerate_m) = EulerZyz::from_rotation(&master.r, self.last_alpha_m);
+                self.last_alpha_m = euler_m.alpha;
                 let d = Vec3::new(
                     wrap_angle(euler_m.alpha - self.euler_mr.alpha),
                     euler_m.beta - self.euler_mr.beta,
@@ -207,7 +205,7 @@ impl Mapping {
                 (e.to_rotation(), degenerate_m)
             }
         };
-        MappedPose { pose: Pose { p, r }, euler_m, euler_degenerate: degenerate }
+        MappedPose { pose: Pose { p, r }, euler_degenerate: degenerate }
     }
 }
 

@@ -252,6 +252,11 @@ impl EulerZyz {
         ))
     }
 
+    /// As `[alpha, beta, gamma]`.
+    pub fn to_array(&self) -> [f64; 3] {
+        [self.alpha, self.beta, self.gamma]
+    }
+
     /// As a vector `[alpha, beta, gamma]`.
     pub fn to_vec(&self) -> Vec3 {
         Vec3::new(self.alpha, self.beta, self.gamma)

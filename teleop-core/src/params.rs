@@ -65,5 +65,8 @@ pub mod defaults {
         parse("data/chula3.json", CHULA3_JSON).expect("shipped chula3.json is valid")
     }
 
-    // CONTROLLER_PLACEHOLDER
+    /// `data/controller.json`.
+    pub fn controller() -> crate::controller::ControllerParams {
+        parse("data/controller.json", CONTROLLER_JSON).expect("shipped controller.json is valid")
+    }
 }

@@ -299,3 +299,65 @@ fn chula3_ik_flags_singularities_and_still_solves_them() {
     let sol = s.inverse(&s.forward(&q), &q).unwrap();
     assert!(sol.near.contains(Singularities::ELBOW));
 }
+
+/// The branch-and-bound `inverse` against brute force over `inverse_all` (the limits of the
+/// data file lie within (-pi, pi), so each candidate has one representative to compare).
+#[test]
+fn chula3_nearest_solution_equals_brute_force() {
+    let s = slave();
+    let w = s.params.ik_weights;
+    let mut rng = Rng::new(8);
+    for _ in 0..20_000 {
+        let q = rng.within(&s.params.joint_min, &s.params.joint_max);
+        let pose = s.forward(&q);
+        // anywhere, not only near q: exercises every branch
+        let current = rng.within(&s.params.joint_min, &s.params.joint_max);
+        let all = s.inverse_all(&pose, &current).unwrap();
+        let brute = all.q[..all.count]
+            .iter()
+            .filter(|c| s.within_limits(c))
+            .map(|c| (c, (0..6).map(|i| w[i] * (c[i] - current[i]).powi(2)).sum::<f64>()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(c, _)| *c);
+        match (s.inverse(&pose, &current), brute) {
+            (Ok(sol), Some(b)) => {
+                let d: f64 = (0..6).map(|i| (sol.q[i] - b[i]).abs()).fold(0.0, f64::max);
+                assert!(d < 1e-9, "{:?} vs {:?}", sol.q, b);
+            }
+            (Err(IkError::JointLimits), None) => {}
+            (got, want) => panic!("{got:?} vs {want:?}"),
+        }
+    }
+}
+
+/// The two-block joint rates reproduce the twist through the full 6×6 Jacobian (λ = 0,
+/// away from singularities), and stay bounded at one with λ > 0.
+#[test]
+fn chula3_block_joint_rates_invert_the_jacobian() {
+    let s = slave();
+    let mut rng = Rng::new(9);
+    let mut checked = 0;
+    for _ in 0..5000 {
+        let q = rng.within(&s.params.joint_min, &s.params.joint_max);
+        let frames = s.chain().frames(&q);
+        let j = s.jacobian(&q);
+        if j.determinant().abs() < 1e-4 {
+            continue;
+        }
+        let qd = rng.within(&[-1.0; 6], &[1.0; 6]);
+        let twist = j * nalgebra::Vector6::from_column_slice(&qd);
+        let v = Vec3::new(twist[0], twist[1], twist[2]);
+        let w = Vec3::new(twist[3], twist[4], twist[5]);
+        let back = s.joint_rates(&frames, &v, &w, 0.0);
+        for i in 0..6 {
+            assert!((back[i] - qd[i]).abs() < 1e-8, "joint {i}: {} vs {}", back[i], qd[i]);
+        }
+        checked += 1;
+    }
+    assert!(checked > 4000);
+    let mut q = s.home_joints().unwrap().q;
+    q[4] = 0.0; // wrist singular
+    let frames = s.chain().frames(&q);
+    let r = s.joint_rates(&frames, &Vec3::new(0.0, 0.1, 0.0), &Vec3::new(0.3, 0.0, 0.0), 0.01);
+    assert!(r.iter().all(|x| x.is_finite() && x.abs() < 100.0), "{r:?}");
+}

@@ -7,10 +7,10 @@
 //! solutions, of which [`Chula3::inverse`] returns the one nearest the current configuration
 //! that respects the joint limits.
 
-use super::dh::{DhChain, DhLink, JointKind};
+use super::dh::{ChainFrames, DhChain, DhLink, JointKind};
 use super::five_bar::FiveBar;
-use crate::math::real::{asin, atan2, cos, sin, sqrt};
-use crate::math::{rot_from_row_major, rot_x, wrap_angle, EulerZyz, Pose, Rot3, Vec3, PI};
+use crate::math::real::{asin, atan2, sin, sqrt};
+use crate::math::{rot_from_row_major, wrap_angle, EulerZyz, Mat3, Pose, Rot3, Vec3, PI};
 use nalgebra::Matrix6;
 use serde::Deserialize;
 
@@ -187,113 +187,188 @@ impl Chula3 {
         pose.p - pose.r.matrix().column(2) * self.params.tool
     }
 
-    /// All geometric solutions for a tool pose; `current` settles the free angles at
-    /// singularities (joint 1 on the base axis, joint 4 when joints 4 and 6 align).
-    pub fn inverse_all(&self, pose: &Pose, current: &[f64; 6]) -> Result<IkSolutions, IkError> {
-        let finite = pose.p.iter().chain(pose.r.matrix().iter()).all(|v| v.is_finite());
-        if !finite {
-            return Err(IkError::NonFinite);
-        }
+    /// Joint rates for a tool twist `(v, w)` (base frame) at the configuration whose frames
+    /// are given, by damped least squares in two 3×3 blocks: joints 4–6 do not move the wrist
+    /// centre, so joints 1–3 are solved from the wrist centre's velocity
+    /// `v - w × (p_tool - p_wc)`, then joints 4–6 from what is left of `w`. `damping` (λ)
+    /// keeps the rates bounded near singularities; λ = 0 is the exact inverse.
+    pub fn joint_rates(&self, frames: &ChainFrames<6>, v: &Vec3, w: &Vec3, damping: f64) -> [f64; 6] {
+        let wc = frames.frames[3].p;
+        let v_wc = v - w.cross(&(frames.tool.p - wc));
+        let z = |i: usize| -> Vec3 { frames.frames[i].r.matrix().column(2).into_owned() };
+        let (z1, z2, z3) = (z(0), z(1), z(2));
+        let arm = Mat3::from_columns(&[
+            z1.cross(&(wc - frames.frames[0].p)),
+            z2.cross(&(wc - frames.frames[1].p)),
+            z3.cross(&(wc - frames.frames[2].p)),
+        ]);
+        let qa = damped_solve(&arm, &v_wc, damping);
+        let w_rest = w - (z1 * qa.x + z2 * qa.y + z3 * qa.z);
+        let wrist = Mat3::from_columns(&[z(3), z(4), z(5)]);
+        let qw = damped_solve(&wrist, &w_rest, damping);
+        [qa.x, qa.y, qa.z, qw.x, qw.y, qw.z]
+    }
+
+    /// The (up to four) solutions of joints 1–3 that put the wrist centre at `w`: two shoulder
+    /// branches (`theta1`, `theta1 + pi`) times two elbow branches; with `prune`, a shoulder
+    /// branch beyond joint 1's limits is left out.
+    fn arm_solutions(&self, w: &Vec3, current: &[f64; 6], prune: bool) -> Result<ArmSolutions, IkError> {
         let p = &self.params;
         let (l2, l3) = (p.upper_arm, p.forearm);
-        let w = self.wrist_centre(pose);
-        let mut near = Singularities::default();
+        let mut out = ArmSolutions { q: [[0.0; 3]; 4], count: 0, near: Singularities::default() };
 
         let rho = sqrt(w.x * w.x + w.y * w.y);
-        let theta1_front = if rho < p.singularity.shoulder_radius {
-            near.0 |= Singularities::SHOULDER;
-            if rho < 1e-12 {
-                current[0]
-            } else {
-                atan2(w.y, w.x)
-            }
-        } else {
-            atan2(w.y, w.x)
-        };
+        if rho < p.singularity.shoulder_radius {
+            out.near.0 |= Singularities::SHOULDER;
+        }
+        // On the base axis any theta1 works: keep the current one.
+        let theta1_front = if rho < 1e-12 { current[0] } else { atan2(w.y, w.x) };
 
         let s = w.z - p.shoulder_height;
         let d2 = rho * rho + s * s;
         // Law of cosines in the arm plane: r^2 + s^2 = L2^2 + L3^2 - 2 L2 L3 sin(theta3).
-        let mut k = (l2 * l2 + l3 * l3 - d2) / (2.0 * l2 * l3);
+        let k = (l2 * l2 + l3 * l3 - d2) / (2.0 * l2 * l3);
         if !(-1.0 - 1e-12..=1.0 + 1e-12).contains(&k) {
             let d = sqrt(d2);
             let excess = if k < 0.0 { d - (l2 + l3) } else { d - libm::fabs(l2 - l3) };
             return Err(IkError::Unreachable { excess });
         }
-        k = k.clamp(-1.0, 1.0);
-
-        let mut out = IkSolutions { q: [[0.0; 6]; 8], count: 0, near };
+        let k = k.clamp(-1.0, 1.0);
+        let theta3_a = asin(k);
+        let elbows = if libm::fabs(k) >= 1.0 { 1 } else { 2 }; // stretched: the branches coincide
         for theta1 in [theta1_front, wrap_angle(theta1_front + PI)] {
-            let (s1, c1) = (sin(theta1), cos(theta1));
+            if prune && self.nearest_within_limits::<1>(&[theta1], current, 0).is_none() {
+                continue; // this shoulder branch is beyond joint 1's limits whatever the rest
+            }
+            let (s1, c1) = libm::sincos(theta1);
             let r = c1 * w.x + s1 * w.y;
-            let theta3_a = asin(k);
-            for theta3 in [theta3_a, wrap_angle(PI - theta3_a)] {
-                let (s3, c3) = (sin(theta3), cos(theta3));
+            for theta3 in [theta3_a, wrap_angle(PI - theta3_a)].into_iter().take(elbows) {
+                let (s3, c3) = libm::sincos(theta3);
                 if libm::fabs(c3) < p.singularity.elbow_cos {
                     out.near.0 |= Singularities::ELBOW;
                 }
                 let a = l2 - l3 * s3;
                 let b = l3 * c3;
                 let theta2 = atan2(-(b * r + a * s), a * r - b * s);
-                self.push_wrist_solutions(pose, [theta1, theta2, theta3], current, &mut out);
-                if libm::fabs(k) >= 1.0 {
-                    break; // the two elbow branches coincide
-                }
+                out.q[out.count] = [theta1, theta2, theta3];
+                out.count += 1;
             }
         }
         Ok(out)
     }
 
-    /// Adds the (one or two) wrist solutions for given joints 1–3.
-    fn push_wrist_solutions(&self, pose: &Pose, arm: [f64; 3], current: &[f64; 6], out: &mut IkSolutions) {
-        let mut frame = Pose::identity();
-        for (link, q) in self.chain.links.iter().zip(arm) {
-            frame = frame.compose(&link.transform(q));
-        }
+    /// The (one or two) wrist solutions for given joints 1–3; at the wrist singularity joint 4
+    /// keeps `current[3]` and joint 6 takes the rest.
+    fn wrist_solutions(&self, pose: &Pose, arm: &[f64; 3], current: &[f64; 6]) -> WristSolutions {
+        // R03 = RotZ(θ1) RotX(-90°) RotZ(θ2 + θ3), from the first three rows of the table.
+        let (s1, c1) = libm::sincos(arm[0]);
+        let (s23, c23) = libm::sincos(arm[1] + arm[2]);
+        let r03 = Mat3::new(c1 * c23, -c1 * s23, -s1, s1 * c23, -s1 * s23, c1, -s23, -c23, 0.0);
         // With this wrist, R36 = RotX(-90°) RotZ(θ4) RotY(-θ5) RotZ(θ6), so
         // RotX(90°) R03^T R06 is the Z-Y-Z rotation (θ4, -θ5, θ6).
-        let zyz = rot_x(HALF_PI) * frame.r.inverse() * pose.r;
+        let r36 = r03.transpose() * pose.r.matrix();
+        let zyz = Rot3::from_matrix_unchecked(ROT_X_90 * r36);
         let (e, degenerate) = EulerZyz::from_rotation(&zyz, current[3]);
-        if degenerate || libm::fabs(sin(e.beta)) < self.params.singularity.wrist_sin {
-            out.near.0 |= Singularities::WRIST;
-        }
-        let first = [arm[0], arm[1], arm[2], e.alpha, -e.beta, e.gamma];
-        out.q[out.count] = first;
-        out.count += 1;
+        let near = degenerate || libm::fabs(sin(e.beta)) < self.params.singularity.wrist_sin;
+        let mut out = WristSolutions { q: [[e.alpha, -e.beta, e.gamma]; 2], count: 1, near };
         if !degenerate {
-            out.q[out.count] = [arm[0], arm[1], arm[2], wrap_angle(e.alpha + PI), e.beta, wrap_angle(e.gamma + PI)];
-            out.count += 1;
+            out.q[1] = [wrap_angle(e.alpha + PI), e.beta, wrap_angle(e.gamma + PI)];
+            out.count = 2;
+        }
+        out
+    }
+
+    fn check_finite(pose: &Pose) -> Result<(), IkError> {
+        let finite = pose.p.iter().chain(pose.r.matrix().iter()).all(|v| v.is_finite());
+        if finite {
+            Ok(())
+        } else {
+            Err(IkError::NonFinite)
         }
     }
 
-    /// The solution nearest `current` (weighted joint distance, each angle taken at the
-    /// multiple of 2π nearest `current` that lies within the limits).
+    /// All geometric solutions for a tool pose (before joint limits); `current` settles the
+    /// free angles at singularities (joint 1 on the base axis, joint 4 when joints 4 and 6
+    /// align).
+    pub fn inverse_all(&self, pose: &Pose, current: &[f64; 6]) -> Result<IkSolutions, IkError> {
+        Self::check_finite(pose)?;
+        let arms = self.arm_solutions(&self.wrist_centre(pose), current, false)?;
+        let mut out = IkSolutions { q: [[0.0; 6]; 8], count: 0, near: arms.near };
+        for arm in &arms.q[..arms.count] {
+            let wrist = self.wrist_solutions(pose, arm, current);
+            if wrist.near {
+                out.near.0 |= Singularities::WRIST;
+            }
+            for w in &wrist.q[..wrist.count] {
+                out.q[out.count] = [arm[0], arm[1], arm[2], w[0], w[1], w[2]];
+                out.count += 1;
+            }
+        }
+        Ok(out)
+    }
+
+    /// The solution nearest `current` (weighted squared joint distance, each angle taken at
+    /// the multiple of 2π nearest `current` that lies within the limits).
+    ///
+    /// Branch and bound: arm branches are visited nearest first, and a branch whose joints 1–3
+    /// alone are already farther than the best full solution is not completed. While tracking,
+    /// that leaves one wrist solve per call.
     pub fn inverse(&self, pose: &Pose, current: &[f64; 6]) -> Result<IkSolution, IkError> {
-        let all = self.inverse_all(pose, current)?;
+        Self::check_finite(pose)?;
+        let arms = self.arm_solutions(&self.wrist_centre(pose), current, true)?;
+        let wts = &self.params.ik_weights;
+        let mut ranked: [(f64, [f64; 3]); 4] = [(f64::INFINITY, [0.0; 3]); 4];
+        let mut n = 0;
+        for arm in &arms.q[..arms.count] {
+            if let Some(a) = self.nearest_within_limits::<3>(arm, current, 0) {
+                let d = (0..3).map(|i| wts[i] * (a[i] - current[i]) * (a[i] - current[i])).sum();
+                ranked[n] = (d, a);
+                n += 1;
+            }
+        }
+        ranked[..n].sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+
+        let mut near = arms.near;
         let mut best: Option<([f64; 6], f64)> = None;
-        for cand in &all.q[..all.count] {
-            if let Some(q) = self.nearest_within_limits(cand, current) {
-                let dist: f64 =
-                    (0..6).map(|i| self.params.ik_weights[i] * (q[i] - current[i]) * (q[i] - current[i])).sum();
-                if best.is_none_or(|(_, d)| dist < d) {
-                    best = Some((q, dist));
+        for (d_arm, arm) in &ranked[..n] {
+            if best.is_some_and(|(_, d)| *d_arm >= d) {
+                break;
+            }
+            let wrist = self.wrist_solutions(pose, arm, current);
+            for w in &wrist.q[..wrist.count] {
+                if let Some(w) = self.nearest_within_limits::<3>(w, current, 3) {
+                    let d = d_arm
+                        + (0..3).map(|i| wts[i + 3] * (w[i] - current[i + 3]) * (w[i] - current[i + 3])).sum::<f64>();
+                    if best.is_none_or(|(_, b)| d < b) {
+                        best = Some(([arm[0], arm[1], arm[2], w[0], w[1], w[2]], d));
+                        near.0 &= !Singularities::WRIST;
+                        if wrist.near {
+                            near.0 |= Singularities::WRIST;
+                        }
+                    }
                 }
             }
         }
         match best {
-            Some((q, _)) => Ok(IkSolution { q, near: all.near }),
+            Some((q, _)) => Ok(IkSolution { q, near }),
             None => Err(IkError::JointLimits),
         }
     }
 
-    /// Moves each angle of `cand` by whole turns to the value nearest `current` within the
-    /// limits; `None` if some joint has no such value.
-    fn nearest_within_limits(&self, cand: &[f64; 6], current: &[f64; 6]) -> Option<[f64; 6]> {
-        let mut q = [0.0; 6];
-        for i in 0..6 {
+    /// Moves each angle of `cand` (joints `first..first + M`) by whole turns to the value
+    /// nearest `current` within the limits; `None` if some joint has no such value.
+    fn nearest_within_limits<const M: usize>(
+        &self,
+        cand: &[f64; M],
+        current: &[f64; 6],
+        first: usize,
+    ) -> Option<[f64; M]> {
+        let mut q = [0.0; M];
+        let two_pi = 2.0 * PI;
+        for k in 0..M {
+            let i = first + k;
             let (lo, hi) = (self.params.joint_min[i], self.params.joint_max[i]);
-            let two_pi = 2.0 * PI;
-            let mut v = current[i] + wrap_angle(cand[i] - current[i]);
+            let mut v = current[i] + wrap_angle(cand[k] - current[i]);
             // Walk to the limits' side if the nearest turn falls outside them.
             if v > hi {
                 v -= two_pi * libm::ceil((v - hi) / two_pi);
@@ -303,8 +378,35 @@ impl Chula3 {
             if v < lo || v > hi {
                 return None;
             }
-            q[i] = v;
+            q[k] = v;
         }
         Some(q)
+    }
+}
+
+/// `RotX(90°)`, exact.
+const ROT_X_90: Mat3 = Mat3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
+
+/// Joints 1–3 of up to four branches.
+struct ArmSolutions {
+    q: [[f64; 3]; 4],
+    count: usize,
+    near: Singularities,
+}
+
+/// Joints 4–6 of one or two wrist branches.
+struct WristSolutions {
+    q: [[f64; 3]; 2],
+    count: usize,
+    near: bool,
+}
+
+/// `(A^T A + l^2 I)^-1 A^T b` for a 3×3 `A`; zero if that matrix is singular (only possible
+/// with `l = 0` at a singularity).
+fn damped_solve(a: &Mat3, b: &Vec3, l: f64) -> Vec3 {
+    let n = a.tr_mul(a) + Mat3::identity() * (l * l);
+    match n.try_inverse() {
+        Some(inv) => inv * a.tr_mul(b),
+        None => Vec3::zeros(),
     }
 }

@@ -4,7 +4,7 @@
 //! The paper's Table 1 is in this form; the Chula III data file uses it too, so one forward
 //! kinematics and one geometric Jacobian serve both arms (and the plant models' dynamics).
 
-use crate::math::{real::cos, real::sin, Mat3, Pose, Rot3, Vec3};
+use crate::math::{Mat3, Pose, Rot3, Vec3};
 use nalgebra::{SMatrix, SVector};
 use serde::Deserialize;
 
@@ -42,12 +42,54 @@ impl DhLink {
             JointKind::Revolute => (self.theta + q, self.d),
             JointKind::Prismatic => (self.theta, self.d + q),
         };
-        let (sa, ca) = (sin(self.alpha), cos(self.alpha));
-        let (st, ct) = (sin(theta), cos(theta));
+        let (sa, ca) = twist_trig(self.alpha);
+        let (st, ct) = libm::sincos(theta);
         // Craig (3.6): the product of the four elementary transforms, written out.
         let r = Mat3::new(ct, -st, 0.0, st * ca, ct * ca, -sa, st * sa, ct * sa, ca);
         let p = Vec3::new(self.a, -sa * d, ca * d);
         Pose { p, r: Rot3::from_matrix_unchecked(r) }
+    }
+}
+
+impl DhLink {
+    /// `parent * transform(q)`, multiplied out with the link's structure: half the flops of
+    /// a general pose product, which matters in the tick (two chains per tick).
+    pub fn after(&self, parent: &Pose, q: f64) -> Pose {
+        let (theta, d) = match self.kind {
+            JointKind::Revolute => (self.theta + q, self.d),
+            JointKind::Prismatic => (self.theta, self.d + q),
+        };
+        let (sa, ca) = twist_trig(self.alpha);
+        let (st, ct) = libm::sincos(theta);
+        // Columns of the parent's rotation, as plain arrays (nalgebra stores column-major).
+        let [u, v, w] = parent.r.matrix().data.0;
+        let mut r = [[0.0; 3]; 3];
+        let mut p = [0.0; 3];
+        for k in 0..3 {
+            // RotX(alpha) turns the parent's y and z; RotZ(theta) then turns x and the new y.
+            let y1 = v[k] * ca + w[k] * sa;
+            let z = w[k] * ca - v[k] * sa;
+            r[0][k] = u[k] * ct + y1 * st;
+            r[1][k] = y1 * ct - u[k] * st;
+            r[2][k] = z;
+            p[k] = parent.p[k] + u[k] * self.a + z * d;
+        }
+        Pose { p: Vec3::from(p), r: Rot3::from_matrix_unchecked(Mat3::from_data(nalgebra::ArrayStorage(r))) }
+    }
+}
+
+/// `(sin, cos)` of a link twist. The right angles of DH tables cost no trig here and come out
+/// exact (`cos(pi/2)` in floating point is 6e-17, not 0).
+fn twist_trig(alpha: f64) -> (f64, f64) {
+    const HALF_PI: f64 = core::f64::consts::FRAC_PI_2;
+    if alpha == 0.0 {
+        (0.0, 1.0)
+    } else if alpha == HALF_PI {
+        (1.0, 0.0)
+    } else if alpha == -HALF_PI {
+        (-1.0, 0.0)
+    } else {
+        libm::sincos(alpha)
     }
 }
 
@@ -76,7 +118,7 @@ impl<const N: usize> DhChain<N> {
         let mut frames = [Pose::identity(); N];
         let mut t = Pose::identity();
         for i in 0..N {
-            t = t.compose(&self.links[i].transform(q[i]));
+            t = self.links[i].after(&t, q[i]);
             frames[i] = t;
         }
         let tool = t.compose(&self.tool);

@@ -1,0 +1,241 @@
+//! The controller tick: modes, anchoring, faults, walls and a closed loop, each checked
+//! against an independent computation (the arms' own FK, the mapping's formula, a simple
+//! plant integrated in the test).
+
+mod common;
+
+use teleop_core::controller::{Mode, Status};
+use teleop_core::guidance::WallSetSpec;
+use teleop_core::kinematics::{Chula3, MasterArm};
+use teleop_core::mapping::PositionGain;
+use teleop_core::params::defaults;
+use teleop_core::{Controller, TickInputs, TickOutputs, Vec3};
+
+struct Rig {
+    ctl: Controller,
+    master: MasterArm,
+    slave: Chula3,
+    inp: TickInputs,
+}
+
+impl Rig {
+    /// Both arms at home, teleoperation enabled.
+    fn at_home() -> Rig {
+        let ctl = Controller::from_defaults();
+        let master = MasterArm::new(defaults::master_arm());
+        let slave = Chula3::new(defaults::chula3());
+        let qs = slave.home_joints().unwrap().q;
+        let inp = TickInputs {
+            master_q: master.params.home,
+            slave_theta: slave.five_bar().actuators_from_joints(&qs),
+            enable: true,
+            ..Default::default()
+        };
+        Rig { ctl, master, slave, inp }
+    }
+
+    fn tick(&mut self) -> TickOutputs {
+        self.ctl.step(&self.inp)
+    }
+
+    fn master_pos(&self) -> Vec3 {
+        self.master.forward(&self.inp.master_q).p
+    }
+}
+
+fn v3(a: &[f64; 3]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
+}
+
+#[test]
+fn enabling_at_rest_moves_nothing() {
+    let mut rig = Rig::at_home();
+    let out = rig.tick();
+    assert_eq!(out.mode, Mode::Enabled);
+    assert_eq!(out.status, Status(0), "{:?}", out.status);
+    assert!((v3(&out.x_sd) - Vec3::new(0.357, 0.0, 0.182)).norm() < 1e-12);
+    assert!(out.err_pos < 1e-12 && out.err_rot < 1e-9);
+    assert!(out.slave_tau.iter().all(|t| t.abs() < 1e-6), "{:?}", out.slave_tau);
+    assert!(out.master_tau.iter().all(|t| t.abs() < 1e-12));
+    assert!((v3(&out.x_m) - Vec3::new(0.425, 0.010, 0.0)).norm() < 1e-12);
+}
+
+#[test]
+fn the_target_moves_by_gp_times_the_master_displacement() {
+    for gp in [0.5, 1.0, 2.0, 3.0] {
+        let mut rig = Rig::at_home();
+        rig.ctl.set_gains(PositionGain::scalar(gp), gp).unwrap();
+        let x_mr = rig.master_pos();
+        let x_sr = v3(&rig.tick().x_sd);
+        for k in 1..50 {
+            rig.inp.master_q[0] += 0.002;
+            rig.inp.master_q[2] += 0.0005 * (k as f64 * 0.3).sin();
+            rig.inp.master_q[1] -= 0.001;
+            let out = rig.tick();
+            let expect = x_sr + (rig.master_pos() - x_mr) * gp;
+            assert!((v3(&out.x_sd) - expect).norm() < 1e-12, "Gp {gp}");
+            assert_eq!(out.status.0 & !Status::SLAVE_SATURATED, 0);
+        }
+    }
+}
+
+#[test]
+fn clutch_holds_the_target_and_release_re_anchors_without_a_jump() {
+    let mut rig = Rig::at_home();
+    rig.tick();
+    rig.inp.master_q[0] += 0.05;
+    let before = v3(&rig.tick().x_sd);
+    rig.inp.clutch = true;
+    for _ in 0..20 {
+        rig.inp.master_q[2] += 0.002;
+        let out = rig.tick();
+        assert_eq!(out.mode, Mode::Clutched);
+        assert!((v3(&out.x_sd) - before).norm() < 1e-12, "held while clutched");
+        assert!(!out.wall_contact);
+    }
+    rig.inp.clutch = false;
+    let x_mr = rig.master_pos();
+    let released = v3(&rig.tick().x_sd);
+    assert!((released - before).norm() < 1e-9, "no jump at release");
+    rig.inp.master_q[2] += 0.01;
+    let out = rig.tick();
+    assert!((v3(&out.x_sd) - (before + (rig.master_pos() - x_mr))).norm() < 1e-9);
+}
+
+#[test]
+fn a_gain_change_mid_run_does_not_jump() {
+    let mut rig = Rig::at_home();
+    rig.tick();
+    rig.inp.master_q[0] += 0.03;
+    let before = v3(&rig.tick().x_sd);
+    rig.ctl.set_gains(PositionGain::scalar(3.0), 3.0).unwrap();
+    let x_mr = rig.master_pos();
+    let out = rig.tick();
+    assert!((v3(&out.x_sd) - before).norm() < 1e-9);
+    rig.inp.master_q[0] += 0.001;
+    let out = rig.tick();
+    assert!((v3(&out.x_sd) - (before + (rig.master_pos() - x_mr) * 3.0)).norm() < 1e-9);
+    assert!(rig.ctl.set_gains(PositionGain::scalar(0.0), 1.0).is_err(), "singular G_p refused");
+    assert!(rig.ctl.set_gains(PositionGain::scalar(f64::NAN), 1.0).is_err());
+}
+
+#[test]
+fn non_finite_inputs_give_zero_torques_then_a_clean_restart() {
+    let mut rig = Rig::at_home();
+    rig.tick();
+    rig.inp.master_q[0] += 0.02;
+    let good = rig.tick();
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut inp = rig.inp;
+        inp.slave_thetad[3] = bad;
+        let out = rig.ctl.step(&inp);
+        assert!(out.status.has(Status::NON_FINITE_INPUT));
+        assert!(out.master_tau.iter().chain(out.slave_tau.iter()).all(|t| *t == 0.0));
+        assert!(out.x_sd.iter().all(|v| v.is_finite()));
+    }
+    // Back to good inputs: a bumpless restart from where the slave is (it did not follow the
+    // master here, so that is its home), then following the master again.
+    let out = rig.tick();
+    assert!(!out.status.has(Status::NON_FINITE_INPUT));
+    assert!((v3(&out.x_sd) - v3(&out.x_s)).norm() < 1e-12);
+    assert!(out.slave_tau.iter().all(|t| t.abs() < 1e-6));
+    assert!((v3(&good.x_sd) - v3(&out.x_s)).norm() > 5e-3, "the test did move the master");
+    let x_mr = rig.master_pos();
+    rig.inp.master_q[2] += 0.01;
+    let out = rig.tick();
+    assert!((v3(&out.x_sd) - (v3(&out.x_s) + (rig.master_pos() - x_mr))).norm() < 1e-12);
+}
+
+#[test]
+fn an_unreachable_target_holds_the_last_valid_one() {
+    let mut rig = Rig::at_home();
+    rig.ctl.set_gains(PositionGain::scalar(3.0), 1.0).unwrap();
+    rig.tick();
+    let mut last_ok = None;
+    let mut held = None;
+    for _ in 0..400 {
+        rig.inp.master_q[2] += 0.001; // stretch the slider: 3 mm of slave reach a tick
+        let out = rig.tick();
+        if out.status.has(Status::UNREACHABLE) {
+            held = Some(out);
+            break;
+        }
+        last_ok = Some(out);
+    }
+    let (ok, held) = (last_ok.unwrap(), held.expect("the target leaves the workspace"));
+    assert_eq!(held.slave_theta_des, ok.slave_theta_des);
+    let reach = rig.slave.params.upper_arm + rig.slave.params.forearm;
+    let wc = v3(&held.x_sd) - Vec3::new(0.0, 0.0, rig.slave.params.shoulder_height);
+    assert!(wc.norm() > reach - rig.slave.params.tool, "really out of reach");
+    // torques stay finite and bounded
+    assert!(held.slave_tau.iter().all(|t| t.is_finite()));
+}
+
+#[test]
+fn disabled_means_no_torque() {
+    let mut rig = Rig::at_home();
+    rig.inp.enable = false;
+    rig.inp.master_qd = [0.3; 6];
+    rig.inp.slave_theta[1] += 0.1;
+    let out = rig.tick();
+    assert_eq!(out.mode, Mode::Disabled);
+    assert!(out.master_tau.iter().chain(out.slave_tau.iter()).all(|t| *t == 0.0));
+}
+
+/// Master torques = J^T (F_wall - b v) + friction compensation, with J, v from the master's
+/// own kinematics and F checked to push back toward the cylinder's axis.
+#[test]
+fn beyond_a_wall_the_master_feels_j_transpose_f() {
+    let mut rig = Rig::at_home();
+    let spec = WallSetSpec::from_json(include_str!("../data/walls/paper_cylinder.json")).unwrap();
+    rig.ctl.set_walls(spec.walls.as_slice()).unwrap();
+    rig.tick();
+    // move the stick sideways (+y) beyond the 10 mm radius
+    rig.inp.master_q[0] += 0.04; // about 17 mm at 425 mm
+    rig.inp.master_qd = [0.05, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let out = rig.tick();
+    assert!(out.wall_contact);
+    let f = v3(&out.wall_f);
+    let x_s = v3(&out.x_sd);
+    let radial = Vec3::new(x_s.x - 0.357, x_s.y, 0.0);
+    assert!(f.dot(&radial) < 0.0, "pushes back toward the axis");
+    let ms = rig.master.state(&rig.inp.master_q, &rig.inp.master_qd);
+    let p = rig.ctl.params();
+    let total = f - ms.v * p.master_damping.translational;
+    let moment = -ms.w * p.master_damping.rotational;
+    let tau = ms.jacobian.transpose() * nalgebra::Vector6::new(total.x, total.y, total.z, moment.x, moment.y, moment.z);
+    let fc = p.master_friction.torques(&rig.inp.master_qd);
+    for i in 0..6 {
+        let lim = rig.master.params.torque_limit[i];
+        assert!((out.master_tau[i] - (tau[i] + fc[i]).clamp(-lim, lim)).abs() < 1e-12, "joint {i}");
+    }
+}
+
+/// A decoupled plant (one inertia per actuator, integrated here) follows a moving master to
+/// well under the paper's 5 mm once the start transient is over.
+#[test]
+fn closed_loop_with_a_simple_plant_tracks_the_master() {
+    let mut rig = Rig::at_home();
+    let inertia = [0.8, 0.8, 0.5, 0.02, 0.02, 0.01];
+    let dt = rig.ctl.params().ts;
+    let q0 = rig.inp.master_q;
+    let mut worst: f64 = 0.0;
+    for k in 0..3000 {
+        let t = k as f64 * dt;
+        let w = 2.0 * std::f64::consts::PI * 0.5;
+        rig.inp.master_q[0] = q0[0] + 0.05 * (w * t).sin();
+        rig.inp.master_qd[0] = 0.05 * w * (w * t).cos();
+        rig.inp.master_q[2] = q0[2] + 0.02 * (w * t).sin();
+        rig.inp.master_qd[2] = 0.02 * w * (w * t).cos();
+        let out = rig.tick();
+        for i in 0..6 {
+            let acc = out.slave_tau[i] / inertia[i];
+            rig.inp.slave_thetad[i] += acc * dt;
+            rig.inp.slave_theta[i] += rig.inp.slave_thetad[i] * dt;
+        }
+        if t > 0.5 {
+            worst = worst.max(out.err_pos);
+        }
+    }
+    assert!(worst < 1e-3, "worst tracking error {:.3} mm", worst * 1e3);
+}
