@@ -59,7 +59,8 @@ pub struct BusStatus {
 }
 
 /// A CAN interface as the CANopen layer uses it. Both calls return at once (never block) and do
-/// not allocate, so they may be called from the cyclic path.
+/// not allocate, so they may be called from the cyclic path. Everything that takes a bus takes
+/// `&mut B` with `B: ?Sized`, so `&mut dyn CanBus` works where the kind is chosen at run time.
 pub trait CanBus {
     /// Queues one frame for transmission.
     fn send(&mut self, frame: &Frame) -> Result<(), BusError>;
@@ -67,28 +68,4 @@ pub trait CanBus {
     fn recv(&mut self) -> Result<Option<Frame>, BusError>;
     /// Counters and error state.
     fn status(&self) -> BusStatus;
-}
-
-impl<B: CanBus + ?Sized> CanBus for &mut B {
-    fn send(&mut self, frame: &Frame) -> Result<(), BusError> {
-        (**self).send(frame)
-    }
-    fn recv(&mut self) -> Result<Option<Frame>, BusError> {
-        (**self).recv()
-    }
-    fn status(&self) -> BusStatus {
-        (**self).status()
-    }
-}
-
-impl<B: CanBus + ?Sized> CanBus for Box<B> {
-    fn send(&mut self, frame: &Frame) -> Result<(), BusError> {
-        (**self).send(frame)
-    }
-    fn recv(&mut self) -> Result<Option<Frame>, BusError> {
-        (**self).recv()
-    }
-    fn status(&self) -> BusStatus {
-        (**self).status()
-    }
 }
