@@ -19,7 +19,7 @@ fn rnea_inverts_forward_dynamics_at_random_states() {
             let qdd = chain.forward_dynamics(&q, &qd, &tau, w);
             let back = chain.rnea(&q, &qd, &qdd, w);
             let err = max_diff(&back, &tau) / (1.0 + max_abs(&tau));
-            assert!(err < 1e-10, "{name}: relative torque error {err:e}");
+            assert!(err < 1e-12, "{name}: relative torque error {err:e}");
         }
     });
 }
@@ -58,7 +58,7 @@ fn articulated_body_equals_crba_cholesky() {
         let aba = chain.forward_dynamics(&q, &qd, &tau, Some(&wrench));
         let crba = chain.forward_dynamics_crba(&q, &qd, &tau, Some(&wrench));
         let err = max_diff(&aba, &crba) / (1.0 + max_abs(&crba));
-        assert!(err < 1e-9, "{name}: ABA vs CRBA {err:e}");
+        assert!(err < 1e-12, "{name}: ABA vs CRBA {err:e}");
     });
 }
 

@@ -12,6 +12,7 @@ use teleop_core::Vec3;
 /// 10 s at the plant models' slowest internal step.
 const STEP: f64 = 0.25e-3;
 const DURATION: f64 = 10.0;
+const SAMPLE: f64 = 1e-3;
 
 /// Integrates the free (tau = 0) motion for [`DURATION`] in steps of `step` and returns the
 /// largest `|E(t) - E(0)|` divided by the largest kinetic energy seen, the scale on which the
@@ -21,11 +22,16 @@ fn free_motion_drift(chain: &Chain<6>, start: JointState<6>, step: f64) -> f64 {
     let e0 = chain.energy(&start.q, &start.qd).total();
     let (mut x, mut worst, mut kinetic_max) = (start, 0.0_f64, 0.0_f64);
     let steps = (DURATION / step).round() as usize;
+    // Energy is sampled once per millisecond (a plant FMU's communication step), which halves
+    // the cost of this test in debug builds without hiding a drift that builds up over seconds.
+    let sample_every = (SAMPLE / step).round() as usize;
     for k in 0..steps {
         x = rk4_step(rate, k as f64 * step, &x, step);
-        let e = chain.energy(&x.q, &x.qd);
-        worst = worst.max((e.total() - e0).abs());
-        kinetic_max = kinetic_max.max(e.kinetic);
+        if (k + 1) % sample_every == 0 {
+            let e = chain.energy(&x.q, &x.qd);
+            worst = worst.max((e.total() - e0).abs());
+            kinetic_max = kinetic_max.max(e.kinetic);
+        }
     }
     worst / kinetic_max
 }

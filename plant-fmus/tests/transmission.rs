@@ -27,7 +27,7 @@ fn actuator_inverse_dynamics_inverts_forward_dynamics() {
         let wrench = rng.wrench(10.0, 1.0);
         let add = chain.actuator_forward_dynamics(&tr, &q, &qd, &tau_a, Some(&wrench));
         let back = chain.actuator_inverse_dynamics(&tr, &q, &qd, &add, Some(&wrench));
-        assert!(max_diff(&back, &tau_a) < 1e-10 * (1.0 + max_abs(&tau_a)), "{back:?} vs {tau_a:?}");
+        assert!(max_diff(&back, &tau_a) < 1e-12 * (1.0 + max_abs(&tau_a)), "{back:?} vs {tau_a:?}");
     }
 }
 
@@ -43,7 +43,7 @@ fn identity_transmission_with_rotors_as_armature_is_the_plain_chain() {
         let (q, qd, tau) = (rng.configuration(&chain), rng.rates(&chain, 2.0), rng.symmetric::<6>(5.0));
         let plain = chain.forward_dynamics(&q, &qd, &tau, None);
         let through = bare.actuator_forward_dynamics(&tr, &q, &qd, &tau, None);
-        assert!(max_diff(&plain, &through) < 1e-10 * (1.0 + max_abs(&plain)));
+        assert!(max_diff(&plain, &through) < 1e-12 * (1.0 + max_abs(&plain)));
     }
 }
 

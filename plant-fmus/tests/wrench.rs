@@ -33,7 +33,7 @@ fn wrench_enters_as_jacobian_transpose() {
         let qd = rng.rates(chain, 1.0);
         let a = chain.forward_dynamics(&q, &qd, &tau, Some(&w));
         let b = chain.forward_dynamics(&q, &qd, &tau_plus, None);
-        assert!(max_diff(&a, &b) < 1e-10 * (1.0 + max_abs(&b)), "{name}");
+        assert!(max_diff(&a, &b) < 1e-12 * (1.0 + max_abs(&b)), "{name}");
     });
 }
 
