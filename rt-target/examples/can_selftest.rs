@@ -6,10 +6,11 @@
 //! can_selftest vcan0                       # master and drives in two threads of this process
 //! can_selftest vcan0 --role drives &       # drives alone (second process)...
 //! can_selftest vcan0 --role master         # ...and the master alone
-//! options: --drives 1|2 (default 2), --seconds S (drives role: run time, default 10)
+//! options: --drives 1|2 (default 2), --seconds S (drives role: run time, default 10),
+//!          --fd (CAN FD frames, the first bus of `data/bus-fd.json`)
 //! ```
 //!
-//! The drives are the first nodes of the first bus of the shipped `data/bus.json`.
+//! The drives are the first nodes of the first bus of the shipped `data/bus.json` (classic).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -26,23 +27,27 @@ struct Args {
     drives: usize,
     role: String,
     seconds: f64,
+    fd: bool,
 }
 
 fn parse() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let mut a = Args { interface: String::new(), drives: 2, role: "both".into(), seconds: 10.0 };
+    let mut a = Args { interface: String::new(), drives: 2, role: "both".into(), seconds: 10.0, fd: false };
     while let Some(arg) = it.next() {
         let mut value = || it.next().ok_or(format!("{arg} needs a value"));
         match arg.as_str() {
             "--drives" => a.drives = value()?.parse().map_err(|e| format!("--drives: {e}"))?,
             "--role" => a.role = value()?,
+            "--fd" => a.fd = true,
             "--seconds" => a.seconds = value()?.parse().map_err(|e| format!("--seconds: {e}"))?,
             s if !s.starts_with("--") && a.interface.is_empty() => a.interface = s.to_string(),
             s => return Err(format!("unknown argument `{s}`")),
         }
     }
     if a.interface.is_empty() {
-        return Err("usage: can_selftest <interface> [--drives 1|2] [--role both|master|drives] [--seconds S]".into());
+        return Err(
+            "usage: can_selftest <interface> [--drives 1|2] [--role both|master|drives] [--seconds S] [--fd]".into()
+        );
     }
     if !(1..=2).contains(&a.drives) || !["both", "master", "drives"].contains(&a.role.as_str()) {
         return Err("--drives takes 1 or 2, --role both, master or drives".into());
@@ -51,7 +56,8 @@ fn parse() -> Result<Args, String> {
 }
 
 fn description(a: &Args) -> Result<BusDescription, String> {
-    let mut d = BusDescription::from_json(rt_target::DEFAULT_BUS_JSON).map_err(|e| e.to_string())?;
+    let json = if a.fd { include_str!("../data/bus-fd.json") } else { rt_target::DEFAULT_BUS_JSON };
+    let mut d = BusDescription::from_json(json).map_err(|e| e.to_string())?;
     d.buses.truncate(1);
     d.buses[0].nodes.truncate(a.drives);
     d.buses[0].interface = a.interface.clone();
