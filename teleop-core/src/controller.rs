@@ -15,9 +15,9 @@
 //! The tick allocates nothing, locks nothing and logs nothing.
 
 use crate::control::{FrictionCompensation, Pid, PidGains};
-use crate::guidance::{WallError, WallSet, WallSpec};
+use crate::guidance::{ProxyState, WallError, WallSet, WallSpec};
 use crate::kinematics::{Chula3, IkError, MasterArm, MasterState, Singularities};
-use crate::mapping::{Mapping, OrientationMode, PositionGain};
+use crate::mapping::{Mapping, OrientationMode, PositionGain, MAPPING_STATE_LEN};
 use crate::math::{rot_from_row_major, rot_to_row_major, rotation_angle, EulerZyz, Pose, Vec3};
 use serde::Deserialize;
 
@@ -243,6 +243,14 @@ impl core::fmt::Display for ParamError {
     }
 }
 
+/// Number of values in a [`Snapshot`].
+pub const SNAPSHOT_LEN: usize = 2 + 6 + 12 + MAPPING_STATE_LEN + 4;
+
+/// Everything in a [`Controller`] that changes from tick to tick (mode, target, PID memories,
+/// mapping, wall proxy), as plain numbers: what an FMU state must carry besides parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Snapshot(pub [f64; SNAPSHOT_LEN]);
+
 /// The controller: kinematics of both arms, the mapping, the walls, the PIDs and the state
 /// that carries from tick to tick.
 #[derive(Clone, Debug)]
@@ -267,18 +275,45 @@ fn all_finite(xs: &[f64]) -> bool {
     xs.iter().all(|v| v.is_finite())
 }
 
+/// Checks settings; returns the orientation mode they name.
+fn validate(p: &ControllerParams) -> Result<OrientationMode, ParamError> {
+    let mode = OrientationMode::from_code(p.orientation_mode)
+        .ok_or(ParamError::Invalid("orientation_mode must be 1 (Z-Y-Z) or 2 (SO(3))"))?;
+    if !(p.ts.is_finite() && p.ts > 0.0) {
+        return Err(ParamError::Invalid("ts must be finite and > 0"));
+    }
+    if !p.gp.is_finite() || p.gp == 0.0 {
+        return Err(ParamError::Invalid("Gp must be finite and non-zero"));
+    }
+    if p.gr.is_some_and(|g| !g.is_finite()) {
+        return Err(ParamError::Invalid("Gr must be finite"));
+    }
+    let pid_ok = p.slave_pid.iter().all(|g| {
+        [g.kp, g.ki, g.kd, g.tf, g.setpoint_rate_weight, g.integral_limit, g.output_limit]
+            .iter()
+            .all(|v| v.is_finite() && *v >= 0.0)
+    });
+    if !pid_ok {
+        return Err(ParamError::Invalid("PID gains and limits must be finite and >= 0"));
+    }
+    let rest = [
+        p.master_friction.fraction,
+        p.master_damping.translational,
+        p.master_damping.rotational,
+        p.device_damping,
+        p.reference_rate_damping,
+    ];
+    if !rest.iter().all(|v| v.is_finite() && *v >= 0.0) {
+        return Err(ParamError::Invalid("friction fraction, dampings must be finite and >= 0"));
+    }
+    Ok(mode)
+}
+
 impl Controller {
     /// A controller for these arms with these settings; disabled until the first tick with
     /// `enable = true`.
     pub fn new(master: MasterArm, slave: Chula3, params: ControllerParams) -> Result<Self, ParamError> {
-        let mode = OrientationMode::from_code(params.orientation_mode)
-            .ok_or(ParamError::Invalid("orientation_mode must be 1 (Z-Y-Z) or 2 (SO(3))"))?;
-        if !(params.ts.is_finite() && params.ts > 0.0) {
-            return Err(ParamError::Invalid("ts must be finite and > 0"));
-        }
-        if !params.gp.is_finite() || params.gp == 0.0 {
-            return Err(ParamError::Invalid("Gp must be finite and non-zero"));
-        }
+        let mode = validate(&params)?;
         let gr = params.gr.unwrap_or(params.gp);
         let pids = params.slave_pid.map(Pid::new);
         Ok(Controller {
@@ -293,6 +328,26 @@ impl Controller {
             walls_passive: true,
             q_des: [0.0; 6],
         })
+    }
+
+    /// Replaces the settings between ticks, keeping the tick-to-tick state (PID memories,
+    /// target, mode). A change of `G_p`, `G_r` or the orientation mode re-anchors, so the
+    /// target does not jump.
+    pub fn set_params(&mut self, params: ControllerParams) -> Result<(), ParamError> {
+        let mode = validate(&params)?;
+        let gr = params.gr.unwrap_or(params.gp);
+        let gp = PositionGain::scalar(params.gp);
+        if gp != *self.mapping.gp() || gr != self.mapping.gr() || mode != self.mapping.mode() {
+            self.mapping.set_gains(gp, gr);
+            self.mapping.set_mode(mode);
+            self.reanchor = true;
+        }
+        for (pid, g) in self.pids.iter_mut().zip(&params.slave_pid) {
+            pid.gains = *g;
+        }
+        self.params = params;
+        self.walls_passive = !self.walls.passivity(params.ts, params.device_damping).violated();
+        Ok(())
     }
 
     /// The shipped arms and settings of `data/`.
@@ -503,6 +558,55 @@ impl Controller {
         let mut out = TickOutputs::idle();
         out.status.0 = bits;
         out
+    }
+
+    /// The tick-to-tick state, for saving.
+    pub fn snapshot(&self) -> Snapshot {
+        let mut s = [0.0; SNAPSHOT_LEN];
+        s[0] = self.mode.code() as f64;
+        s[1] = if self.reanchor { 1.0 } else { 0.0 };
+        s[2..8].copy_from_slice(&self.q_des);
+        for (i, pid) in self.pids.iter().enumerate() {
+            let (integral, rate) = pid.memory();
+            s[8 + i] = integral;
+            s[14 + i] = rate;
+        }
+        let m = 20 + MAPPING_STATE_LEN;
+        s[20..m].copy_from_slice(&self.mapping.to_array());
+        let proxy = self.walls.proxy_state();
+        s[m..m + 3].copy_from_slice(proxy.position.as_slice());
+        s[m + 3] = if proxy.valid { 1.0 } else { 0.0 };
+        Snapshot(s)
+    }
+
+    /// Restores a [`Controller::snapshot`] (of a controller with the same arms and settings);
+    /// refuses numbers that cannot be one, changing nothing.
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<(), ParamError> {
+        let s = &snap.0;
+        let bad = ParamError::Invalid("not a controller snapshot");
+        if !s.iter().all(|v| v.is_finite()) {
+            return Err(bad);
+        }
+        let mode = match s[0] as i32 {
+            0 => Mode::Disabled,
+            1 => Mode::Enabled,
+            2 => Mode::Clutched,
+            _ => return Err(bad),
+        };
+        let m = 20 + MAPPING_STATE_LEN;
+        let mut mapping_state = [0.0; MAPPING_STATE_LEN];
+        mapping_state.copy_from_slice(&s[20..m]);
+        let mapping = Mapping::from_array(&mapping_state).ok_or(bad)?;
+        self.mode = mode;
+        self.reanchor = s[1] != 0.0;
+        self.q_des.copy_from_slice(&s[2..8]);
+        for (i, pid) in self.pids.iter_mut().enumerate() {
+            pid.set_memory(s[8 + i], s[14 + i]);
+        }
+        self.mapping = mapping;
+        let proxy = ProxyState { position: Vec3::new(s[m], s[m + 1], s[m + 2]), valid: s[m + 3] != 0.0 };
+        self.walls.set_proxy_state(proxy);
+        Ok(())
     }
 
     /// The master's Cartesian state at `q`, `qd` (for reports and tests).

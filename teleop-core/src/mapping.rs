@@ -209,6 +209,63 @@ impl Mapping {
     }
 }
 
+/// Number of values in [`Mapping::to_array`].
+pub const MAPPING_STATE_LEN: usize = 9 + 1 + 1 + 12 + 12 + 3 + 3 + 1;
+
+fn put(out: &mut [f64], at: &mut usize, values: &[f64]) {
+    out[*at..*at + values.len()].copy_from_slice(values);
+    *at += values.len();
+}
+
+fn take<'a>(src: &'a [f64], at: &mut usize, n: usize) -> &'a [f64] {
+    let s = &src[*at..*at + n];
+    *at += n;
+    s
+}
+
+fn pose_from(s: &[f64]) -> Pose {
+    Pose {
+        p: Vec3::new(s[0], s[1], s[2]),
+        r: Rot3::from_matrix_unchecked(crate::math::Mat3::from_column_slice(&s[3..12])),
+    }
+}
+
+impl Mapping {
+    /// The whole mapping state (gains, mode, anchors) as plain numbers, for FMU states.
+    pub fn to_array(&self) -> [f64; MAPPING_STATE_LEN] {
+        let mut out = [0.0; MAPPING_STATE_LEN];
+        let mut at = 0;
+        put(&mut out, &mut at, self.gp.0.as_slice());
+        put(&mut out, &mut at, &[self.gr, self.mode.code() as f64]);
+        for pose in [&self.master_ref, &self.slave_ref] {
+            put(&mut out, &mut at, pose.p.as_slice());
+            put(&mut out, &mut at, pose.r.matrix().as_slice());
+        }
+        put(&mut out, &mut at, &self.euler_mr.to_array());
+        put(&mut out, &mut at, &self.euler_sr.to_array());
+        put(&mut out, &mut at, &[self.last_alpha_m]);
+        out
+    }
+
+    /// The mapping [`Mapping::to_array`] wrote; `None` if the numbers are not one.
+    pub fn from_array(a: &[f64; MAPPING_STATE_LEN]) -> Option<Mapping> {
+        if !a.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let mut at = 0;
+        let gp = PositionGain(crate::math::Mat3::from_column_slice(take(a, &mut at, 9)));
+        let g = take(a, &mut at, 2);
+        let mode = OrientationMode::from_code(g[1] as i32)?;
+        let master_ref = pose_from(take(a, &mut at, 12));
+        let slave_ref = pose_from(take(a, &mut at, 12));
+        let e = |s: &[f64]| EulerZyz { alpha: s[0], beta: s[1], gamma: s[2] };
+        let euler_mr = e(take(a, &mut at, 3));
+        let euler_sr = e(take(a, &mut at, 3));
+        let last_alpha_m = take(a, &mut at, 1)[0];
+        Some(Mapping { gp, gr: g[0], mode, master_ref, slave_ref, euler_mr, euler_sr, last_alpha_m })
+    }
+}
+
 /// The rotation `R_m R_mr^T` of the master since its anchor, for reports.
 pub fn relative_rotation(master: &Rot3, master_ref: &Rot3) -> Rot3 {
     master * master_ref.inverse()

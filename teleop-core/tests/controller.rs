@@ -239,3 +239,36 @@ fn closed_loop_with_a_simple_plant_tracks_the_master() {
     }
     assert!(worst < 1e-3, "worst tracking error {:.3} mm", worst * 1e3);
 }
+
+/// A snapshot taken mid-run and restored into a fresh controller continues bit for bit.
+#[test]
+fn snapshot_and_restore_continue_identically() {
+    let mut rig = Rig::at_home();
+    let spec = WallSetSpec::from_json(include_str!("../data/walls/paper_cylinder.json")).unwrap();
+    rig.ctl.set_walls(spec.walls.as_slice()).unwrap();
+    let drive = |rig: &mut Rig, k: usize| {
+        rig.inp.master_q[0] = rig.master.params.home[0] + 0.03 * (k as f64 * 0.01).sin();
+        rig.inp.master_qd[0] = 0.003 * (k as f64 * 0.01).cos();
+        rig.inp.slave_theta[1] += 1e-5;
+        rig.inp.clutch = (200..260).contains(&k);
+        rig.tick()
+    };
+    for k in 0..300 {
+        drive(&mut rig, k);
+    }
+    let snap = rig.ctl.snapshot();
+    let mut twin = Rig::at_home();
+    twin.ctl.set_walls(spec.walls.as_slice()).unwrap();
+    twin.ctl.restore(&snap).unwrap();
+    twin.inp = rig.inp;
+    for k in 300..600 {
+        let a = drive(&mut rig, k);
+        let b = drive(&mut twin, k);
+        assert_eq!(a, b, "tick {k}");
+    }
+    let mut bad = snap;
+    bad.0[0] = 7.0;
+    assert!(twin.ctl.restore(&bad).is_err());
+    bad.0[0] = f64::NAN;
+    assert!(twin.ctl.restore(&bad).is_err());
+}

@@ -61,6 +61,17 @@ impl Pid {
         self.rate_filtered = measured_rate;
     }
 
+    /// The memory of the PID: `(integral term, filtered measured rate)`.
+    pub fn memory(&self) -> (f64, f64) {
+        (self.integral, self.rate_filtered)
+    }
+
+    /// Restores what [`Pid::memory`] returned.
+    pub fn set_memory(&mut self, integral: f64, rate_filtered: f64) {
+        self.integral = integral;
+        self.rate_filtered = rate_filtered;
+    }
+
     /// The integral term now, N·m.
     pub fn integral_term(&self) -> f64 {
         self.integral

@@ -146,6 +146,11 @@ impl WallSet {
         self.proxy
     }
 
+    /// Restores a proxy state (from [`WallSet::proxy_state`]).
+    pub fn set_proxy_state(&mut self, proxy: ProxyState) {
+        self.proxy = proxy;
+    }
+
     /// Forgets the proxy (after a jump of the map or of the stick that the proxy must not
     /// follow); the next evaluation starts it at the allowed point nearest the stick.
     pub fn reset_proxy(&mut self) {

@@ -1,0 +1,332 @@
+//! The FMU's parameters: their declarations, the data files they override, and how changes
+//! between steps reach the controller.
+
+use crate::TeleopController;
+use modeldescription::Declarations;
+use std::path::Path;
+use teleop_core::controller::ControllerParams;
+use teleop_core::guidance::WallSpec;
+use teleop_core::kinematics::{Chula3, Chula3Params, MasterArm, MasterArmParams};
+use teleop_core::params::{self, defaults};
+use teleop_core::Controller;
+
+/// Start values of `master.q`: the master's home of the compiled-in data (Table 1:
+/// θ2 = 90°, d3 = 425 mm).
+pub fn master_home() -> [f64; 6] {
+    defaults::master_arm().home
+}
+
+/// Start values of `slave.theta`: the Chula III's home actuator angles (tool at
+/// [357, 0, 182] mm pointing down) of the compiled-in data.
+pub fn slave_home_actuators() -> [f64; 6] {
+    let slave = Chula3::new(defaults::chula3());
+    let home = slave.home_joints().expect("the shipped home pose is reachable (teleop-core tests it)");
+    slave.five_bar().actuators_from_joints(&home.q)
+}
+
+/// The FMU parameters (fields of the model).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parameters {
+    pub gp: f64,
+    pub gr: f64,
+    pub gr_follows_gp: bool,
+    pub orientation_mode: i32,
+    pub ts: f64,
+    pub wall_shape: i32,
+    pub wall_center: [f64; 3],
+    pub wall_axis: [f64; 3],
+    pub wall_radius: f64,
+    pub wall_k1: f64,
+    pub wall_k2: f64,
+    pub kp: [f64; 6],
+    pub ki: [f64; 6],
+    pub kd: [f64; 6],
+    pub friction_fraction: f64,
+    pub damping: f64,
+}
+
+impl Default for Parameters {
+    fn default() -> Self {
+        Parameters {
+            gp: 1.0,
+            gr: 1.0,
+            gr_follows_gp: true,
+            orientation_mode: 2,
+            ts: 0.001,
+            wall_shape: 0,
+            wall_center: [0.357, 0.0, 0.182],
+            wall_axis: [0.0, 0.0, 1.0],
+            wall_radius: 0.010,
+            wall_k1: 1000.0,
+            wall_k2: 1.0,
+            kp: [0.0; 6],
+            ki: [0.0; 6],
+            kd: [0.0; 6],
+            friction_fraction: 0.0,
+            damping: 0.0,
+        }
+    }
+}
+
+/// Declares the parameters. PID gains, friction and damping start at the compiled-in
+/// `controller.json`'s values.
+pub fn declare(t: &mut Declarations<TeleopController>) {
+    let d = Parameters::default();
+    let c = defaults::controller();
+    t.real("Gp", |m| &mut m.p.gp)
+        .parameter()
+        .tunable()
+        .start(d.gp)
+        .min(0.01)
+        .max(100.0)
+        .describe("position gain G_p: X_sd = X_sr + G_p (X_m - X_mr); a change re-anchors");
+    t.real("Gr", |m| &mut m.p.gr)
+        .parameter()
+        .tunable()
+        .start(d.gr)
+        .min(-100.0)
+        .max(100.0)
+        .describe("orientation gain G_r (used when Gr_follows_Gp is false)");
+    t.boolean("Gr_follows_Gp", |m| &mut m.p.gr_follows_gp)
+        .parameter()
+        .tunable()
+        .start(d.gr_follows_gp)
+        .describe("orientation gain equals G_p, as in the paper");
+    t.integer("orientation_mode", |m| &mut m.p.orientation_mode)
+        .parameter()
+        .tunable()
+        .start(d.orientation_mode)
+        .min(1.0)
+        .max(2.0)
+        .describe("1 the paper's Z-Y-Z Euler scaling (singular at sin(beta) = 0), 2 SO(3) exp/log");
+    t.real("Ts", |m| &mut m.p.ts)
+        .parameter()
+        .start(d.ts)
+        .min(1e-5)
+        .max(1.0)
+        .unit("s")
+        .describe("controller sample period; ticks at startTime + k Ts");
+    t.integer("wall.shape", |m| &mut m.p.wall_shape)
+        .parameter()
+        .tunable()
+        .start(d.wall_shape)
+        .min(0.0)
+        .max(5.0)
+        .describe("0 none, 1 cylinder (inside allowed), 2 circular area in a plane, 3 sphere, 4 half-space, 5 box");
+    t.real_array("wall.center", |m| &mut m.p.wall_center)
+        .parameter()
+        .tunable()
+        .start_each(&d.wall_center)
+        .unit("m")
+        .display_unit("mm")
+        .describe("wall centre (a point of the axis / plane), slave base frame");
+    t.real_array("wall.axis", |m| &mut m.p.wall_axis)
+        .parameter()
+        .tunable()
+        .start_each(&d.wall_axis)
+        .describe("cylinder axis / plane normal, slave base frame");
+    t.real("wall.radius", |m| &mut m.p.wall_radius)
+        .parameter()
+        .tunable()
+        .start(d.wall_radius)
+        .min(0.0)
+        .unit("m")
+        .display_unit("mm")
+        .describe("wall radius (cylinder, circle, sphere; box half-size)");
+    t.real("wall.K1", |m| &mut m.p.wall_k1)
+        .parameter()
+        .tunable()
+        .start(d.wall_k1)
+        .min(0.0)
+        .unit("N/m")
+        .describe("wall stiffness, per metre of master-side penetration");
+    t.real("wall.K2", |m| &mut m.p.wall_k2)
+        .parameter()
+        .tunable()
+        .start(d.wall_k2)
+        .min(0.0)
+        .unit("N.s/m")
+        .describe("wall damping on the normal velocity into the wall");
+    let kp = c.slave_pid.map(|g| g.kp);
+    let ki = c.slave_pid.map(|g| g.ki);
+    let kd = c.slave_pid.map(|g| g.kd);
+    t.real_array("pid.kp", |m| &mut m.p.kp)
+        .parameter()
+        .tunable()
+        .start_each(&kp)
+        .min(0.0)
+        .unit("N.m/rad")
+        .describe("slave PID proportional gains");
+    t.real_array("pid.ki", |m| &mut m.p.ki)
+        .parameter()
+        .tunable()
+        .start_each(&ki)
+        .min(0.0)
+        .describe("slave PID integral gains, N.m/(rad.s)");
+    t.real_array("pid.kd", |m| &mut m.p.kd)
+        .parameter()
+        .tunable()
+        .start_each(&kd)
+        .min(0.0)
+        .describe("slave PID derivative gains, N.m.s/rad");
+    t.real("master.friction_fraction", |m| &mut m.p.friction_fraction)
+        .parameter()
+        .tunable()
+        .start(c.master_friction.fraction)
+        .min(0.0)
+        .max(1.5)
+        .describe("share of the master's modelled joint friction to compensate");
+    t.real("master.damping", |m| &mut m.p.damping)
+        .parameter()
+        .tunable()
+        .start(c.master_damping.translational)
+        .min(0.0)
+        .unit("N.s/m")
+        .describe("free-space viscous damping at the stick");
+}
+
+/// The data files: from the FMU's resources when present, else the compiled-in copies.
+#[derive(Clone, Copy, Debug)]
+pub struct Data {
+    master: MasterArmParams,
+    slave: Chula3Params,
+    controller: ControllerParams,
+}
+
+impl Data {
+    pub fn load(resource_dir: Option<&Path>) -> Result<Data, String> {
+        let file = |name: &str| resource_dir.map(|d| d.join(name)).filter(|p| p.exists());
+        let master = match file("master_arm.json") {
+            Some(p) => params::load(&p).map_err(|e| e.to_string())?,
+            None => defaults::master_arm(),
+        };
+        let slave = match file("chula3.json") {
+            Some(p) => params::load(&p).map_err(|e| e.to_string())?,
+            None => defaults::chula3(),
+        };
+        let controller = match file("controller.json") {
+            Some(p) => params::load(&p).map_err(|e| e.to_string())?,
+            None => defaults::controller(),
+        };
+        Ok(Data { master, slave, controller })
+    }
+}
+
+/// The parameter values in force in the controller (saved with the FMU state).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Applied {
+    pub ts: f64,
+    p: [f64; APPLIED_LEN],
+}
+
+const APPLIED_LEN: usize = 4 + 1 + 3 + 3 + 3 + 18 + 2;
+
+impl Default for Applied {
+    fn default() -> Self {
+        Applied::of(&Parameters::default())
+    }
+}
+
+impl Applied {
+    /// Bytes of [`Applied::save`].
+    pub const BYTES: usize = 8 * (1 + APPLIED_LEN);
+
+    fn of(p: &Parameters) -> Applied {
+        let mut a = [0.0; APPLIED_LEN];
+        let gr_follows = if p.gr_follows_gp { 1.0 } else { 0.0 };
+        a[..4].copy_from_slice(&[p.gp, p.gr, gr_follows, p.orientation_mode as f64]);
+        a[4] = p.wall_shape as f64;
+        a[5..8].copy_from_slice(&p.wall_center);
+        a[8..11].copy_from_slice(&p.wall_axis);
+        a[11..14].copy_from_slice(&[p.wall_radius, p.wall_k1, p.wall_k2]);
+        a[14..20].copy_from_slice(&p.kp);
+        a[20..26].copy_from_slice(&p.ki);
+        a[26..32].copy_from_slice(&p.kd);
+        a[32..34].copy_from_slice(&[p.friction_fraction, p.damping]);
+        Applied { ts: p.ts, p: a }
+    }
+
+    fn controller_params(&self, base: &ControllerParams) -> ControllerParams {
+        let a = &self.p;
+        let mut c = *base;
+        c.ts = self.ts;
+        c.gp = a[0];
+        c.gr = if a[2] != 0.0 { None } else { Some(a[1]) };
+        c.orientation_mode = a[3] as i32;
+        for i in 0..6 {
+            c.slave_pid[i].kp = a[14 + i];
+            c.slave_pid[i].ki = a[20 + i];
+            c.slave_pid[i].kd = a[26 + i];
+        }
+        c.master_friction.fraction = a[32];
+        c.master_damping.translational = a[33];
+        c
+    }
+
+    fn wall(&self) -> Result<Option<WallSpec>, String> {
+        let a = &self.p;
+        WallSpec::from_fmu(a[4] as i32, [a[5], a[6], a[7]], [a[8], a[9], a[10]], a[11], a[12], a[13])
+            .map_err(|e| format!("wall parameters: {e}"))
+    }
+
+    pub fn save(&self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.ts.to_le_bytes());
+        for v in self.p {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+
+    pub fn load(bytes: &[u8]) -> Result<Applied, String> {
+        if bytes.len() != Self::BYTES {
+            return Err(format!("parameter block: expected {} bytes, got {}", Self::BYTES, bytes.len()));
+        }
+        let f = |i: usize| f64::from_le_bytes(bytes[8 * i..8 * i + 8].try_into().expect("8 bytes"));
+        let mut p = [0.0; APPLIED_LEN];
+        for (k, v) in p.iter_mut().enumerate() {
+            *v = f(1 + k);
+        }
+        Ok(Applied { ts: f(0), p })
+    }
+}
+
+fn set_walls(ctl: &mut Controller, applied: &Applied) -> Result<(), String> {
+    match applied.wall()? {
+        Some(spec) => ctl.set_walls(&[spec]),
+        None => ctl.set_walls(&[]),
+    }
+    .map_err(|e| format!("wall parameters: {e}"))
+}
+
+/// A controller with the parameters `applied` on the data files.
+pub fn rebuild(data: &Data, applied: &Applied) -> Result<Controller, String> {
+    let cp = applied.controller_params(&data.controller);
+    let mut ctl = Controller::new(MasterArm::new(data.master), Chula3::new(data.slave), cp)
+        .map_err(|e| format!("controller parameters: {e}"))?;
+    set_walls(&mut ctl, applied)?;
+    Ok(ctl)
+}
+
+/// The controller for the FMU's current parameters.
+pub fn build(data: &Data, p: &Parameters) -> Result<(Controller, Applied), String> {
+    let applied = Applied::of(p);
+    Ok((rebuild(data, &applied)?, applied))
+}
+
+/// Applies tunable parameters changed since the last step. A refused change (e.g. a wall
+/// with a zero axis) leaves the controller and `applied` as they were.
+pub fn apply_changes(ctl: &mut Controller, p: &Parameters, applied: &mut Applied) -> Result<(), String> {
+    let now = Applied::of(p);
+    if now == *applied {
+        return Ok(());
+    }
+    let walls_changed = now.p[4..14] != applied.p[4..14];
+    let cp = now.controller_params(&ctl.params().clone());
+    let mut trial = ctl.clone();
+    trial.set_params(cp).map_err(|e| format!("refused parameter change: {e}"))?;
+    if walls_changed {
+        set_walls(&mut trial, &now)?;
+    }
+    *ctl = trial;
+    *applied = now;
+    Ok(())
+}
