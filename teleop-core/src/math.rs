@@ -140,8 +140,10 @@ pub fn so3_exp(w: &Vec3) -> Rot3 {
         // First-order Rodrigues; the second-order term is below f64 resolution here.
         return Rot3::from_matrix_unchecked(Mat3::identity() + skew(w));
     }
-    let k = skew(&(w / theta));
-    let m = Mat3::identity() + k * sin(theta) + k * k * (1.0 - cos(theta));
+    let a = w / theta;
+    let (s, c) = libm::sincos(theta);
+    // Rodrigues, R = c I + s [a]x + (1 - c) a a^T, written without the matrix product K K.
+    let m = Mat3::identity() * c + skew(&a) * s + (a * a.transpose()) * (1.0 - c);
     Rot3::from_matrix_unchecked(m)
 }
 
