@@ -35,15 +35,20 @@ pub fn write_fmu(
     binary: &[u8],
     resources: &[(String, PathBuf)],
 ) -> Result<(), String> {
+    write_zip(path, &entries(id, docs, binary, resources)?)
+}
+
+/// Writes a zip of `entries` in their order, with fixed timestamps and permissions.
+pub fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
     let mut zip = ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let options = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
         .last_modified_time(DateTime::default())
         .unix_permissions(0o644);
     let zerr = |e: zip::result::ZipError| format!("{}: {e}", path.display());
-    for (name, bytes) in entries(id, docs, binary, resources)? {
+    for (name, bytes) in entries {
         zip.start_file(name, options).map_err(zerr)?;
-        zip.write_all(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        zip.write_all(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
     }
     let bytes = zip.finish().map_err(zerr)?.into_inner();
     std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))

@@ -9,6 +9,7 @@
 mod archive;
 mod discover;
 mod library;
+mod ssp;
 
 use std::process::{Command, ExitCode};
 
@@ -70,6 +71,25 @@ fn dist(examples: bool) -> Result<(), String> {
         archive::write_fmu(&fmu, &t.model_identifier, &docs, &binary, &resources)?;
         println!("xtask dist: wrote {} (GUID {}, {} resource files)", fmu.display(), docs.guid, resources.len());
     }
+    write_system(&ws.root)
+}
+
+/// `dist/<system>.ssp` from `cosim/data/system.json`, once every FMU it names is in `dist/`.
+fn write_system(root: &std::path::Path) -> Result<(), String> {
+    let file = root.join("cosim/data/system.json");
+    if !file.exists() {
+        return Ok(());
+    }
+    let system = ssp::System::load(&file)?;
+    let dist = root.join("dist");
+    let missing: Vec<_> = system.fmu_paths(&dist).into_iter().filter(|p| !p.exists()).collect();
+    if !missing.is_empty() {
+        let names: Vec<_> = missing.iter().map(|p| p.display().to_string()).collect();
+        println!("xtask dist: no SSP yet, the system needs {}", names.join(", "));
+        return Ok(());
+    }
+    let out = ssp::write(&system, &dist)?;
+    println!("xtask dist: wrote {}", out.display());
     Ok(())
 }
 

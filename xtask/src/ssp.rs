@@ -1,0 +1,202 @@
+//! `dist/<system>.ssp`: the closed loop as an SSP 1.0 package — `SystemStructure.ssd` with the
+//! components, their connectors and the connections of `cosim/data/system.json`, and the FMUs
+//! under `resources/`. Every wired name is checked against the FMU's own modelDescription.xml
+//! (it must exist, with the right causality at each end and the same type at both).
+
+use std::collections::BTreeMap;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+/// A component of the system file.
+struct Component {
+    name: String,
+    fmu: String,
+}
+
+/// One scalar connection.
+struct Link {
+    from: (String, String),
+    to: (String, String),
+}
+
+/// The system file, arrays expanded.
+pub struct System {
+    name: String,
+    start_time: f64,
+    stop_time: f64,
+    components: Vec<Component>,
+    links: Vec<Link>,
+}
+
+fn field<'a>(v: &'a Value, key: &str, what: &str) -> Result<&'a Value, String> {
+    v.get(key).ok_or_else(|| format!("{what}: missing `{key}`"))
+}
+
+fn text(v: &Value, key: &str, what: &str) -> Result<String, String> {
+    field(v, key, what)?.as_str().map(str::to_owned).ok_or_else(|| format!("{what}: `{key}` must be a string"))
+}
+
+fn end(v: &Value, key: &str, what: &str) -> Result<(String, String), String> {
+    match field(v, key, what)?.as_array().map(Vec::as_slice) {
+        Some([Value::String(c), Value::String(n)]) => Ok((c.clone(), n.clone())),
+        _ => Err(format!("{what}: `{key}` must be [component, variable]")),
+    }
+}
+
+impl System {
+    /// Reads and expands the system file.
+    pub fn load(path: &Path) -> Result<System, String> {
+        let raw = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let v: Value = serde_json::from_str(&raw).map_err(|e| format!("{}: {e}", path.display()))?;
+        let what = path.display().to_string();
+        let num = |k: &str| field(&v, k, &what)?.as_f64().ok_or_else(|| format!("{what}: `{k}` must be a number"));
+        let mut components = Vec::new();
+        for c in field(&v, "components", &what)?.as_array().ok_or(format!("{what}: `components` must be a list"))? {
+            components.push(Component { name: text(c, "name", &what)?, fmu: text(c, "fmu", &what)? });
+        }
+        let mut links = Vec::new();
+        for c in field(&v, "connections", &what)?.as_array().ok_or(format!("{what}: `connections` must be a list"))? {
+            let (from, to) = (end(c, "from", &what)?, end(c, "to", &what)?);
+            match c.get("size").and_then(Value::as_u64) {
+                None => links.push(Link { from, to }),
+                Some(n) => {
+                    for i in 1..=n {
+                        links.push(Link {
+                            from: (from.0.clone(), format!("{}[{i}]", from.1)),
+                            to: (to.0.clone(), format!("{}[{i}]", to.1)),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(System {
+            name: text(&v, "name", &what)?,
+            start_time: num("start_time")?,
+            stop_time: num("stop_time")?,
+            components,
+            links,
+        })
+    }
+
+    /// The FMU files the system needs, in `dir`.
+    pub fn fmu_paths(&self, dir: &Path) -> Vec<PathBuf> {
+        self.components.iter().map(|c| dir.join(&c.fmu)).collect()
+    }
+}
+
+/// Causality and type of the variables of an FMU, from its modelDescription.xml.
+fn variables(fmu: &Path) -> Result<BTreeMap<String, (String, String)>, String> {
+    let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .map_err(|e| format!("{}: {e}", fmu.display()))?
+        .read_to_string(&mut xml)
+        .map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let mut out = BTreeMap::new();
+    // Our own emitter writes one <ScalarVariable ...> start tag per variable followed by its
+    // type element; a small scan is enough and keeps xtask free of an XML parser.
+    for chunk in xml.split("<ScalarVariable ").skip(1) {
+        let attr = |name: &str| -> Option<String> {
+            let key = format!(" {name}=\"");
+            let head = format!(" {chunk}");
+            let start = head.find(&key)? + key.len();
+            Some(head[start..].split('"').next()?.to_owned())
+        };
+        let name = attr("name").ok_or_else(|| format!("{}: a ScalarVariable without name", fmu.display()))?;
+        let causality = attr("causality").unwrap_or_else(|| "local".into());
+        let ty = ["Real", "Integer", "Boolean", "String", "Enumeration"]
+            .into_iter()
+            .find(|t| chunk.contains(&format!("<{t}")))
+            .ok_or_else(|| format!("{}: {name} has no type element", fmu.display()))?;
+        out.insert(name, (causality, ty.to_owned()));
+    }
+    Ok(out)
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// The SSD text, after checking every link against the FMUs in `dir`.
+pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
+    let mut vars = BTreeMap::new();
+    for c in &system.components {
+        vars.insert(c.name.clone(), variables(&dir.join(&c.fmu))?);
+    }
+    // connectors[component] = {variable: (kind, type)}
+    let mut connectors: BTreeMap<&str, BTreeMap<&str, (&str, String)>> = BTreeMap::new();
+    for l in &system.links {
+        let look = |(c, n): &(String, String)| -> Result<(String, String), String> {
+            let table = vars.get(c).ok_or_else(|| format!("connection names unknown component `{c}`"))?;
+            table.get(n).cloned().ok_or_else(|| format!("component `{c}` has no variable `{n}`"))
+        };
+        let (from_causality, from_type) = look(&l.from)?;
+        let (to_causality, to_type) = look(&l.to)?;
+        if from_causality != "output" {
+            return Err(format!("{}.{} is {from_causality}, not an output", l.from.0, l.from.1));
+        }
+        if to_causality != "input" {
+            return Err(format!("{}.{} is {to_causality}, not an input", l.to.0, l.to.1));
+        }
+        if from_type != to_type {
+            return Err(format!("{}.{} ({from_type}) -> {}.{} ({to_type})", l.from.0, l.from.1, l.to.0, l.to.1));
+        }
+        connectors.entry(&l.from.0).or_default().insert(&l.from.1, ("output", from_type));
+        connectors.entry(&l.to.0).or_default().insert(&l.to.1, ("input", to_type));
+    }
+    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    x += &format!(
+        "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
+         xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" version=\"1.0\" name=\"{}\">\n",
+        escape(&system.name)
+    );
+    x += &format!("  <ssd:System name=\"{}\">\n    <ssd:Elements>\n", escape(&system.name));
+    for c in &system.components {
+        x += &format!(
+            "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}\">\n",
+            escape(&c.name),
+            escape(&c.fmu)
+        );
+        x += "        <ssd:Connectors>\n";
+        for (name, (kind, ty)) in connectors.get(c.name.as_str()).into_iter().flatten() {
+            x += &format!(
+                "          <ssd:Connector name=\"{}\" kind=\"{kind}\"><ssc:{ty}/></ssd:Connector>\n",
+                escape(name)
+            );
+        }
+        x += "        </ssd:Connectors>\n      </ssd:Component>\n";
+    }
+    x += "    </ssd:Elements>\n    <ssd:Connections>\n";
+    for l in &system.links {
+        x += &format!(
+            "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" endElement=\"{}\" endConnector=\"{}\"/>\n",
+            escape(&l.from.0),
+            escape(&l.from.1),
+            escape(&l.to.0),
+            escape(&l.to.1)
+        );
+    }
+    x += "    </ssd:Connections>\n  </ssd:System>\n";
+    x += &format!(
+        "  <ssd:DefaultExperiment startTime=\"{}\" stopTime=\"{}\"/>\n</ssd:SystemStructureDescription>\n",
+        system.start_time, system.stop_time
+    );
+    Ok(x)
+}
+
+/// Writes `dir/<name>.ssp` with the SSD and the FMUs, reproducibly (as the FMUs are).
+pub fn write(system: &System, dir: &Path) -> Result<PathBuf, String> {
+    let text = ssd(system, dir)?;
+    let mut entries = vec![("SystemStructure.ssd".to_owned(), text.into_bytes())];
+    for c in &system.components {
+        let path = dir.join(&c.fmu);
+        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        entries.push((format!("resources/{}", c.fmu), bytes));
+    }
+    let out = dir.join(format!("{}.ssp", system.name));
+    crate::archive::write_zip(&out, &entries)?;
+    Ok(out)
+}
