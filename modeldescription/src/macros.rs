@@ -1,5 +1,6 @@
 //! [`export_fmi2!`]: the `#[no_mangle]` C entry points of an FMU, each one line forwarding to
-//! [`crate::api`].
+//! [`crate::api`], which runs everything inside `std::panic::catch_unwind` (a panic becomes
+//! `fmi2Error` and a log line; it never crosses the C boundary).
 
 /// Generates every FMI 2.0 common and co-simulation function for the model type given, plus
 /// `modeldescription_export_document` (which `cargo xtask dist` calls to get the XML and the
