@@ -1,0 +1,18 @@
+//! Closed-loop co-simulation of the teleoperation FMUs (design.md §4): a fixed-step Jacobi
+//! master over FMI 2.0 co-simulation FMUs imported with the `fmi` crate, wired by
+//! `cosim/data/system.json` or an SSP's `SystemStructure.ssd`; the paper's scenarios as data
+//! files, their metrics, SVG plots, parameter sweeps and a benchmark.
+#![deny(missing_docs)]
+
+pub mod component;
+pub mod error;
+pub mod fmulog;
+pub mod runner;
+pub mod system;
+pub mod trace;
+
+pub use component::{Component, Kind, Value, Variable};
+pub use error::{Error, Result};
+pub use runner::{Grid, Init, Record, Setting, Simulation};
+pub use system::System;
+pub use trace::Trace;
