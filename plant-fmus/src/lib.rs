@@ -1,8 +1,12 @@
-//! Plant models of the 6-DOF master–slave manipulator, to be exported as FMI 2.0 co-simulation
-//! FMUs (`master_arm`, `chula3`, `operator`).
+//! Plant models of the 6-DOF master–slave manipulator, exported as FMI 2.0 co-simulation
+//! FMUs (`master_arm`, `chula3`, `operator`; one small cdylib crate each, beside this one).
 //!
 //! [`dynamics`] is their physics foundation: the rigid-body dynamics of a serial chain given in
 //! modified DH form by `teleop-core`'s kinematics, and a fixed-step RK4 integrator.
+//! [`models`] are the three physical models as plain structs, usable without FMI.
+//! [`state_bytes`] is the little codec the FMU crates save their hidden state with.
 #![deny(missing_docs)]
 
 pub mod dynamics;
+pub mod models;
+pub mod state_bytes;

@@ -23,11 +23,32 @@
 //! its row-major rotation `r`.
 
 use super::chain::{Chain, ChainDynamics};
-use super::error::DynamicsError;
+use super::error::{DynamicsError, InertiaError};
 use super::inertia::LinkInertia;
 use serde::Deserialize;
 use teleop_core::kinematics::dh::{DhChain, DhLink};
 use teleop_core::math::{rot_from_row_major, Mat3, Pose, Vec3};
+
+/// One rigid body as a data file gives it: mass (kg), centre of mass (m) and inertia about
+/// the centre of mass (kg·m²), in the link's DH frame.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyData {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass in the link frame, m.
+    pub com: [f64; 3],
+    /// Inertia about the centre of mass, link-frame axes, kg·m², row by row.
+    pub inertia: [[f64; 3]; 3],
+}
+
+impl BodyData {
+    /// The checked [`LinkInertia`] of this body.
+    pub fn to_inertia(&self) -> Result<LinkInertia, InertiaError> {
+        let inertia = Mat3::from_fn(|r, c| self.inertia[r][c]);
+        LinkInertia::new(self.mass, Vec3::from(self.com), inertia)
+    }
+}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -95,8 +116,8 @@ impl<const N: usize> ChainDynamics<N> {
             .iter()
             .enumerate()
             .map(|(i, l)| {
-                let inertia = Mat3::from_fn(|r, c| l.inertia[r][c]);
-                LinkInertia::new(l.mass, Vec3::from(l.com), inertia)
+                BodyData { mass: l.mass, com: l.com, inertia: l.inertia }
+                    .to_inertia()
                     .map_err(|error| DynamicsError::Link { link: i + 1, error })
             })
             .collect::<Result<_, _>>()?;

@@ -1,0 +1,199 @@
+//! The `chula3` FMU: the Chula III slave of `plant_fmus::models` as an FMI 2.0 co-simulation
+//! slave, with the variables of the interface contract (design.md §4) plus the parameter
+//! `h_internal` and the outputs `q` (DH joint angles), `limits` and `saturated`.
+//!
+//! Inputs are the actuator torques at the link side (joint 3: the five-bar's forearm
+//! actuator), clamped at the drives' limits; outputs are actuator angles as the encoders read
+//! them, true rates and the tool pose from the true state. Each `fmi2DoStep(t, h)` integrates
+//! `ceil(h / h_internal)` equal RK4 steps with the inputs held. The payload (kg, at the tool
+//! point) is fixed at initialization; the hidden state saved with the FMU state is the
+//! payload in force and the true actuator state.
+//!
+//! Data: `resources/chula3.json` (geometry, limits; `teleop-core/data/`) and
+//! `resources/chula3_dynamics.json` (`plant-fmus/data/`), or the compiled-in copies.
+
+use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
+use modeldescription::{Model, ModelInfo, Setup, StepError};
+use plant_fmus::dynamics::JointState;
+use plant_fmus::models::defaults::{self, load_or, CHULA3_DYNAMICS_JSON};
+use plant_fmus::models::{Chula3Data, Chula3Plant};
+use plant_fmus::state_bytes;
+use teleop_core::kinematics::Chula3Params;
+use teleop_core::params::CHULA3_JSON;
+
+/// The FMU's values; [`Model::declare`] maps each variable to a field.
+pub struct Chula3Fmu {
+    time: f64,
+    tau: [f64; 6],
+    payload: f64,
+    theta0: [f64; 6],
+    h_internal: f64,
+    theta: [f64; 6],
+    thetad: [f64; 6],
+    x: [f64; 3],
+    r: [f64; 9],
+    q: [f64; 6],
+    limits: i32,
+    saturated: i32,
+    geometry: Chula3Params,
+    data: Chula3Data,
+    plant: Chula3Plant,
+}
+
+impl Chula3Fmu {
+    fn publish(&mut self) {
+        let o = self.plant.outputs();
+        (self.theta, self.thetad, self.x, self.r, self.q) = (o.theta, o.thetad, o.x, o.r, o.q);
+        self.limits = i32::from(o.limits);
+        self.saturated = i32::from(self.plant.saturation_bits(&self.tau));
+    }
+
+    /// The plant for `payload`, rebuilt only when it changes (a new chain allocates).
+    fn with_payload(&mut self, payload: f64) -> Result<(), String> {
+        if payload != self.plant.payload() {
+            let state = *self.plant.state();
+            self.plant = Chula3Plant::new(self.geometry, self.data, payload).map_err(|e| e.to_string())?;
+            self.plant.set_state(state);
+        }
+        self.plant.set_h_internal(self.h_internal).map_err(|e| e.to_string())
+    }
+}
+
+impl Model for Chula3Fmu {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "chula3",
+        model_identifier: "chula3",
+        description: "Chula III 6-DOF slave arm: joints 2 and 3 driven through a parallelogram five-bar, geared \
+                      brushless (1-3) and DC (4-6) drives with torque limits, friction, end stops, a payload \
+                      at the tool, encoder quantization",
+        author: "teleop project",
+        version: "0.1.0",
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: Some(10.0),
+            step_size: Some(0.001),
+            tolerance: None,
+        },
+    };
+
+    fn declare(t: &mut Declarations<Self>) {
+        let data = defaults::chula3();
+        let home = Chula3Plant::from_defaults(data.payload).expect("shipped Chula III data is valid").home_actuators();
+        let none: &[&str] = &[];
+        t.real("time", |m| &mut m.time).independent().unit("s").describe("simulation time");
+        t.real_array("tau", |m| &mut m.tau).input().start(0.0).unit("N.m").describe(
+            "actuator torques at the link side (3: the forearm's five-bar actuator), clamped at the drives' limits",
+        );
+        t.real("payload", |m| &mut m.payload)
+            .parameter()
+            .start(data.payload)
+            .min(0.0)
+            .max(20.0)
+            .unit("kg")
+            .describe("point mass held at the tool point");
+        t.real_array("theta0", |m| &mut m.theta0)
+            .parameter()
+            .start_each(&home)
+            .unit("rad")
+            .display_unit("deg")
+            .describe("start actuator angles, at rest; default home (tool at [357, 0, 182] mm pointing down)");
+        t.real("h_internal", |m| &mut m.h_internal)
+            .parameter()
+            .start(data.h_internal)
+            .min(1e-6)
+            .max(0.01)
+            .unit("s")
+            .describe("internal RK4 step; a communication step h takes ceil(h / h_internal) equal steps");
+        t.real_array("theta", |m| &mut m.theta)
+            .output()
+            .unit("rad")
+            .display_unit("deg")
+            .depends_on(none)
+            .describe("actuator angles as the encoders read them (3: the forearm's absolute angle)");
+        t.real_array("thetad", |m| &mut m.thetad)
+            .output()
+            .unit("rad/s")
+            .depends_on(none)
+            .describe("true actuator rates");
+        t.real_array("x", |m| &mut m.x)
+            .output()
+            .unit("m")
+            .display_unit("mm")
+            .depends_on(none)
+            .describe("tool position, base frame (true state)");
+        t.real_array("R", |m| &mut m.r).output().depends_on(none).describe("tool orientation, row-major");
+        t.real_array("q", |m| &mut m.q)
+            .output()
+            .unit("rad")
+            .display_unit("deg")
+            .depends_on(none)
+            .describe("true DH joint angles (3: the elbow's relative angle)");
+        t.integer("limits", |m| &mut m.limits)
+            .output()
+            .depends_on(none)
+            .describe("bit i-1 set while DH joint i is beyond its limit (in its end stop)");
+        t.integer("saturated", |m| &mut m.saturated)
+            .output()
+            .depends_on(none)
+            .describe("bit i-1 set when tau[i] exceeded drive i's torque limit over the last step");
+    }
+
+    fn new(setup: &Setup<'_>) -> Result<Self, String> {
+        let dir = setup.resource_dir;
+        let geometry: Chula3Params = load_or(dir, "chula3.json", CHULA3_JSON).map_err(|e| e.to_string())?;
+        let data: Chula3Data = load_or(dir, "chula3_dynamics.json", CHULA3_DYNAMICS_JSON).map_err(|e| e.to_string())?;
+        let plant = Chula3Plant::new(geometry, data, data.payload).map_err(|e| e.to_string())?;
+        Ok(Chula3Fmu {
+            time: 0.0,
+            tau: [0.0; 6],
+            payload: data.payload,
+            theta0: [0.0; 6],
+            h_internal: data.h_internal,
+            theta: [0.0; 6],
+            thetad: [0.0; 6],
+            x: [0.0; 3],
+            r: [0.0; 9],
+            q: [0.0; 6],
+            limits: 0,
+            saturated: 0,
+            geometry,
+            data,
+            plant,
+        })
+    }
+
+    fn initialize(&mut self, _: &Experiment) -> Result<(), String> {
+        self.with_payload(self.payload)?;
+        self.plant.set_state(JointState { q: self.theta0, qd: [0.0; 6] });
+        self.publish();
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepError> {
+        // A restored FMU state rebuilt the plant for its payload already; h_internal is kept
+        // within its min/max by the layer, so this neither allocates nor fails here.
+        self.plant.set_h_internal(self.h_internal).map_err(|e| StepError::Discard(e.to_string()))?;
+        self.plant.advance(&self.tau, h).map_err(|e| StepError::Discard(e.to_string()))?;
+        self.publish();
+        Ok(())
+    }
+
+    fn save_state(&self, out: &mut Vec<u8>) {
+        let s = self.plant.state();
+        state_bytes::put(out, &[self.plant.payload()]);
+        state_bytes::put(out, &s.q);
+        state_bytes::put(out, &s.qd);
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let v = state_bytes::take::<13>("Chula III state", bytes)?;
+        let state = JointState { q: core::array::from_fn(|i| v[1 + i]), qd: core::array::from_fn(|i| v[7 + i]) };
+        if v[0] != self.plant.payload() {
+            self.plant = Chula3Plant::new(self.geometry, self.data, v[0]).map_err(|e| e.to_string())?;
+        }
+        self.plant.set_state(state);
+        Ok(())
+    }
+}
+
+export_fmi2!(Chula3Fmu);

@@ -1,0 +1,188 @@
+//! The `master_arm` FMU: the tendon-pulley master arm of `plant_fmus::models` as an FMI 2.0
+//! co-simulation slave, with the variables of the interface contract (design.md §4) plus the
+//! parameters `counterbalance` and `h_internal` and the output `limits`.
+//!
+//! Each `fmi2DoStep(t, h)` integrates `ceil(h / h_internal)` equal RK4 steps with the inputs
+//! held as they were set before the step. Outputs depend on the state only (no direct
+//! feedthrough): `q` as the encoders read it, `qd` the true rates, the stick's pose and twist
+//! from the true state (the operator's hand holds the real stick). The true joint state is
+//! the hidden state saved with the FMU state.
+//!
+//! Data: `resources/master_arm.json` (Table 1, limits; `teleop-core/data/`) and
+//! `resources/master_arm_dynamics.json` (`plant-fmus/data/`), or the compiled-in copies when
+//! the importer gives no resource location.
+
+use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
+use modeldescription::{Model, ModelInfo, Setup, StepError};
+use plant_fmus::dynamics::JointState;
+use plant_fmus::models::defaults::{self, load_or, MASTER_ARM_DYNAMICS_JSON};
+use plant_fmus::models::{MasterArmPlant, MasterInputs};
+use plant_fmus::state_bytes;
+use teleop_core::params::MASTER_ARM_JSON;
+
+/// The FMU's values; [`Model::declare`] maps each variable to a field.
+pub struct MasterArmFmu {
+    time: f64,
+    tau: [f64; 6],
+    hand_f: [f64; 3],
+    hand_m: [f64; 3],
+    q0: [f64; 6],
+    counterbalance: f64,
+    h_internal: f64,
+    q: [f64; 6],
+    qd: [f64; 6],
+    x: [f64; 3],
+    v: [f64; 3],
+    r: [f64; 9],
+    w: [f64; 3],
+    limits: i32,
+    plant: MasterArmPlant,
+}
+
+impl MasterArmFmu {
+    fn publish(&mut self) {
+        let o = self.plant.outputs();
+        (self.q, self.qd, self.x, self.v, self.r, self.w) = (o.q, o.qd, o.x, o.v, o.r, o.w);
+        self.limits = i32::from(o.limits);
+    }
+
+    fn apply_parameters(&mut self) -> Result<(), String> {
+        self.plant.set_counterbalance(self.counterbalance).map_err(|e| e.to_string())?;
+        self.plant.set_h_internal(self.h_internal).map_err(|e| e.to_string())
+    }
+}
+
+impl Model for MasterArmFmu {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "master_arm",
+        model_identifier: "master_arm",
+        description: "Tendon-pulley 6-DOF master arm (Table 1, 5R + 1P): rigid-body dynamics, reflected motor \
+                      inertia, joint friction, end stops, gravity counterbalance, encoder quantization",
+        author: "teleop project",
+        version: "0.1.0",
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: Some(10.0),
+            step_size: Some(0.001),
+            tolerance: None,
+        },
+    };
+
+    fn declare(t: &mut Declarations<Self>) {
+        let arm = teleop_core::params::defaults::master_arm();
+        let data = defaults::master_arm();
+        let none: &[&str] = &[];
+        t.real("time", |m| &mut m.time).independent().unit("s").describe("simulation time");
+        t.real_array("tau", |m| &mut m.tau)
+            .input()
+            .start(0.0)
+            .describe("motor torques at the joints (N.m; joint 3: N)");
+        t.real_array("hand.F", |m| &mut m.hand_f)
+            .input()
+            .start(0.0)
+            .unit("N")
+            .describe("the operator's force on the stick, base frame");
+        t.real_array("hand.M", |m| &mut m.hand_m)
+            .input()
+            .start(0.0)
+            .unit("N.m")
+            .describe("the operator's moment on the stick about the stick point, base frame");
+        t.real_array("q0", |m| &mut m.q0)
+            .parameter()
+            .start_each(&arm.home)
+            .describe("start joints (rad; joint 3: m), at rest; default home (stick at [425, 10, 0] mm)");
+        t.real("counterbalance", |m| &mut m.counterbalance)
+            .parameter()
+            .tunable()
+            .start(data.counterbalance)
+            .min(0.0)
+            .max(1.5)
+            .describe("fraction of the arm's gravity torque balanced by counterweights (1: fully)");
+        t.real("h_internal", |m| &mut m.h_internal)
+            .parameter()
+            .start(data.h_internal)
+            .min(1e-6)
+            .max(0.01)
+            .unit("s")
+            .describe("internal RK4 step; a communication step h takes ceil(h / h_internal) equal steps");
+        t.real_array("q", |m| &mut m.q)
+            .output()
+            .depends_on(none)
+            .describe("joint positions as the encoders read them (rad; joint 3: m)");
+        t.real_array("qd", |m| &mut m.qd).output().depends_on(none).describe("true joint rates (rad/s; joint 3: m/s)");
+        t.real_array("x", |m| &mut m.x)
+            .output()
+            .unit("m")
+            .display_unit("mm")
+            .depends_on(none)
+            .describe("stick position, base frame (true state)");
+        t.real_array("v", |m| &mut m.v).output().unit("m/s").depends_on(none).describe("stick velocity, base frame");
+        t.real_array("R", |m| &mut m.r).output().depends_on(none).describe("stick orientation, row-major");
+        t.real_array("w", |m| &mut m.w)
+            .output()
+            .unit("rad/s")
+            .depends_on(none)
+            .describe("stick angular velocity, base frame");
+        t.integer("limits", |m| &mut m.limits)
+            .output()
+            .depends_on(none)
+            .describe("bit i-1 set while joint i is beyond its limit (in its end stop)");
+    }
+
+    fn new(setup: &Setup<'_>) -> Result<Self, String> {
+        let dir = setup.resource_dir;
+        let arm = load_or(dir, "master_arm.json", MASTER_ARM_JSON).map_err(|e| e.to_string())?;
+        let data = load_or(dir, "master_arm_dynamics.json", MASTER_ARM_DYNAMICS_JSON).map_err(|e| e.to_string())?;
+        let plant = MasterArmPlant::new(arm, data).map_err(|e| e.to_string())?;
+        Ok(MasterArmFmu {
+            time: 0.0,
+            tau: [0.0; 6],
+            hand_f: [0.0; 3],
+            hand_m: [0.0; 3],
+            q0: [0.0; 6],
+            counterbalance: 0.0,
+            h_internal: 0.0,
+            q: [0.0; 6],
+            qd: [0.0; 6],
+            x: [0.0; 3],
+            v: [0.0; 3],
+            r: [0.0; 9],
+            w: [0.0; 3],
+            limits: 0,
+            plant,
+        })
+    }
+
+    fn initialize(&mut self, _: &Experiment) -> Result<(), String> {
+        self.apply_parameters()?;
+        self.plant.set_state(JointState { q: self.q0, qd: [0.0; 6] });
+        self.publish();
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepError> {
+        // Every step: counterbalance is tunable, and a restored FMU state may carry other
+        // values. The layer keeps both within their min/max, so this cannot fail.
+        self.apply_parameters().map_err(StepError::Discard)?;
+        let inputs = MasterInputs { tau: self.tau, force: self.hand_f, moment: self.hand_m };
+        self.plant.advance(&inputs, h).map_err(|e| StepError::Discard(e.to_string()))?;
+        self.publish();
+        Ok(())
+    }
+
+    fn save_state(&self, out: &mut Vec<u8>) {
+        let s = self.plant.state();
+        state_bytes::put(out, &s.q);
+        state_bytes::put(out, &s.qd);
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let v = state_bytes::take::<12>("master arm state", bytes)?;
+        let q = core::array::from_fn(|i| v[i]);
+        let qd = core::array::from_fn(|i| v[6 + i]);
+        self.plant.set_state(JointState { q, qd });
+        Ok(())
+    }
+}
+
+export_fmi2!(MasterArmFmu);

@@ -1,0 +1,299 @@
+//! The `operator` FMU: the scripted hand of `plant_fmus::models::Operator` as an FMI 2.0
+//! co-simulation slave, with the variables of the interface contract (design.md §4) plus
+//! `K_rot`, `B_rot`, `amplitude_rot`, `ramp`, `direction`, `axis`, `x0`, `R0`,
+//! `start_at_stick` and the output `R_ref`.
+//!
+//! The hand force depends directly on the stick's state: `hand.F = K (x_ref - x) - B v`,
+//! `hand.M = K_rot log(R_ref R^T) - B_rot w`, evaluated at the end of each step (time
+//! `t + h`) with the inputs set before the step. The reference starts at the stick's pose as
+//! given by the inputs when the first step is taken (`start_at_stick`, the default: no force
+//! step at the start, whatever the master's `q0`), or at `x0`/`R0`. Hidden state saved with the
+//! FMU state: the start time, whether the start pose is taken, and the start pose.
+//!
+//! Data: `resources/operator.json` (script and hand; `plant-fmus/data/`) and
+//! `resources/master_arm.json` (the master's home, default start pose), or compiled-in copies.
+
+use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
+use modeldescription::{Model, ModelInfo, Setup, StepError};
+use plant_fmus::models::{defaults, HandWrench, Operator, OperatorData, StickState};
+use plant_fmus::state_bytes;
+use teleop_core::kinematics::MasterArm;
+use teleop_core::math::{rot_from_row_major, rot_to_row_major, Pose, Vec3};
+
+/// The FMU's values; [`Model::declare`] maps each variable to a field.
+pub struct OperatorFmu {
+    time: f64,
+    x: [f64; 3],
+    v: [f64; 3],
+    r: [f64; 9],
+    w: [f64; 3],
+    task: i32,
+    amplitude: f64,
+    amplitude_rot: f64,
+    period: f64,
+    ramp: f64,
+    k: f64,
+    b: f64,
+    k_rot: f64,
+    b_rot: f64,
+    direction: [f64; 3],
+    axis: [f64; 3],
+    x0: [f64; 3],
+    r0: [f64; 9],
+    start_at_stick: bool,
+    hand_f: [f64; 3],
+    hand_m: [f64; 3],
+    x_ref: [f64; 3],
+    r_ref: [f64; 9],
+    /// The data file (its numbers are the parameters' start values; the rest is notes).
+    base: OperatorData,
+    /// Not variables: saved through `save_state`.
+    t_start: f64,
+    started: bool,
+    start: Pose,
+}
+
+/// The master's home stick pose of the compiled-in `master_arm.json`.
+fn master_home() -> Pose {
+    let arm = teleop_core::params::defaults::master_arm();
+    MasterArm::new(arm).forward(&arm.home)
+}
+
+impl OperatorFmu {
+    fn stick(&self) -> StickState {
+        StickState {
+            x: Vec3::from(self.x),
+            v: Vec3::from(self.v),
+            r: rot_from_row_major(&self.r),
+            w: Vec3::from(self.w),
+        }
+    }
+
+    fn script(&self) -> OperatorData {
+        let mut d = self.base;
+        d.task = self.task;
+        (d.amplitude, d.amplitude_rot, d.period, d.ramp) = (self.amplitude, self.amplitude_rot, self.period, self.ramp);
+        (d.k, d.b, d.k_rot, d.b_rot) = (self.k, self.b, self.k_rot, self.b_rot);
+        (d.direction, d.axis) = (self.direction, self.axis);
+        d
+    }
+
+    /// The hand for the current parameters, starting at `self.start`.
+    fn hand(&self) -> Result<Operator, String> {
+        Operator::new(self.script(), self.start).map_err(|e| e.to_string())
+    }
+
+    /// Outputs at `elapsed` seconds after the start.
+    fn publish(&mut self, hand: &Operator, elapsed: f64) {
+        let reference = hand.reference(elapsed);
+        let HandWrench { force, moment } = hand.wrench(&reference, &self.stick());
+        self.hand_f = force.into();
+        self.hand_m = moment.into();
+        self.x_ref = reference.p.into();
+        self.r_ref = rot_to_row_major(&reference.r);
+    }
+
+    fn stick_pose(&self) -> Pose {
+        Pose { p: Vec3::from(self.x), r: rot_from_row_major(&self.r) }
+    }
+}
+
+impl Model for OperatorFmu {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "operator",
+        model_identifier: "operator",
+        description: "Scripted operator hand: holds the master's stick as a translational and rotational \
+                      spring-damper towards a scripted reference pose (hold, general motion, push, circle)",
+        author: "teleop project",
+        version: "0.1.0",
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: Some(10.0),
+            step_size: Some(0.001),
+            tolerance: None,
+        },
+    };
+
+    fn declare(t: &mut Declarations<Self>) {
+        let d = defaults::operator();
+        let home = master_home();
+        let (home_x, home_r): ([f64; 3], [f64; 9]) = (home.p.into(), rot_to_row_major(&home.r));
+        let none: &[&str] = &[];
+        t.real("time", |m| &mut m.time).independent().unit("s").describe("simulation time");
+        t.real_array("x", |m| &mut m.x)
+            .input()
+            .start_each(&home_x)
+            .unit("m")
+            .display_unit("mm")
+            .describe("stick position (master_arm.x)");
+        t.real_array("v", |m| &mut m.v).input().start(0.0).unit("m/s").describe("stick velocity (master_arm.v)");
+        t.real_array("R", |m| &mut m.r)
+            .input()
+            .start_each(&home_r)
+            .describe("stick orientation, row-major (master_arm.R)");
+        t.real_array("w", |m| &mut m.w)
+            .input()
+            .start(0.0)
+            .unit("rad/s")
+            .describe("stick angular velocity (master_arm.w)");
+        t.integer("task", |m| &mut m.task).parameter().start(d.task).min(0.0).max(3.0).describe(
+            "0 hold, 1 general motion (Lissajous with rotations), 2 push along direction, 3 circle about axis",
+        );
+        t.real("amplitude", |m| &mut m.amplitude)
+            .parameter()
+            .start(d.amplitude)
+            .min(0.0)
+            .unit("m")
+            .display_unit("mm")
+            .describe("motion amplitude (1), distance pushed per period (2), circle radius (3)");
+        t.real("amplitude_rot", |m| &mut m.amplitude_rot)
+            .parameter()
+            .start(d.amplitude_rot)
+            .min(0.0)
+            .unit("rad")
+            .display_unit("deg")
+            .describe("rotation amplitude about each axis (task 1)");
+        t.real("period", |m| &mut m.period)
+            .parameter()
+            .start(d.period)
+            .min(1e-3)
+            .unit("s")
+            .describe("period of the script");
+        t.real("ramp", |m| &mut m.ramp)
+            .parameter()
+            .start(d.ramp)
+            .min(0.0)
+            .unit("s")
+            .describe("fade-in time of the motion (smooth start)");
+        t.real("K", |m| &mut m.k).parameter().tunable().start(d.k).min(0.0).unit("N/m").describe("hand stiffness");
+        t.real("B", |m| &mut m.b).parameter().tunable().start(d.b).min(0.0).unit("N.s/m").describe("hand damping");
+        t.real("K_rot", |m| &mut m.k_rot)
+            .parameter()
+            .tunable()
+            .start(d.k_rot)
+            .min(0.0)
+            .unit("N.m/rad")
+            .describe("hand rotational stiffness");
+        t.real("B_rot", |m| &mut m.b_rot)
+            .parameter()
+            .tunable()
+            .start(d.b_rot)
+            .min(0.0)
+            .unit("N.m.s/rad")
+            .describe("hand rotational damping");
+        t.real_array("direction", |m| &mut m.direction)
+            .parameter()
+            .start_each(&d.direction)
+            .describe("push direction (task 2), base frame");
+        t.real_array("axis", |m| &mut m.axis)
+            .parameter()
+            .start_each(&d.axis)
+            .describe("circle axis (task 3), base frame");
+        t.real_array("x0", |m| &mut m.x0)
+            .parameter()
+            .start_each(&home_x)
+            .unit("m")
+            .display_unit("mm")
+            .describe("start position of the reference when start_at_stick is false (default: master home)");
+        t.real_array("R0", |m| &mut m.r0)
+            .parameter()
+            .start_each(&home_r)
+            .describe("start orientation of the reference when start_at_stick is false, row-major");
+        t.boolean("start_at_stick", |m| &mut m.start_at_stick)
+            .parameter()
+            .start(true)
+            .describe("the reference starts at the stick's pose at the first step (else at x0, R0)");
+        t.real_array("hand.F", |m| &mut m.hand_f)
+            .output()
+            .unit("N")
+            .depends_on(&["x", "v"])
+            .describe("hand force on the stick, K (x_ref - x) - B v");
+        t.real_array("hand.M", |m| &mut m.hand_m)
+            .output()
+            .unit("N.m")
+            .depends_on(&["R", "w"])
+            .describe("hand moment on the stick, K_rot log(R_ref R^T) - B_rot w");
+        t.real_array("x_ref", |m| &mut m.x_ref)
+            .output()
+            .unit("m")
+            .display_unit("mm")
+            .depends_on(none)
+            .describe("reference position of the hand");
+        t.real_array("R_ref", |m| &mut m.r_ref).output().depends_on(none).describe("reference orientation, row-major");
+    }
+
+    fn new(setup: &Setup<'_>) -> Result<Self, String> {
+        let base: OperatorData = defaults::load_or(setup.resource_dir, "operator.json", defaults::OPERATOR_JSON)
+            .map_err(|e| e.to_string())?;
+        Ok(OperatorFmu {
+            time: 0.0,
+            x: [0.0; 3],
+            v: [0.0; 3],
+            r: [0.0; 9],
+            w: [0.0; 3],
+            task: 0,
+            amplitude: 0.0,
+            amplitude_rot: 0.0,
+            period: 1.0,
+            ramp: 0.0,
+            k: 0.0,
+            b: 0.0,
+            k_rot: 0.0,
+            b_rot: 0.0,
+            direction: [0.0; 3],
+            axis: [0.0; 3],
+            x0: [0.0; 3],
+            r0: [0.0; 9],
+            start_at_stick: true,
+            hand_f: [0.0; 3],
+            hand_m: [0.0; 3],
+            x_ref: [0.0; 3],
+            r_ref: [0.0; 9],
+            base,
+            t_start: 0.0,
+            started: false,
+            start: master_home(),
+        })
+    }
+
+    fn initialize(&mut self, experiment: &Experiment) -> Result<(), String> {
+        self.t_start = experiment.start_time;
+        self.started = false;
+        self.start = if self.start_at_stick {
+            self.stick_pose()
+        } else {
+            Pose { p: Vec3::from(self.x0), r: rot_from_row_major(&self.r0) }
+        };
+        let hand = self.hand()?;
+        self.publish(&hand, 0.0);
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError> {
+        if !self.started && self.start_at_stick {
+            // The inputs at the start time, as the importer set them before the first step.
+            self.start = self.stick_pose();
+        }
+        self.started = true;
+        let hand = self.hand().map_err(StepError::Discard)?;
+        self.publish(&hand, t + h - self.t_start);
+        Ok(())
+    }
+
+    fn save_state(&self, out: &mut Vec<u8>) {
+        state_bytes::put(out, &[self.t_start, if self.started { 1.0 } else { 0.0 }]);
+        state_bytes::put(out, self.start.p.as_slice());
+        state_bytes::put(out, &rot_to_row_major(&self.start.r));
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let v = state_bytes::take::<14>("operator state", bytes)?;
+        self.t_start = v[0];
+        self.started = v[1] != 0.0;
+        self.start =
+            Pose { p: Vec3::new(v[2], v[3], v[4]), r: rot_from_row_major(&core::array::from_fn(|i| v[5 + i])) };
+        Ok(())
+    }
+}
+
+export_fmi2!(OperatorFmu);

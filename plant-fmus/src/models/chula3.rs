@@ -1,0 +1,264 @@
+//! The Chula III slave as a plant: the geometry of `teleop-core`'s [`Chula3`], assumed
+//! inertias and drives ([`Chula3Data`]), and a payload at the tool point.
+//!
+//! The state lives in actuator coordinates `(theta, thetad)`: actuators 2 and 3 sit on the
+//! turret and drive the upper arm and, through the parallelogram five-bar, the forearm's
+//! absolute angle, so the DH joints are `q = T theta + c` with `T` the five-bar's constant
+//! Jacobian ([`FiveBar::jacobian`](teleop_core::kinematics::FiveBar::jacobian)). The dynamics
+//! are solved in actuator space through a [`Transmission`]: `(T^T M T + diag(n^2 J_m)) thetadd
+//! = tau_a - T^T h(q, qd)`, with
+//! `tau_a = sat(tau) - tau_f(thetad) + T^T tau_stop(q, qd)`: the commanded torques clamped at
+//! the drives' link-side limits, gear friction at each actuator, and end stops on the DH
+//! joints (the elbow's stop is on its relative angle).
+//!
+//! Outputs: `theta` as the encoders read it (quantized), `thetad` true, the tool pose from the
+//! true state.
+
+use super::joint::{limit_bits, quantize, EndStop};
+use super::{advance_checked, chain_dynamics, positive, ModelError, StepFailure};
+use crate::dynamics::params::BodyData;
+use crate::dynamics::{Chain, Energy, JointState, Transmission};
+use serde::Deserialize;
+use teleop_core::control::JointFriction;
+use teleop_core::kinematics::dh::JointKind;
+use teleop_core::kinematics::{Chula3, Chula3Params};
+use teleop_core::math::{rot_to_row_major, Vec3};
+
+/// One geared drive.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorData {
+    /// `"brushless"` or `"dc"`: what kind of motor (documentation).
+    pub motor: MotorKind,
+    /// Rotor inertia `J_m`, kg·m².
+    pub rotor_inertia: f64,
+    /// Gear ratio `n`.
+    pub ratio: f64,
+    /// Largest torque at the link side, N·m.
+    pub torque_limit: f64,
+}
+
+/// The kind of motor of a drive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MotorKind {
+    /// Brushless servo motor.
+    Brushless,
+    /// Brushed DC motor.
+    Dc,
+}
+
+/// The Chula III's dynamics (`plant-fmus/data/chula3_dynamics.json`).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Chula3Data {
+    /// Where the numbers come from.
+    #[serde(default)]
+    pub notes: serde::de::IgnoredAny,
+    /// Gravitational acceleration in the base frame, m/s².
+    pub gravity: [f64; 3],
+    /// Link bodies in their DH frames (payload not included).
+    pub links: [BodyData; 6],
+    /// The six drives.
+    pub actuators: [ActuatorData; 6],
+    /// Friction at each actuator's output.
+    pub friction: [JointFriction; 6],
+    /// End stops beyond the DH joint limits of `chula3.json`.
+    pub end_stops: [EndStop; 6],
+    /// Encoder counts per revolution at the link side.
+    pub encoder_counts: [f64; 6],
+    /// Default payload at the tool point, kg.
+    pub payload: f64,
+    /// Internal RK4 step, s.
+    pub h_internal: f64,
+}
+
+/// What the Chula III shows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chula3Outputs {
+    /// Encoder readings of the actuator angles, rad.
+    pub theta: [f64; 6],
+    /// True actuator rates, rad/s.
+    pub thetad: [f64; 6],
+    /// True DH joint angles, rad.
+    pub q: [f64; 6],
+    /// Tool position, base frame, m.
+    pub x: [f64; 3],
+    /// Tool orientation, row-major.
+    pub r: [f64; 9],
+    /// Bit `i` set while DH joint `i + 1` is beyond a limit (in its end stop).
+    pub limits: u8,
+}
+
+/// The Chula III: kinematics, five-bar, dynamics with payload, drives and its state.
+#[derive(Clone, Debug)]
+pub struct Chula3Plant {
+    kin: Chula3,
+    chain: Chain<6>,
+    transmission: Transmission<6>,
+    data: Chula3Data,
+    payload: f64,
+    state: JointState<6>,
+}
+
+impl Chula3Plant {
+    /// The arm of `geometry` with the dynamics of `data` and `payload` kg at the tool point,
+    /// at rest at home.
+    pub fn new(geometry: Chula3Params, data: Chula3Data, payload: f64) -> Result<Self, ModelError> {
+        if !(payload.is_finite() && payload >= 0.0) {
+            return Err(ModelError::Data(format!("payload must be finite and >= 0 kg, got {payload}")));
+        }
+        let kin = Chula3::new(geometry);
+        // Every rotor sits behind the actuator coordinates, none on the DH joints.
+        let mut chain = Chain::new(*kin.chain(), chain_dynamics(&data.links, [0.0; 6], data.gravity)?)?;
+        if payload > 0.0 {
+            chain.add_payload(payload, &Vec3::zeros())?;
+        }
+        for (i, a) in data.actuators.iter().enumerate() {
+            let what = |f: &str| format!("actuators[{}].{f}", i + 1);
+            positive(&what("ratio"), a.ratio)?;
+            positive(&what("torque_limit"), a.torque_limit)?;
+            if !(a.rotor_inertia.is_finite() && a.rotor_inertia >= 0.0) {
+                return Err(ModelError::Data(format!("{} must be finite and >= 0", what("rotor_inertia"))));
+            }
+            positive(&format!("encoder_counts[{}]", i + 1), data.encoder_counts[i])?;
+        }
+        positive("h_internal", data.h_internal)?;
+        let transmission = Transmission {
+            t: kin.five_bar().jacobian(),
+            rotor: data.actuators.map(|a| a.ratio * a.ratio * a.rotor_inertia),
+        };
+        let home = kin.home_joints().map_err(|e| ModelError::Data(format!("chula3.json home pose: {e:?}")))?;
+        let state = JointState { q: kin.five_bar().actuators_from_joints(&home.q), qd: [0.0; 6] };
+        Ok(Chula3Plant { kin, chain, transmission, data, payload, state })
+    }
+
+    /// The shipped arm (`teleop-core/data/chula3.json`, `plant-fmus/data/chula3_dynamics.json`)
+    /// with `payload` kg.
+    pub fn from_defaults(payload: f64) -> Result<Self, ModelError> {
+        Chula3Plant::new(teleop_core::params::defaults::chula3(), super::defaults::chula3(), payload)
+    }
+
+    /// The kinematics.
+    pub fn kinematics(&self) -> &Chula3 {
+        &self.kin
+    }
+
+    /// The rigid-body chain in DH joints, payload included.
+    pub fn chain(&self) -> &Chain<6> {
+        &self.chain
+    }
+
+    /// The five-bar and the rotors.
+    pub fn transmission(&self) -> &Transmission<6> {
+        &self.transmission
+    }
+
+    /// The dynamics data in force.
+    pub fn data(&self) -> &Chula3Data {
+        &self.data
+    }
+
+    /// The payload, kg.
+    pub fn payload(&self) -> f64 {
+        self.payload
+    }
+
+    /// The true actuator state.
+    pub fn state(&self) -> &JointState<6> {
+        &self.state
+    }
+
+    /// Puts the arm at actuator state `state`.
+    pub fn set_state(&mut self, state: JointState<6>) {
+        self.state = state;
+    }
+
+    /// The home actuator angles (tool at the home pose of `chula3.json`).
+    pub fn home_actuators(&self) -> [f64; 6] {
+        let home = self.kin.home_joints().expect("checked in new");
+        self.kin.five_bar().actuators_from_joints(&home.q)
+    }
+
+    /// Sets the internal RK4 step, s.
+    pub fn set_h_internal(&mut self, h: f64) -> Result<(), ModelError> {
+        self.data.h_internal = positive("h_internal", h)?;
+        Ok(())
+    }
+
+    /// DH joint state of actuator state `x`.
+    fn joints(&self, x: &JointState<6>) -> JointState<6> {
+        let fb = self.kin.five_bar();
+        JointState { q: fb.joints_from_actuators(&x.q), qd: fb.joint_rates(&x.qd) }
+    }
+
+    /// The actuator torques that hold the arm still at actuator angles `theta` against
+    /// gravity (payload included): `T^T g(q)`.
+    pub fn holding_torques(&self, theta: &[f64; 6]) -> [f64; 6] {
+        let fb = self.kin.five_bar();
+        fb.actuator_torques(&self.chain.gravity_torques(&fb.joints_from_actuators(theta)))
+    }
+
+    /// Bit `i` set when `tau[i]` exceeds drive `i + 1`'s torque limit.
+    pub fn saturation_bits(&self, tau: &[f64; 6]) -> u8 {
+        (0..6).filter(|&i| tau[i].abs() > self.data.actuators[i].torque_limit).fold(0, |b, i| b | (1 << i))
+    }
+
+    /// The actuator torques besides gravity and inertia at actuator state `x`: clamped
+    /// commands, friction, end stops.
+    pub fn actuator_torques(&self, x: &JointState<6>, tau: &[f64; 6]) -> [f64; 6] {
+        let joints = self.joints(x);
+        let p = &self.kin.params;
+        let stops: [f64; 6] = core::array::from_fn(|i| {
+            self.data.end_stops[i].torque(joints.q[i], joints.qd[i], p.joint_min[i], p.joint_max[i])
+        });
+        let stops_a = self.kin.five_bar().actuator_torques(&stops);
+        core::array::from_fn(|i| {
+            let limit = self.data.actuators[i].torque_limit;
+            tau[i].clamp(-limit, limit) - self.data.friction[i].torque(x.qd[i]) + stops_a[i]
+        })
+    }
+
+    /// `d/dt (theta, thetad)` at actuator state `x` under actuator torques `tau`.
+    pub fn rate(&self, x: &JointState<6>, tau: &[f64; 6]) -> JointState<6> {
+        let joints = self.joints(x);
+        let tau_a = self.actuator_torques(x, tau);
+        let add = self.chain.actuator_forward_dynamics(&self.transmission, &joints.q, &joints.qd, &tau_a, None);
+        JointState { q: x.qd, qd: add }
+    }
+
+    /// Advances the state over `h` seconds with `tau` held, in `ceil(h / h_internal)` equal
+    /// RK4 steps. A non-finite result is refused and the state kept.
+    pub fn advance(&mut self, tau: &[f64; 6], h: f64) -> Result<(), StepFailure> {
+        let h_internal = self.data.h_internal;
+        let mut state = self.state;
+        let result = advance_checked(&mut state, h, h_internal, |_t, x| self.rate(x, tau));
+        self.state = state;
+        result
+    }
+
+    /// The outputs at the current state.
+    pub fn outputs(&self) -> Chula3Outputs {
+        let joints = self.joints(&self.state);
+        let pose = self.kin.forward(&joints.q);
+        let p = &self.kin.params;
+        Chula3Outputs {
+            theta: core::array::from_fn(|i| {
+                quantize(self.state.q[i], self.data.encoder_counts[i], JointKind::Revolute)
+            }),
+            thetad: self.state.qd,
+            q: joints.q,
+            x: pose.p.into(),
+            r: rot_to_row_major(&pose.r),
+            limits: limit_bits(&joints.q, &p.joint_min, &p.joint_max),
+        }
+    }
+
+    /// Kinetic energy (links and rotors) and potential energy in gravity, J.
+    pub fn energy(&self) -> Energy {
+        let joints = self.joints(&self.state);
+        let e = self.chain.energy(&joints.q, &joints.qd);
+        let rotors: f64 = (0..6).map(|i| self.transmission.rotor[i] * self.state.qd[i] * self.state.qd[i]).sum();
+        Energy { kinetic: e.kinetic + 0.5 * rotors, potential: e.potential }
+    }
+}

@@ -1,0 +1,206 @@
+//! The tendon-pulley master arm as a plant: Table 1 kinematics (`teleop-core`'s
+//! [`MasterArm`]) with assumed inertias ([`MasterArmData`]).
+//!
+//! Joint torques on the arm: `tau_motor` (clamped at the motors' `torque_limit`) `- tau_f(qd)`
+//! (friction) `+ tau_stop(q, qd)` (end stops) `+ c g(q)` (counterweights balancing a fraction
+//! `c` of the arm's own gravity), and the operator's hand wrench at the stick through `J^T`.
+//! The motors' rotors add `n^2 J_m` to the mass matrix's diagonal.
+//!
+//! Outputs: `q` as the encoders read it (quantized); `qd` the true rates (what a drive's
+//! velocity estimate gives at 1 kHz, without the noise of differencing counts); the stick's
+//! pose and twist from the true state, because the operator's hand holds the real stick.
+
+use super::joint::{limit_bits, quantize, EndStop, MotorData};
+use super::{advance_checked, chain_dynamics, positive, ModelError, StepFailure};
+use crate::dynamics::params::BodyData;
+use crate::dynamics::{Chain, Energy, JointState, Wrench};
+use serde::Deserialize;
+use teleop_core::control::JointFriction;
+use teleop_core::kinematics::{MasterArm, MasterArmParams};
+use teleop_core::math::{rot_to_row_major, Vec3};
+
+/// The master arm's dynamics (`plant-fmus/data/master_arm_dynamics.json`).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MasterArmData {
+    /// Where the numbers come from.
+    #[serde(default)]
+    pub notes: serde::de::IgnoredAny,
+    /// Gravitational acceleration in the base frame, m/s².
+    pub gravity: [f64; 3],
+    /// Link bodies in their DH frames.
+    pub links: [BodyData; 6],
+    /// Motors and pulley ratios.
+    pub motors: [MotorData; 6],
+    /// Joint friction (the controller's `master_friction` model).
+    pub friction: [JointFriction; 6],
+    /// End stops beyond `joint_min` / `joint_max`.
+    pub end_stops: [EndStop; 6],
+    /// Encoder counts per joint revolution (per metre for joint 3).
+    pub encoder_counts: [f64; 6],
+    /// Fraction of the arm's gravity torque balanced by counterweights.
+    pub counterbalance: f64,
+    /// Internal RK4 step, s.
+    pub h_internal: f64,
+}
+
+/// What acts on the master arm over a step (held constant).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MasterInputs {
+    /// Motor torques at the joints, N·m (joint 3: N).
+    pub tau: [f64; 6],
+    /// The hand's force on the stick, base frame, N.
+    pub force: [f64; 3],
+    /// The hand's moment on the stick about the stick point, base frame, N·m.
+    pub moment: [f64; 3],
+}
+
+/// What the master arm shows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MasterOutputs {
+    /// Encoder readings, rad (joint 3: m).
+    pub q: [f64; 6],
+    /// True joint rates, rad/s (joint 3: m/s).
+    pub qd: [f64; 6],
+    /// Stick position, base frame, m.
+    pub x: [f64; 3],
+    /// Stick velocity, m/s.
+    pub v: [f64; 3],
+    /// Stick orientation, row-major.
+    pub r: [f64; 9],
+    /// Stick angular velocity, rad/s.
+    pub w: [f64; 3],
+    /// Bit `i` set while joint `i + 1` is beyond a limit (in its end stop).
+    pub limits: u8,
+}
+
+/// The master arm: kinematics, dynamics, joint effects and its state.
+#[derive(Clone, Debug)]
+pub struct MasterArmPlant {
+    arm: MasterArm,
+    chain: Chain<6>,
+    data: MasterArmData,
+    state: JointState<6>,
+}
+
+impl MasterArmPlant {
+    /// The arm of `arm` (kinematics, limits) with the dynamics of `data`, at rest at home.
+    pub fn new(arm: MasterArmParams, data: MasterArmData) -> Result<Self, ModelError> {
+        let kin = MasterArm::new(arm);
+        let armature = data.motors.map(|m| m.reflected_inertia());
+        let chain = Chain::new(*kin.chain(), chain_dynamics(&data.links, armature, data.gravity)?)?;
+        for (i, c) in data.encoder_counts.iter().enumerate() {
+            positive(&format!("encoder_counts[{}]", i + 1), *c)?;
+        }
+        positive("h_internal", data.h_internal)?;
+        check_counterbalance(data.counterbalance)?;
+        let state = JointState { q: arm.home, qd: [0.0; 6] };
+        Ok(MasterArmPlant { arm: kin, chain, data, state })
+    }
+
+    /// The shipped arm (`teleop-core/data/master_arm.json` and
+    /// `plant-fmus/data/master_arm_dynamics.json`).
+    pub fn from_defaults() -> Self {
+        MasterArmPlant::new(teleop_core::params::defaults::master_arm(), super::defaults::master_arm())
+            .expect("shipped master arm data is valid")
+    }
+
+    /// The kinematics (Table 1, limits).
+    pub fn arm(&self) -> &MasterArm {
+        &self.arm
+    }
+
+    /// The rigid-body chain.
+    pub fn chain(&self) -> &Chain<6> {
+        &self.chain
+    }
+
+    /// The dynamics data in force.
+    pub fn data(&self) -> &MasterArmData {
+        &self.data
+    }
+
+    /// The true joint state.
+    pub fn state(&self) -> &JointState<6> {
+        &self.state
+    }
+
+    /// Puts the arm at `state` (e.g. the start joints `q0` at rest).
+    pub fn set_state(&mut self, state: JointState<6>) {
+        self.state = state;
+    }
+
+    /// Sets the counterbalanced fraction of gravity (0 none, 1 full; up to 1.5 allowed).
+    pub fn set_counterbalance(&mut self, fraction: f64) -> Result<(), ModelError> {
+        self.data.counterbalance = check_counterbalance(fraction)?;
+        Ok(())
+    }
+
+    /// Sets the internal RK4 step, s.
+    pub fn set_h_internal(&mut self, h: f64) -> Result<(), ModelError> {
+        self.data.h_internal = positive("h_internal", h)?;
+        Ok(())
+    }
+
+    /// The joint torques other than the hand's: clamped motor torques, friction, end stops
+    /// and counterweights, at state `x`.
+    pub fn joint_torques(&self, x: &JointState<6>, tau_motor: &[f64; 6]) -> [f64; 6] {
+        let p = &self.arm.params;
+        let c = self.data.counterbalance;
+        let balance = if c != 0.0 { self.chain.gravity_torques(&x.q) } else { [0.0; 6] };
+        core::array::from_fn(|i| {
+            let limit = p.torque_limit[i];
+            tau_motor[i].clamp(-limit, limit) - self.data.friction[i].torque(x.qd[i])
+                + self.data.end_stops[i].torque(x.q[i], x.qd[i], p.joint_min[i], p.joint_max[i])
+                + c * balance[i]
+        })
+    }
+
+    /// `d/dt (q, qd)` at `x` under `inputs`.
+    pub fn rate(&self, x: &JointState<6>, inputs: &MasterInputs) -> JointState<6> {
+        let tau = self.joint_torques(x, &inputs.tau);
+        let wrench = Wrench { force: Vec3::from(inputs.force), moment: Vec3::from(inputs.moment) };
+        self.chain.state_rate(x, &tau, Some(&wrench))
+    }
+
+    /// Advances the state over `h` seconds with `inputs` held, in `ceil(h / h_internal)` equal
+    /// RK4 steps. A non-finite result is refused and the state kept.
+    pub fn advance(&mut self, inputs: &MasterInputs, h: f64) -> Result<(), StepFailure> {
+        let h_internal = self.data.h_internal;
+        let mut state = self.state;
+        let result = advance_checked(&mut state, h, h_internal, |_t, x| self.rate(x, inputs));
+        self.state = state;
+        result
+    }
+
+    /// The outputs at the current state.
+    pub fn outputs(&self) -> MasterOutputs {
+        let (q, qd) = (&self.state.q, &self.state.qd);
+        let s = self.arm.state(q, qd);
+        let kinds = self.arm.params.links.map(|l| l.kind);
+        MasterOutputs {
+            q: core::array::from_fn(|i| quantize(q[i], self.data.encoder_counts[i], kinds[i])),
+            qd: *qd,
+            x: s.pose.p.into(),
+            v: s.v.into(),
+            r: rot_to_row_major(&s.pose.r),
+            w: s.w.into(),
+            limits: limit_bits(q, &self.arm.params.joint_min, &self.arm.params.joint_max),
+        }
+    }
+
+    /// Kinetic energy and the potential energy left unbalanced, `(1 - c) V(q)` (J): with
+    /// friction and end stops off and no inputs, their sum is constant.
+    pub fn energy(&self) -> Energy {
+        let e = self.chain.energy(&self.state.q, &self.state.qd);
+        Energy { kinetic: e.kinetic, potential: (1.0 - self.data.counterbalance) * e.potential }
+    }
+}
+
+fn check_counterbalance(c: f64) -> Result<f64, ModelError> {
+    if (0.0..=1.5).contains(&c) {
+        Ok(c)
+    } else {
+        Err(ModelError::Data(format!("counterbalance must be in [0, 1.5], got {c}")))
+    }
+}
