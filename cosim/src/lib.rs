@@ -7,12 +7,22 @@
 pub mod component;
 pub mod error;
 pub mod fmulog;
+pub mod metrics;
+pub mod paper;
+pub mod plots;
+pub mod progress;
 pub mod runner;
+pub mod scenario;
+pub mod svg;
+pub mod sweep;
 pub mod system;
+pub mod table;
 pub mod trace;
 
 pub use component::{Component, Kind, Value, Variable};
 pub use error::{Error, Result};
+pub use metrics::Outcome;
 pub use runner::{Grid, Init, Record, Setting, Simulation};
+pub use scenario::Scenario;
 pub use system::System;
 pub use trace::Trace;

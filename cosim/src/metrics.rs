@@ -1,0 +1,188 @@
+//! The paper's figures of merit, from the controller's FMI outputs only: tracking errors
+//! (`err.pos` = |x_sd - x_s|, `err.rot`) and the virtual boundary (`wall.penetration`,
+//! `wall.contact`, and `x_sd` against the boundary's geometry as the scenario sets it).
+
+use crate::error::{Error, Result};
+use crate::scenario::{BoundarySpec, MetricsSpec, Scenario, TrackingSpec};
+use crate::trace::Trace;
+
+/// Column names of the controller's outputs the metrics read.
+pub mod signals {
+    /// Translation error |x_sd - x_s|, m.
+    pub const ERR_POS: &str = "controller.err.pos";
+    /// Orientation error, rad.
+    pub const ERR_ROT: &str = "controller.err.rot";
+    /// Deepest wall penetration, slave workspace, m.
+    pub const PENETRATION: &str = "controller.wall.penetration";
+    /// The stick is beyond a wall.
+    pub const CONTACT: &str = "controller.wall.contact";
+    /// Desired slave position (the mapped stick point), m.
+    pub const X_SD: [&str; 3] = ["controller.x_sd[1]", "controller.x_sd[2]", "controller.x_sd[3]"];
+    /// Slave tool position, m.
+    pub const X_S: [&str; 3] = ["controller.x_s[1]", "controller.x_s[2]", "controller.x_s[3]"];
+    /// Master stick position, m.
+    pub const X_M: [&str; 3] = ["controller.x_m[1]", "controller.x_m[2]", "controller.x_m[3]"];
+}
+
+/// Tracking over the run after the settling time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tracking {
+    /// Max translation error, m, and when.
+    pub max_pos: f64,
+    /// Time of `max_pos`, s.
+    pub max_pos_at: f64,
+    /// Max orientation error, rad.
+    pub max_rot: f64,
+    /// Time of `max_rot`, s.
+    pub max_rot_at: f64,
+    /// Both below the scenario's bounds.
+    pub pass: bool,
+}
+
+/// The virtual-boundary run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Boundary {
+    /// Largest penetration in the first 10 ms (how far beyond the boundary the run starts), m.
+    pub start_penetration: f64,
+    /// First time the penetration is within the tolerance, s.
+    pub reached_at: Option<f64>,
+    /// From then on, it stays within the tolerance.
+    pub kept: bool,
+    /// Max penetration after `reached_at` (the controller's `wall.penetration`), m.
+    pub max_after: f64,
+    /// Max distance of `x_sd` outside the boundary after `reached_at`, from the geometry, m.
+    pub max_outside_after: f64,
+    /// Share of the time after `reached_at` with `wall.contact` true.
+    pub contact_share: f64,
+    /// Started outside, reached in time, kept.
+    pub pass: bool,
+}
+
+/// The metrics of one run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// If the scenario checks tracking.
+    pub tracking: Option<Tracking>,
+    /// If the scenario checks a boundary.
+    pub boundary: Option<Boundary>,
+}
+
+impl Outcome {
+    /// Every checked criterion holds.
+    pub fn pass(&self) -> bool {
+        self.tracking.is_none_or(|t| t.pass) && self.boundary.is_none_or(|b| b.pass)
+    }
+}
+
+/// The allowed region of a boundary scenario (the controller's `wall.*` parameters).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Region {
+    /// 1 cylinder (inside allowed), 2 circular area in a plane (inside the cylinder over the
+    /// circle and on the normal's side of the plane).
+    pub shape: i32,
+    /// A point of the axis / the circle's centre, m.
+    pub center: [f64; 3],
+    /// Unit axis / plane normal.
+    pub axis: [f64; 3],
+    /// Radius, m.
+    pub radius: f64,
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl Region {
+    /// The region a scenario's controller parameters describe.
+    pub fn of(s: &Scenario) -> Result<Region> {
+        let v = |n: &str| s.real("controller", n);
+        let shape = v("wall.shape")? as i32;
+        let center = [v("wall.center[1]")?, v("wall.center[2]")?, v("wall.center[3]")?];
+        let a = [v("wall.axis[1]")?, v("wall.axis[2]")?, v("wall.axis[3]")?];
+        let n = dot(a, a).sqrt();
+        if n.is_nan() || n <= 0.0 {
+            return Err(Error::Spec(format!("scenario `{}`: wall.axis is zero", s.name)));
+        }
+        if shape != 1 && shape != 2 {
+            return Err(Error::Spec(format!("scenario `{}`: boundary metrics know wall.shape 1 and 2", s.name)));
+        }
+        Ok(Region { shape, center, axis: a.map(|x| x / n), radius: v("wall.radius")? })
+    }
+
+    /// Distance of `p` outside the region (0 inside), m.
+    pub fn outside(&self, p: [f64; 3]) -> f64 {
+        let d = [p[0] - self.center[0], p[1] - self.center[1], p[2] - self.center[2]];
+        let h = dot(d, self.axis);
+        let radial = [d[0] - h * self.axis[0], d[1] - h * self.axis[1], d[2] - h * self.axis[2]];
+        let beyond_rim = (dot(radial, radial).sqrt() - self.radius).max(0.0);
+        let below = if self.shape == 2 { (-h).max(0.0) } else { 0.0 };
+        beyond_rim.hypot(below)
+    }
+}
+
+fn after(time: &[f64], from: f64) -> usize {
+    time.iter().position(|&t| t >= from - 1e-12).unwrap_or(time.len())
+}
+
+/// The max of `v[from..]` and its index.
+fn max_from(v: &[f64], from: usize) -> (f64, usize) {
+    v.iter().enumerate().skip(from).fold((0.0, from), |(m, i), (k, &x)| if x > m { (x, k) } else { (m, i) })
+}
+
+/// Tracking metrics after `settle` seconds.
+pub fn tracking(trace: &Trace, settle: f64, spec: &TrackingSpec) -> Result<Tracking> {
+    let time = trace.column("time")?;
+    let pos = trace.column(signals::ERR_POS)?;
+    let rot = trace.column(signals::ERR_ROT)?;
+    let start = after(&time, time.first().copied().unwrap_or(0.0) + settle);
+    if start >= time.len() {
+        return Err(Error::Spec(format!("the run is shorter than the settling time {settle} s")));
+    }
+    let (max_pos, ip) = max_from(&pos, start);
+    let (max_rot, ir) = max_from(&rot, start);
+    let finite = pos[start..].iter().chain(&rot[start..]).all(|x| x.is_finite());
+    Ok(Tracking {
+        max_pos,
+        max_pos_at: time[ip],
+        max_rot,
+        max_rot_at: time[ir],
+        pass: finite && max_pos < spec.max_pos && max_rot < spec.max_rot_deg.to_radians(),
+    })
+}
+
+/// Boundary metrics: where the penetration first falls within the tolerance, and whether
+/// it stays there to the end.
+pub fn boundary(trace: &Trace, region: &Region, spec: &BoundarySpec) -> Result<Boundary> {
+    let time = trace.column("time")?;
+    let pen = trace.column(signals::PENETRATION)?;
+    let contact = trace.column(signals::CONTACT)?;
+    let xs: Vec<Vec<f64>> = signals::X_SD.iter().map(|n| trace.column(n)).collect::<Result<_>>()?;
+    let t0 = time.first().copied().unwrap_or(0.0);
+    let early = after(&time, t0 + 0.010).max(1).min(pen.len());
+    let start_penetration = pen[..early].iter().copied().fold(0.0, f64::max);
+    let reached = pen.iter().position(|&p| p <= spec.tolerance);
+    let (kept, max_after, max_outside_after, contact_share) = match reached {
+        None => (false, f64::NAN, f64::NAN, f64::NAN),
+        Some(k) => {
+            let (max_after, _) = max_from(&pen, k);
+            let outside = (k..time.len()).map(|i| region.outside([xs[0][i], xs[1][i], xs[2][i]])).fold(0.0, f64::max);
+            let share = contact[k..].iter().filter(|&&c| c != 0.0).count() as f64 / (time.len() - k) as f64;
+            (max_after <= spec.tolerance, max_after, outside, share)
+        }
+    };
+    let reached_at = reached.map(|k| time[k]);
+    let pass =
+        start_penetration >= spec.start_outside && reached_at.is_some_and(|t| t <= t0 + spec.reach_within) && kept;
+    Ok(Boundary { start_penetration, reached_at, kept, max_after, max_outside_after, contact_share, pass })
+}
+
+/// Every metric the scenario asks for.
+pub fn evaluate(trace: &Trace, scenario: &Scenario) -> Result<Outcome> {
+    let m: &MetricsSpec = &scenario.metrics;
+    let tracking = m.tracking.as_ref().map(|t| tracking(trace, m.settle, t)).transpose()?;
+    let boundary = match &m.boundary {
+        None => None,
+        Some(b) => Some(boundary(trace, &Region::of(scenario)?, b)?),
+    };
+    Ok(Outcome { tracking, boundary })
+}

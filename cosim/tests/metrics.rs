@@ -1,0 +1,111 @@
+//! Metrics on synthetic signals with known answers, and the boundary geometry against
+//! closed forms.
+
+use cosim::metrics::{boundary, signals, tracking, Region};
+use cosim::scenario::{BoundarySpec, TrackingSpec};
+use cosim::Trace;
+
+fn trace(n: usize, dt: f64, f: impl Fn(f64) -> Vec<(&'static str, f64)>) -> Trace {
+    let names: Vec<String> =
+        std::iter::once("time".to_owned()).chain(f(0.0).iter().map(|(k, _)| k.to_string())).collect();
+    let mut t = Trace::with_capacity(names, n);
+    for k in 0..n {
+        let time = k as f64 * dt;
+        t.push(std::iter::once(time).chain(f(time).into_iter().map(|(_, v)| v)));
+    }
+    t
+}
+
+const SPEC: TrackingSpec = TrackingSpec { max_pos: 0.005, max_rot_deg: 5.0 };
+
+#[test]
+fn tracking_ignores_the_settling_time_and_finds_the_peak() {
+    // A start spike of 20 mm at t < 0.5 s, then 3 mm x |sin(2 pi t)| with a peak at 0.25 s
+    // phases, and a rotation error of 4 deg peaking at t = 1.7 s.
+    let tr = trace(3001, 1e-3, |t| {
+        let pos = if t < 0.5 { 0.020 } else { 0.003 * (std::f64::consts::TAU * t).sin().abs() };
+        let rot = (4.0f64).to_radians() * (-((t - 1.7) / 0.1).powi(2)).exp();
+        vec![(signals::ERR_POS, pos), (signals::ERR_ROT, rot)]
+    });
+    let m = tracking(&tr, 0.5, &SPEC).unwrap();
+    assert!((m.max_pos - 0.003).abs() < 1e-9, "{}", m.max_pos);
+    assert!(((m.max_pos_at - 0.25) % 0.5).abs() < 1e-9);
+    assert!((m.max_rot.to_degrees() - 4.0).abs() < 1e-9);
+    assert!((m.max_rot_at - 1.7).abs() < 1e-9);
+    assert!(m.pass);
+    let strict = TrackingSpec { max_pos: 0.0029, max_rot_deg: 5.0 };
+    assert!(!tracking(&tr, 0.5, &strict).unwrap().pass);
+    let strict = TrackingSpec { max_pos: 0.005, max_rot_deg: 3.9 };
+    assert!(!tracking(&tr, 0.5, &strict).unwrap().pass);
+    // Without the settling time the start spike counts.
+    assert!(!tracking(&tr, 0.0, &SPEC).unwrap().pass);
+    // A NaN after settling fails.
+    let bad =
+        trace(1001, 1e-3, |t| vec![(signals::ERR_POS, if t > 0.8 { f64::NAN } else { 0.0 }), (signals::ERR_ROT, 0.0)]);
+    assert!(!tracking(&bad, 0.5, &SPEC).unwrap().pass);
+}
+
+const CYL: Region = Region { shape: 1, center: [0.357, 0.0, 0.182], axis: [0.0, 0.0, 1.0], radius: 0.010 };
+
+/// A point at radius `r` (m) from the cylinder's axis, at angle 30 deg, height z.
+fn at(r: f64, z: f64) -> [f64; 3] {
+    let a = 30f64.to_radians();
+    [0.357 + r * a.cos(), r * a.sin(), z]
+}
+
+#[test]
+fn region_distances_are_the_closed_forms() {
+    assert_eq!(CYL.outside(at(0.004, 0.5)), 0.0);
+    assert!((CYL.outside(at(0.015, -3.0)) - 0.005).abs() < 1e-15);
+    let circle = Region { shape: 2, center: [0.357, 0.0, 0.160], axis: [0.0, 0.0, 1.0], radius: 0.020 };
+    assert_eq!(circle.outside(at(0.019, 0.182)), 0.0);
+    assert!((circle.outside(at(0.030, 0.182)) - 0.010).abs() < 1e-15, "beyond the rim");
+    assert!((circle.outside(at(0.010, 0.157)) - 0.003).abs() < 1e-15, "below the floor");
+    assert!((circle.outside(at(0.024, 0.157)) - 0.005).abs() < 1e-15, "3-4-5 beyond the rounded rim");
+    // A tilted axis: the distance is measured perpendicular to it.
+    let s = 0.5f64.sqrt();
+    let tilted = Region { shape: 1, center: [0.0; 3], axis: [s, 0.0, s], radius: 0.01 };
+    assert!((tilted.outside([0.0, 0.03, 0.0]) - 0.02).abs() < 1e-15);
+}
+
+fn decay(tau: f64, d0: f64, bump: Option<(f64, f64)>) -> Trace {
+    // The mapped point starts d0 beyond the cylinder and comes in as exp(-t / tau); the
+    // controller's penetration output is the same distance.
+    trace(3001, 1e-3, move |t| {
+        let mut d = d0 * (-t / tau).exp();
+        if let Some((at, h)) = bump {
+            d += h * (-((t - at) / 0.02).powi(2)).exp();
+        }
+        let p = at(0.010 + d, 0.182);
+        vec![
+            (signals::PENETRATION, d),
+            (signals::CONTACT, f64::from(u8::from(d > 0.0))),
+            (signals::X_SD[0], p[0]),
+            (signals::X_SD[1], p[1]),
+            (signals::X_SD[2], p[2]),
+        ]
+    })
+}
+
+#[test]
+fn boundary_reached_at_the_analytic_time_and_kept() {
+    let spec = BoundarySpec { reach_within: 2.0, tolerance: 0.0005, start_outside: 0.003 };
+    let b = boundary(&decay(0.2, 0.005, None), &CYL, &spec).unwrap();
+    // d0 e^{-t/tau} = tol at t = tau ln(d0 / tol) = 0.2 ln 10, on the 1 ms grid.
+    let t = 0.2 * 10f64.ln();
+    let reached = b.reached_at.unwrap();
+    assert!(reached >= t && reached < t + 1e-3 + 1e-12, "{reached} vs {t}");
+    assert!((b.start_penetration - 0.005).abs() < 1e-12);
+    assert!(b.kept && b.pass);
+    assert!(b.max_after <= 0.0005);
+    assert!((b.max_outside_after - b.max_after).abs() < 1e-12, "geometry and penetration agree");
+    // Leaving again later: not kept.
+    let out = boundary(&decay(0.2, 0.005, Some((2.5, 0.002))), &CYL, &spec).unwrap();
+    assert!(out.reached_at.is_some() && !out.kept && !out.pass);
+    // Too slow: reached after reach_within.
+    let slow = boundary(&decay(1.0, 0.005, None), &CYL, &spec).unwrap();
+    assert!(slow.reached_at.unwrap() > 2.0 && !slow.pass);
+    // Starting inside is not the paper's experiment.
+    let inside = boundary(&decay(0.2, 0.0004, None), &CYL, &spec).unwrap();
+    assert!(!inside.pass);
+}
