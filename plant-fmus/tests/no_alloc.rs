@@ -64,3 +64,31 @@ fn dynamics_calls_do_not_allocate() {
         assert_eq!(n, 0, "{name}: {n} allocations in the per-step calls");
     }
 }
+
+#[test]
+fn plant_model_steps_do_not_allocate() {
+    use plant_fmus::models::{Chula3Plant, MasterArmPlant, MasterInputs, Operator, StickState};
+    let mut master = MasterArmPlant::from_defaults();
+    let mut slave = Chula3Plant::from_defaults(2.0).expect("slave");
+    let out = master.outputs();
+    let start = teleop_core::Pose { p: Vec3::from(out.x), r: teleop_core::math::rot_from_row_major(&out.r) };
+    let hand = Operator::new(plant_fmus::models::defaults::operator(), start).expect("operator");
+    let inputs = MasterInputs { tau: [0.5, -0.2, 1.0, 0.05, -0.03, 0.02], force: [1.0, 2.0, -1.0], moment: [0.01; 3] };
+    let mut sink = 0.0;
+    let n = allocations_in(|| {
+        for k in 0..10 {
+            master.advance(&inputs, 1e-3).expect("master step");
+            slave.advance(&[5.0, -3.0, 2.0, 0.1, 0.2, -0.1], 1e-3).expect("slave step");
+            let m = master.outputs();
+            let stick = StickState {
+                x: m.x.into(),
+                v: m.v.into(),
+                r: teleop_core::math::rot_from_row_major(&m.r),
+                w: m.w.into(),
+            };
+            sink += hand.wrench(&hand.reference(k as f64 * 1e-3), &stick).force.x + slave.outputs().x[0];
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(n, 0, "{n} allocations in the plant models' per-step calls");
+}

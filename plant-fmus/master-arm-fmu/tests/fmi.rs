@@ -1,0 +1,68 @@
+//! The master_arm FMU through its generated fmi2* functions: start pose against Table 1's
+//! forward kinematics, FMU state, reset, a discarded step.
+
+#[path = "../../tests/common/mod.rs"]
+mod common;
+#[path = "../../tests/fmi_harness/mod.rs"]
+mod harness;
+
+use harness::Fmu;
+use master_arm::MasterArmFmu;
+use modeldescription::ffi::FMI2_DISCARD;
+use teleop_core::kinematics::MasterArm;
+use teleop_core::math::rot_to_row_major;
+
+fn api() -> harness::Api {
+    fmi_api!(master_arm::__fmi2_exports)
+}
+
+#[test]
+fn start_pose_is_table_1s_forward_kinematics_of_q0() {
+    let arm = teleop_core::params::defaults::master_arm();
+    let fk = MasterArm::new(arm);
+    let mut rng = common::Rng::new(7);
+    for _ in 0..20 {
+        let q0: [f64; 6] = core::array::from_fn(|i| rng.uniform(arm.joint_min[i], arm.joint_max[i]));
+        let params: Vec<(String, f64)> = (0..6).map(|i| (format!("q0[{}]", i + 1), q0[i])).collect();
+        let params: Vec<(&str, f64)> = params.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+        let fmu = Fmu::<MasterArmFmu>::ready(api(), &params);
+        let pose = fk.forward(&q0);
+        let (x, r) = (fmu.get_array::<3>("x"), fmu.get_array::<9>("R"));
+        let expect_r = rot_to_row_major(&pose.r);
+        for i in 0..3 {
+            assert!((x[i] - pose.p[i]).abs() < 1e-15, "x[{}]: {} vs {}", i + 1, x[i], pose.p[i]);
+        }
+        for i in 0..9 {
+            assert!((r[i] - expect_r[i]).abs() < 1e-15, "R[{}]", i + 1);
+        }
+        assert_eq!(fmu.get_array::<3>("v"), [0.0; 3]);
+    }
+}
+
+#[test]
+fn fmu_state_round_trip_and_reset() {
+    let fmu = Fmu::<MasterArmFmu>::ready(api(), &[]);
+    fmu.set_array("hand.F", &[1.0, -2.0, 3.0]);
+    fmu.set_array("tau", &[0.1, 0.0, 0.5, 0.01, 0.0, 0.0]);
+    let outputs = ["q[1]", "q[2]", "q[3]", "q[6]", "qd[1]", "qd[3]", "x[1]", "x[3]", "v[2]", "R[5]", "w[1]", "time"];
+    fmu.check_state_and_reset(&[], &outputs, 1e-3, 100, 100);
+}
+
+#[test]
+fn a_step_that_blows_up_is_discarded_with_a_message() {
+    // A 10 ms internal step is far beyond what the wrist's friction and stops allow.
+    let params = [("h_internal", 0.01)];
+    let fmu = Fmu::<MasterArmFmu>::ready(api(), &params);
+    fmu.set_array("tau", &[3.0, 3.0, 20.0, 0.5, 0.5, 0.5]);
+    let mut t = 0.0;
+    let status = loop {
+        let s = fmu.step(t, 0.01);
+        t += 0.01;
+        if s != 0 || t > 10.0 {
+            break s;
+        }
+    };
+    assert_eq!(status, FMI2_DISCARD, "{:?}", fmu.messages());
+    assert!(fmu.messages().iter().any(|m| m.contains("non-finite")), "{:?}", fmu.messages());
+    assert!(fmu.get("q[1]").is_finite(), "the state before the failed step is kept");
+}

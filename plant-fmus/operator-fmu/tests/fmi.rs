@@ -1,0 +1,47 @@
+//! The operator FMU through its generated fmi2* functions: no force at the start, the
+//! spring-damper formula, FMU state, reset.
+
+#[path = "../../tests/fmi_harness/mod.rs"]
+mod harness;
+
+use harness::Fmu;
+use operator::OperatorFmu;
+
+fn api() -> harness::Api {
+    fmi_api!(operator::__fmi2_exports)
+}
+
+#[test]
+fn reference_starts_at_the_stick_so_nothing_pushes_at_first() {
+    let fmu = Fmu::<OperatorFmu>::new(api());
+    // The stick somewhere else than the master's home.
+    fmu.set_array("x", &[0.40, 0.05, 0.02]);
+    fmu.initialize(&[]);
+    assert_eq!(fmu.get_array::<3>("x_ref"), [0.40, 0.05, 0.02]);
+    assert_eq!(fmu.get_array::<3>("hand.F"), [0.0; 3]);
+    fmu.run(0.0, 1e-3, 1);
+    let f = fmu.get_array::<3>("hand.F");
+    assert!(f.iter().all(|v| v.abs() < 1e-6), "{f:?}");
+}
+
+#[test]
+fn hand_force_is_k_times_the_offset_minus_b_times_the_velocity() {
+    let fmu = Fmu::<OperatorFmu>::ready(api(), &[("K", 250.0), ("B", 6.0)]);
+    let t = fmu.run(0.0, 1e-3, 1500);
+    let (x, v) = ([0.43, 0.02, -0.01], [0.1, -0.2, 0.05]);
+    fmu.set_array("x", &x);
+    fmu.set_array("v", &v);
+    fmu.run(t, 1e-3, 1);
+    let (f, x_ref) = (fmu.get_array::<3>("hand.F"), fmu.get_array::<3>("x_ref"));
+    for i in 0..3 {
+        assert_eq!(f[i], 250.0 * (x_ref[i] - x[i]) - 6.0 * v[i], "hand.F[{}]", i + 1);
+    }
+}
+
+#[test]
+fn fmu_state_round_trip_and_reset() {
+    let fmu = Fmu::<OperatorFmu>::ready(api(), &[]);
+    fmu.set_array("v", &[0.01, 0.0, -0.02]);
+    let outputs = ["hand.F[1]", "hand.F[3]", "hand.M[2]", "x_ref[1]", "x_ref[2]", "R_ref[4]", "time"];
+    fmu.check_state_and_reset(&[], &outputs, 1e-3, 300, 300);
+}
