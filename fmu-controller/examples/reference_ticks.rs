@@ -16,7 +16,8 @@
 //!
 //! A line that cannot be used stops the program with its line number (exit status 1).
 
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
+use serde_json::json;
 use std::io::{BufRead, BufReader, Write};
 use std::process::ExitCode;
 use teleop_core::guidance::WallSpecList;
@@ -50,58 +51,17 @@ fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<f64>>
     Option::<f64>::deserialize(d).map(Some)
 }
 
-/// One output line: every field of [`TickOutputs`].
-#[derive(Serialize)]
-struct Out {
-    master_tau: [f64; 6],
-    slave_tau: [f64; 6],
-    slave_theta_des: [f64; 6],
-    slave_q_des: [f64; 6],
-    x_sd: [f64; 3],
-    r_sd: [f64; 9],
-    x_m: [f64; 3],
-    r_m: [f64; 9],
-    x_s: [f64; 3],
-    r_s: [f64; 9],
-    err_pos: f64,
-    err_rot: f64,
-    wall_f: [f64; 3],
-    wall_contact: bool,
-    wall_penetration: f64,
-    mode: i32,
-    near: u8,
-    status: u32,
-    euler_m: [f64; 3],
-    euler_sd: [f64; 3],
-    euler_s: [f64; 3],
-}
-
-impl From<&TickOutputs> for Out {
-    fn from(o: &TickOutputs) -> Out {
-        Out {
-            master_tau: o.master_tau,
-            slave_tau: o.slave_tau,
-            slave_theta_des: o.slave_theta_des,
-            slave_q_des: o.slave_q_des,
-            x_sd: o.x_sd,
-            r_sd: o.r_sd,
-            x_m: o.x_m,
-            r_m: o.r_m,
-            x_s: o.x_s,
-            r_s: o.r_s,
-            err_pos: o.err_pos,
-            err_rot: o.err_rot,
-            wall_f: o.wall_f,
-            wall_contact: o.wall_contact,
-            wall_penetration: o.wall_penetration,
-            mode: o.mode.code(),
-            near: o.near.0,
-            status: o.status.0,
-            euler_m: o.euler_m(),
-            euler_sd: o.euler_sd(),
-            euler_s: o.euler_s(),
-        }
-    }
+/// One output line: every field of [`TickOutputs`] and the Z-Y-Z angles.
+fn output_line(o: &TickOutputs) -> serde_json::Value {
+    json!({
+        "master_tau": o.master_tau, "slave_tau": o.slave_tau,
+        "slave_theta_des": o.slave_theta_des, "slave_q_des": o.slave_q_des,
+        "x_sd": o.x_sd, "r_sd": o.r_sd, "x_m": o.x_m, "r_m": o.r_m, "x_s": o.x_s, "r_s": o.r_s,
+        "err_pos": o.err_pos, "err_rot": o.err_rot,
+        "wall_f": o.wall_f, "wall_contact": o.wall_contact, "wall_penetration": o.wall_penetration,
+        "mode": o.mode.code(), "near": o.near.0, "status": o.status.0,
+        "euler_m": o.euler_m(), "euler_sd": o.euler_sd(), "euler_s": o.euler_s(),
+    })
 }
 
 /// Applies the line's setting changes, through teleop-core's own setters.
@@ -146,9 +106,7 @@ fn run(input: impl BufRead, mut output: impl Write) -> Result<(), String> {
             enable: line.enable,
             clutch: line.clutch,
         };
-        let out = Out::from(&ctl.step(&inputs));
-        let json = serde_json::to_string(&out).map_err(|e| at(&e))?;
-        writeln!(output, "{json}").map_err(|e| at(&e))?;
+        writeln!(output, "{}", output_line(&ctl.step(&inputs))).map_err(|e| at(&e))?;
     }
     output.flush().map_err(|e| e.to_string())
 }

@@ -689,20 +689,30 @@ def paper_cylinder():
     return json.loads(PAPER_CYLINDER.read_text())["walls"][0]
 
 
-def test_fixing_an_invalid_wall_after_the_refused_step_needs_no_fmu_state(ctl, io):
-    """An importer without FMU state (most have none) sets a bad wall, gets the step refused,
-    fixes the wall and steps again; the refused change must leave the instance steppable."""
+def test_an_invalid_wall_change_does_not_cost_an_importer_without_fmu_state_its_run(ctl, io):
+    """design.md §5: bad input gets a clear error and loses nothing. Most importers have no
+    FMU state; for them a step refused with fmi2Discard/fmi2Error ends the run (StepFailed
+    and Error allow no fmi2SetReal and no fmi2DoStep, only fmi2Reset). So a bad wall must be
+    refused where the importer can still fix it: at fmi2SetReal (fmi2Error, the value kept),
+    or at the step with fmi2OK/fmi2Warning, a log line and the previous walls kept."""
     fmu = ready(ctl, "axis_fix")
     fmu.doStep(0.0, TS)
-    fmu.setInteger([ctl.vr["wall.shape"]], [1])
     axis = [ctl.vr[f"wall.axis[{i}]"] for i in (1, 2, 3)]
-    fmu.setReal(axis, [0.0, 0.0, 0.0])
-    with pytest.raises(FMICallException) as e:
+    fmu.setReal(axis, [0.0, 0.0, 0.0])  # no wall yet (shape 0): nothing is wrong so far
+    before = len(fmu.log)
+    try:
+        fmu.setInteger([ctl.vr["wall.shape"]], [1])
         fmu.doStep(TS, TS)
-    assert e.value.status in (fmi2Error, fmi2Discard)
+    except FMICallException as e:
+        if e.function == "fmi2DoStep":
+            pytest.fail(f"the step was refused ({e}): {fmu.log.messages()[before:]}")
+        assert e.status == fmi2Error  # refused at fmi2SetInteger, which changes nothing
+    assert any("wall" in m for m in fmu.log.messages()[before:]), "a refusal must say why"
     fmu.setReal(axis, [0.0, 0.0, 1.0])
-    fmu.doStep(TS, TS)
-    assert io.ticks(fmu) == 2
+    fmu.setInteger([ctl.vr["wall.shape"]], [1])
+    t = fmu.getReal([ctl.vr["time"]])[0]
+    fmu.doStep(t, TS)
+    assert io.ticks(fmu) == round(t / TS) + 1
     fmu.freeInstance()
 
 
