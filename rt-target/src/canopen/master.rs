@@ -490,6 +490,9 @@ impl CanopenMaster {
             for i in 0..self.nodes.len() {
                 let id = self.nodes[i].id;
                 self.send(bus, &nmt::nmt_frame(NmtCommand::Start, id)).map_err(BootError::Bus)?;
+                // The last heartbeat said pre-operational; that is no NMT problem once started.
+                // Unknown until the next heartbeat tells.
+                self.nodes[i].nmt = None;
             }
             self.enter(Phase::Enable, now_us);
             return Ok(BootProgress::Enabling);

@@ -1,0 +1,267 @@
+//! `teleop-rt [run]` and `teleop-rt bench`: the rig's loop, its telemetry thread, the stdin
+//! command thread, and the exit report.
+
+use std::io::BufRead;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use rt_target::bus::description::BusDescription;
+use rt_target::bus::socketcan::SocketCanBus;
+use rt_target::bus::CanBus;
+use rt_target::hw::canopen::CanopenHardware;
+use rt_target::rt::sched::{lock_memory, setup_thread, RtOutcome};
+use rt_target::rt::{self, MonotonicClock, TimingStats};
+use rt_target::telemetry::{self, Sinks};
+use rt_target::teleop::cycle::{RunOptions, RunRecord};
+use rt_target::teleop::{Command, Teleop, TeleopConfig, TeleopState};
+use teleop_core::controller::Controller;
+
+use crate::cli::RunArgs;
+
+/// The settings and description of a run, with the command line applied.
+pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String> {
+    let mut cfg = match &a.config {
+        Some(p) => TeleopConfig::load(std::path::Path::new(p))?,
+        None => TeleopConfig::defaults(),
+    };
+    let mut desc = match &a.bus {
+        Some(p) => BusDescription::load(std::path::Path::new(p)).map_err(|e| e.to_string())?,
+        None => BusDescription::from_json(rt_target::DEFAULT_BUS_JSON).map_err(|e| e.to_string())?,
+    };
+    let rate = a.rate_hz.or(cfg.cycle.rate_hz).unwrap_or(desc.cycle_hz);
+    // The SYNC period is the loop period: the drives and their plants step by it.
+    desc.cycle_hz = rate;
+    desc.validate().map_err(|e| e.to_string())?;
+    rt_target::bus::load::check_load(&desc).map_err(|e| format!("refused: {e}"))?;
+    if let Some(r) = &a.rig {
+        cfg.rig = r.clone();
+    }
+    if !a.listen.is_empty() {
+        cfg.telemetry.listen = a.listen.clone();
+    }
+    cfg.telemetry.connect.extend(a.connect.iter().cloned());
+    if a.zenoh_config.is_some() {
+        cfg.telemetry.zenoh_config = a.zenoh_config.clone();
+    }
+    if let Some(n) = a.overrun_limit {
+        cfg.safety.overrun_limit = n;
+    }
+    cfg.validate()?;
+    Ok((cfg, desc, rate))
+}
+
+pub fn run(a: &RunArgs, bench: bool) -> Result<i32, String> {
+    let (cfg, desc, rate) = setup(a)?;
+    let controller = Controller::from_defaults();
+    let inproc = desc.buses.iter().filter(|b| b.interface == "inproc").count();
+    let nodes: usize = desc.buses.iter().map(|b| b.nodes.len()).sum();
+    if inproc == desc.buses.len() {
+        let q0 = rt_target::rig::start_positions(&desc, &controller)?;
+        let hw = rt_target::rig::in_process_hardware(&desc, q0, cfg.virtual_rig.hand)?;
+        println!(
+            "teleop-rt: virtual rig `{}`: {nodes} emulated drives on {} in-process buses, {rate} Hz",
+            cfg.rig,
+            desc.buses.len()
+        );
+        drive(hw, controller, &cfg, &desc, rate, a, bench)
+    } else if inproc == 0 {
+        let mut buses = Vec::with_capacity(desc.buses.len());
+        for b in &desc.buses {
+            buses.push(SocketCanBus::open(&b.interface, b.is_fd()).map_err(|e| format!("{}: {e}", b.interface))?);
+        }
+        let hw = CanopenHardware::new(&desc, buses)?;
+        let names: Vec<&str> = desc.buses.iter().map(|b| b.interface.as_str()).collect();
+        println!("teleop-rt: rig `{}`: {nodes} drives on SocketCAN {}, {rate} Hz", cfg.rig, names.join(", "));
+        drive(hw, controller, &cfg, &desc, rate, a, bench)
+    } else {
+        Err("the bus description mixes `inproc` and SocketCAN interfaces".into())
+    }
+}
+
+fn spawn_stdin(mut commands: rt::Producer<Command>) {
+    let spawned = std::thread::Builder::new().name("stdin".into()).spawn(move || {
+        for line in std::io::stdin().lock().lines() {
+            let Ok(line) = line else { break };
+            if line.trim().is_empty() {
+                continue;
+            }
+            match Command::parse(&line) {
+                Ok(c) => {
+                    if !commands.push(c) {
+                        eprintln!("teleop-rt: command ring full, `{line}` dropped");
+                    }
+                }
+                Err(e) => eprintln!("teleop-rt: {e}"),
+            }
+        }
+    });
+    if let Err(e) = spawned {
+        eprintln!("teleop-rt: no stdin commands ({e})");
+    }
+}
+
+struct LoopResult {
+    record: RunRecord,
+    state: TeleopState,
+    stats: TimingStats,
+}
+
+fn drive<B: CanBus + Send + 'static>(
+    hw: CanopenHardware<B>,
+    controller: Controller,
+    cfg: &TeleopConfig,
+    desc: &BusDescription,
+    rate: f64,
+    a: &RunArgs,
+    bench: bool,
+) -> Result<i32, String> {
+    let stop = crate::stop_flag();
+    let publish = cfg.telemetry.enabled && !a.no_telemetry;
+    let (mut outlets, rings, commands) = telemetry::publisher::rings(cfg.telemetry.ring_capacity);
+    if a.no_telemetry {
+        // Without telemetry the loop pushes nothing per cycle (events are rare and still logged).
+        outlets.samples = None;
+        outlets.timing = None;
+    }
+    let options =
+        RunOptions { rate_hz: rate, duration_s: a.duration_s, injections: a.injections.clone(), script: !a.no_script };
+    let teleop = Teleop::new(hw, controller, cfg, desc, &options, outlets, Arc::clone(&stop))?;
+    let sinks = Sinks {
+        rig: cfg.rig.clone(),
+        publish,
+        listen: cfg.telemetry.listen.clone(),
+        connect: cfg.telemetry.connect.clone(),
+        multicast_scouting: cfg.telemetry.multicast_scouting,
+        zenoh_config: cfg.telemetry.zenoh_config.clone(),
+        stats_period_s: cfg.telemetry.stats_period_s,
+        log_events: !a.quiet,
+    };
+    if publish {
+        match &sinks.zenoh_config {
+            Some(f) => println!("teleop-rt: telemetry on zenoh, configured by {f}, keys teleop/{}/...", sinks.rig),
+            None => println!(
+                "teleop-rt: telemetry on zenoh, listening on {}, keys teleop/{}/...",
+                sinks.listen.join(", "),
+                sinks.rig
+            ),
+        }
+    }
+    let (done, ready) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
+    let telemetry = telemetry::spawn(sinks, rings, Arc::clone(&done), Arc::clone(&ready))
+        .map_err(|e| format!("telemetry thread: {e}"))?;
+    spawn_stdin(commands);
+    // zenoh's start-up (threads, sockets, allocations) before the loop, not during its first
+    // cycles.
+    let waited = std::time::Instant::now();
+    while !ready.load(Ordering::Acquire) && waited.elapsed().as_secs() < 10 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+
+    let mut process = RtOutcome::default();
+    lock_memory(&cfg.rt, &mut process);
+    let settings = cfg.rt.clone();
+    let hist = cfg.cycle.histogram_max_us;
+    let period_ns = (1e9 / rate).round() as u64;
+    let looped = std::thread::Builder::new()
+        .name("rt-loop".into())
+        .spawn(move || {
+            let mut granted = process;
+            setup_thread(&settings, &mut granted);
+            // Before the first cycle: the loop itself never logs.
+            for w in &granted.warnings {
+                eprintln!("teleop-rt: warning: {w}");
+            }
+            println!(
+                "teleop-rt: real-time: memory {}, {}, {}",
+                if granted.memory_locked { "locked" } else { "not locked" },
+                granted.fifo.map_or("normal scheduling".to_string(), |p| format!("SCHED_FIFO {p}")),
+                granted.cpu.map_or("any CPU".to_string(), |c| format!("CPU {c}"))
+            );
+            let mut stats = TimingStats::new(hist);
+            let mut teleop = teleop;
+            rt::run(&mut MonotonicClock, period_ns, &mut teleop, &mut stats);
+            LoopResult { record: teleop.record(), state: teleop.state(), stats }
+        })
+        .map_err(|e| format!("loop thread: {e}"))?;
+    let result = looped.join().map_err(|_| "the loop thread panicked".to_string())?;
+    done.store(true, Ordering::Release);
+    let report = telemetry.join().map_err(|_| "the telemetry thread panicked".to_string())?;
+    Ok(exit_report(&result, &report, cfg, rate, bench, publish))
+}
+
+fn exit_report(
+    r: &LoopResult,
+    t: &telemetry::PublisherReport,
+    cfg: &TeleopConfig,
+    rate: f64,
+    bench: bool,
+    publish: bool,
+) -> i32 {
+    let rec = &r.record;
+    let cycles = r.stats.cycles;
+    println!(
+        "teleop-rt: ended in state {} after {cycles} cycles ({:.3} s); furthest state {}; {} cycles enabled",
+        r.state.name(),
+        cycles as f64 / rate,
+        rec.furthest.name(),
+        rec.enabled_cycles
+    );
+    println!("teleop-rt: timing: {}", r.stats.summary());
+    println!(
+        "teleop-rt: telemetry: {} samples, {} publications ({} refused), ring drops: {} samples, {} timing, {} events{}",
+        t.samples,
+        t.published,
+        t.publish_errors,
+        t.samples_dropped,
+        t.timing_dropped,
+        t.events_dropped,
+        t.zenoh_error.as_ref().map_or(String::new(), |e| format!("; {e}"))
+    );
+    let bound = cfg.safety.feedback_timeout_cycles + 1;
+    if let Some(f) = rec.first_fault {
+        let reaction = rec.reaction_cycles.map_or("no injection before it".to_string(), |c| {
+            format!("safe stop {c} cycles after the injection (bound for a silent drive: {bound} cycles)")
+        });
+        println!("teleop-rt: fault: {f}; {reaction}");
+        println!(
+            "TELEOP-RT-FAULT kind={} node={} cycle={} reaction_cycles={} bound_cycles={bound}",
+            f.kind.name(),
+            f.node,
+            f.cycle,
+            rec.reaction_cycles.map_or("-".to_string(), |c| c.to_string())
+        );
+    }
+    let h = |h: &rt_target::rt::Histogram| {
+        format!(
+            "p50={:.0} p99={:.0} p999={:.0} max={:.1}",
+            h.quantile_us(0.5),
+            h.quantile_us(0.99),
+            h.quantile_us(0.999),
+            h.max_ns() as f64 * 1e-3
+        )
+    };
+    if bench {
+        println!(
+            "BENCH telemetry={} rate_hz={rate} cycles={cycles} latency_us {} period_us {} work_us {} misses={} max_consecutive={}",
+            if publish { "on" } else { "off" },
+            h(&r.stats.latency),
+            h(&r.stats.period),
+            h(&r.stats.work),
+            r.stats.misses,
+            r.stats.max_consecutive
+        );
+    }
+    println!(
+        "TELEOP-RT-DONE state={} furthest={} faults={} cycles={cycles} misses={} enabled_cycles={}",
+        r.state.name(),
+        rec.furthest.name(),
+        rec.faults,
+        r.stats.misses,
+        rec.enabled_cycles
+    );
+    if rec.faults > 0 {
+        3
+    } else {
+        0
+    }
+}

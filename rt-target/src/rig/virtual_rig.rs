@@ -1,0 +1,100 @@
+//! The drive side of the virtual rig: per bus a rack of emulated drives whose axes are joints
+//! of the two arm plants; stepped once per cycle (as a [`Peer`] of the master's hardware in one
+//! process, or on its own in `teleop-rt emulate`).
+
+use super::plant::{ArmLink, ArmPlant, DecoupledArm, PlantAxis};
+use crate::bus::description::{Arm, BusDescription, SimAxis};
+use crate::bus::CanBus;
+use crate::emulator::{DriveEmulator, DriveRack};
+use crate::hw::canopen::Peer;
+
+/// Emulated drives on every bus of a description, moving two arm plants.
+pub struct VirtualRig<B> {
+    racks: Vec<(DriveRack<PlantAxis>, B)>,
+    master: ArmLink<Box<dyn ArmPlant>>,
+    slave: ArmLink<Box<dyn ArmPlant>>,
+}
+
+/// The `sim` values of the six joints of `arm`, in joint order; an error names a joint that
+/// has none.
+pub fn sim_params(desc: &BusDescription, arm: Arm) -> Result<[SimAxis; 6], String> {
+    let mut out = [None; 6];
+    for n in desc.buses.iter().flat_map(|b| &b.nodes).filter(|n| n.arm == arm) {
+        out[usize::from(n.joint - 1)] = n.sim;
+    }
+    if let Some(j) = out.iter().position(Option::is_none) {
+        return Err(format!("{arm:?} joint {}: no `sim` parameters to emulate it", j + 1));
+    }
+    Ok(out.map(|s| s.expect("checked above")))
+}
+
+/// The shipped plants: [`DecoupledArm`]s starting at `q0` of each arm.
+pub fn decoupled_plants(desc: &BusDescription, q0: [[f64; 6]; 2]) -> Result<[DecoupledArm; 2], String> {
+    Ok([
+        DecoupledArm::new(sim_params(desc, Arm::Master)?, q0[0]),
+        DecoupledArm::new(sim_params(desc, Arm::Slave)?, q0[1]),
+    ])
+}
+
+impl<B: CanBus> VirtualRig<B> {
+    /// Drives for every node of `desc` on `buses` (in the description's order), their axes
+    /// being the joints of `master` and `slave`.
+    pub fn new(
+        desc: &BusDescription,
+        buses: Vec<B>,
+        master: Box<dyn ArmPlant>,
+        slave: Box<dyn ArmPlant>,
+    ) -> Result<VirtualRig<B>, String> {
+        if buses.len() != desc.buses.len() {
+            return Err(format!("{} buses given for a description of {}", buses.len(), desc.buses.len()));
+        }
+        let dt = 1.0 / desc.cycle_hz;
+        let (master, slave) = (ArmLink::new(master, dt), ArmLink::new(slave, dt));
+        let mut racks = Vec::with_capacity(buses.len());
+        for (cfg, bus) in desc.buses.iter().zip(buses) {
+            let mut drives = Vec::with_capacity(cfg.nodes.len());
+            for n in &cfg.nodes {
+                let sim = n.sim.ok_or_else(|| format!("node {}: no `sim` parameters to emulate it", n.node_id))?;
+                let link = if n.arm == Arm::Master { &master } else { &slave };
+                drives.push(DriveEmulator::new(n, cfg, link.axis(n.joint, &sim), sim.velocity_gain));
+            }
+            racks.push((DriveRack::new(drives), bus));
+        }
+        Ok(VirtualRig { racks, master, slave })
+    }
+
+    /// Serves every bus once, then steps the plants whose drives all took their SYNC.
+    pub fn poll(&mut self, now_us: u64) {
+        for (rack, bus) in &mut self.racks {
+            rack.poll(bus, now_us);
+        }
+        self.master.service();
+        self.slave.service();
+    }
+
+    /// The master arm's plant and link.
+    pub fn master(&self) -> &ArmLink<Box<dyn ArmPlant>> {
+        &self.master
+    }
+
+    /// The slave arm's plant and link.
+    pub fn slave(&self) -> &ArmLink<Box<dyn ArmPlant>> {
+        &self.slave
+    }
+
+    /// The emulated drive of `node`, to inject a drive fault.
+    pub fn drive_mut(&mut self, node: u8) -> Option<&mut DriveEmulator<PlantAxis>> {
+        self.racks.iter_mut().find_map(|(r, _)| r.drive_mut(node))
+    }
+
+    /// The bus of rack `i` (for fault injection on the drives' side).
+    pub fn bus_mut(&mut self, i: usize) -> Option<&mut B> {
+        self.racks.get_mut(i).map(|(_, b)| b)
+    }
+}
+
+impl<B: CanBus + Send> Peer for VirtualRig<B> {
+    fn step(&mut self, now_us: u64) {
+        self.poll(now_us);
+    }
+}

@@ -1,0 +1,140 @@
+//! The JSON payloads of the telemetry keys. Every payload carries `seq` (consecutive per key:
+//! a gap is a publication the subscriber lost), `cycle` (the loop cycle: a step larger than the
+//! decimation is a sample the ring dropped) and `t` (s since the start).
+
+use serde_json::{json, Value};
+
+use super::sample::{Event, EventKind, Sample};
+use crate::bus::description::Arm;
+use crate::teleop::Fault;
+use teleop_core::controller::Status;
+
+/// Names of the core's status bits that are set.
+pub fn status_names(bits: u32) -> Vec<&'static str> {
+    const NAMES: [(u32, &str); 8] = [
+        (Status::NON_FINITE_INPUT, "non_finite_input"),
+        (Status::UNREACHABLE, "unreachable"),
+        (Status::JOINT_LIMIT, "joint_limit"),
+        (Status::NEAR_SINGULARITY, "near_singularity"),
+        (Status::WALL_NOT_PASSIVE, "wall_not_passive"),
+        (Status::MASTER_SATURATED, "master_saturated"),
+        (Status::SLAVE_SATURATED, "slave_saturated"),
+        (Status::EULER_DEGENERATE, "euler_degenerate"),
+    ];
+    NAMES.iter().filter(|(b, _)| bits & b != 0).map(|(_, n)| *n).collect()
+}
+
+/// A fault as JSON.
+pub fn fault(f: &Fault) -> Value {
+    json!({
+        "kind": f.kind.name(),
+        "detail": f.to_string(),
+        "arm": f.arm.map(|a| if a == Arm::Master { "master" } else { "slave" }),
+        "joint": f.joint,
+        "node": f.node,
+        "value": finite_or_null(f.value),
+        "limit": finite_or_null(f.limit),
+        "code": f.code,
+        "cycle": f.cycle,
+    })
+}
+
+fn finite_or_null(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
+}
+
+/// `[f64]` as JSON numbers, NaN and infinities as `null` (JSON has no NaN).
+fn nums(xs: &[f64]) -> Value {
+    Value::Array(xs.iter().map(|&x| finite_or_null(x)).collect())
+}
+
+/// The payloads of one sample, in the order of [`super::SAMPLE_KEYS`]; `seq[k]` is the
+/// sequence number of key `k`.
+pub fn sample_payloads(s: &Sample, seq: &[u64; 8]) -> [Value; 8] {
+    let t = s.t_ns as f64 * 1e-9;
+    let head = |k: usize| json!({ "seq": seq[k], "cycle": s.cycle, "t": t });
+    let with = |k: usize, body: Value| {
+        let mut v = head(k);
+        if let (Value::Object(m), Value::Object(b)) = (&mut v, body) {
+            m.extend(b);
+        }
+        v
+    };
+    [
+        with(0, json!({ "q": nums(&s.master_q), "qd": nums(&s.master_qd) })),
+        with(1, json!({ "x": nums(&s.x_m), "R": nums(&s.r_m) })),
+        with(2, json!({ "tau": nums(&s.master_tau) })),
+        with(
+            3,
+            json!({ "theta": nums(&s.slave_theta), "thetad": nums(&s.slave_thetad), "theta_des": nums(&s.slave_theta_des) }),
+        ),
+        with(
+            4,
+            json!({ "x": nums(&s.x_s), "R": nums(&s.r_s), "x_des": nums(&s.x_sd),
+                    "err_pos": finite_or_null(s.err_pos), "err_rot": finite_or_null(s.err_rot) }),
+        ),
+        with(5, json!({ "tau": nums(&s.slave_tau) })),
+        with(
+            6,
+            json!({ "F": nums(&s.wall_f), "contact": s.wall_contact, "penetration": finite_or_null(s.wall_penetration) }),
+        ),
+        with(
+            7,
+            json!({
+                "state": s.state.name(),
+                "mode": match s.mode { 1 => "enabled", 2 => "clutched", _ => "disabled" },
+                "enable": s.enable,
+                "deadman": s.deadman,
+                "clutch": s.clutch,
+                "status": s.status,
+                "status_names": status_names(s.status),
+                "fault": s.fault.as_ref().map(fault),
+                "latency_us": s.latency_ns as f64 * 1e-3,
+                "misses": s.misses,
+                "consecutive_misses": s.consecutive_misses,
+                "malformed_pdos": s.malformed_pdos,
+                "send_failures": s.send_failures,
+            }),
+        ),
+    ]
+}
+
+/// An event as JSON (published on `fault` for faults, logged for all).
+pub fn event(e: &Event, seq: u64) -> Value {
+    let mut v = json!({ "seq": seq, "cycle": e.cycle, "t": e.t_ns as f64 * 1e-9 });
+    let body = match e.kind {
+        EventKind::State { from, to } => json!({ "event": "state", "from": from.name(), "to": to.name() }),
+        EventKind::Fault(f) => {
+            let mut b = fault(&f);
+            b["event"] = json!("fault");
+            b
+        }
+        EventKind::Injected(i) => json!({ "event": "injected", "fault": i.to_string() }),
+        EventKind::Reset => json!({ "event": "reset" }),
+        EventKind::Gain(g) => json!({ "event": "gain", "gp": g }),
+        EventKind::Refused(why) => json!({ "event": "refused", "why": why }),
+        EventKind::Stopping => json!({ "event": "stopping" }),
+    };
+    if let (Value::Object(m), Value::Object(b)) = (&mut v, body) {
+        m.extend(b);
+    }
+    v
+}
+
+/// A log line for an event.
+pub fn event_line(e: &Event) -> String {
+    let when = format!("[t={:.3} s cycle {}]", e.t_ns as f64 * 1e-9, e.cycle);
+    match e.kind {
+        EventKind::State { from, to } => format!("{when} state {} -> {}", from.name(), to.name()),
+        EventKind::Fault(f) => format!("{when} FAULT {f}: safe stop"),
+        EventKind::Injected(i) => format!("{when} injected {i}"),
+        EventKind::Reset => format!("{when} fault reset requested"),
+        EventKind::Gain(g) => format!("{when} G_p = {g}"),
+        EventKind::Refused(why) => format!("{when} refused: {why}"),
+        EventKind::Stopping => format!("{when} stopping: drives disabled"),
+    }
+}

@@ -1,0 +1,188 @@
+//! The settings of a run (`data/teleop.json`): loop rate, real-time requests, state machine,
+//! safety limits, telemetry, the scripted operator and the virtual rig.
+
+use serde::Deserialize;
+
+use crate::rig::HandParams;
+use crate::rt::sched::RtSettings;
+
+/// Everything a run is configured with.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeleopConfig {
+    /// Free text.
+    #[serde(default)]
+    pub comment: String,
+    /// Rig name: the `<rig>` of the telemetry keys `teleop/<rig>/...`.
+    pub rig: String,
+    /// The loop.
+    #[serde(rename = "loop")]
+    pub cycle: LoopSettings,
+    /// Real-time requests (each refused one is a warning).
+    pub rt: RtSettings,
+    /// Cut-off of the first-order low-pass on measured velocities, Hz (0: none).
+    pub velocity_filter_hz: f64,
+    /// The teleoperation states.
+    pub states: StateSettings,
+    /// Safety limits and reactions.
+    pub safety: SafetySettings,
+    /// Telemetry.
+    pub telemetry: TelemetrySettings,
+    /// The scripted operator of a run without a real one.
+    pub operator: OperatorSettings,
+    /// The virtual rig.
+    pub virtual_rig: VirtualRigSettings,
+}
+
+/// The loop's rate and measurement range.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopSettings {
+    /// Cycle rate, Hz; `null` takes the bus description's `cycle_hz`.
+    pub rate_hz: Option<f64>,
+    /// Timing histograms cover 0..this many µs (1 µs buckets), the rest goes to overflow.
+    pub histogram_max_us: usize,
+}
+
+/// State machine timing.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateSettings {
+    /// Enabling (boot included) longer than this is a fault, ms.
+    pub enable_timeout_ms: u64,
+    /// Cycles of fresh, finite, in-limit feedback from enabled drives before "aligned".
+    pub align_cycles: u32,
+    /// Cycles a stop (Ctrl-C, `--duration`) keeps sending the disable before the loop ends.
+    pub shutdown_cycles: u32,
+}
+
+/// What the slave does in a safe stop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SlaveStop {
+    /// CiA 402 quick stop of the slave's drives.
+    QuickStop,
+    /// The slave's PIDs hold the last target (only when its feedback is still trusted; a
+    /// fault of feedback or timing quick-stops regardless).
+    Hold,
+}
+
+/// Safety limits (joint limits come from the bus description).
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafetySettings {
+    /// Cycles in a row without feedback from a drive before its silence is a fault.
+    pub feedback_timeout_cycles: u32,
+    /// Missed deadlines in a row that stop the rig.
+    pub overrun_limit: u32,
+    /// Cycles in a row a commanded torque may sit at the drive's limit.
+    pub torque_saturation_cycles: u32,
+    /// Master joint speed limits, rad/s (joint 3: m/s).
+    pub master_velocity_max: [f64; 6],
+    /// Slave actuator speed limits, rad/s.
+    pub slave_velocity_max: [f64; 6],
+    /// Largest `|theta_des - theta|` per slave actuator, rad.
+    pub following_error_max: [f64; 6],
+    /// The slave's reaction.
+    pub slave_stop: SlaveStop,
+}
+
+/// Telemetry output.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TelemetrySettings {
+    /// Publish at all (the rings are drained and events logged either way).
+    pub enabled: bool,
+    /// One sample every this many cycles.
+    pub decimation: u32,
+    /// Period of the `stats` key, s.
+    pub stats_period_s: f64,
+    /// Capacity of the sample ring (samples).
+    pub ring_capacity: usize,
+    /// Where the zenoh peer listens.
+    pub listen: Vec<String>,
+    /// Endpoints to connect to (a router at the site).
+    pub connect: Vec<String>,
+    /// Multicast scouting (off: no traffic leaves loopback).
+    pub multicast_scouting: bool,
+    /// A zenoh JSON5 configuration file; replaces the four settings above when given.
+    pub zenoh_config: Option<String>,
+}
+
+/// The scripted operator: when the enable switch, the deadman and the clutch are pressed.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OperatorSettings {
+    /// Enable switch on at this time after the start, s.
+    pub enable_at_s: f64,
+    /// Deadman pressed this long after the rig reported "aligned", s.
+    pub deadman_after_aligned_s: f64,
+    /// First clutch press this long after "enabled", s.
+    pub clutch_after_enabled_s: f64,
+    /// Clutch held for, s.
+    pub clutch_hold_s: f64,
+    /// Clutch pressed again every, s.
+    pub clutch_period_s: f64,
+}
+
+/// The virtual rig.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VirtualRigSettings {
+    /// The operator's hand on the master.
+    pub hand: HandParams,
+    /// Poll period of the drive emulators in `emulate` mode, µs.
+    pub emulate_poll_us: u64,
+}
+
+impl TeleopConfig {
+    /// Parses settings.
+    pub fn from_json(text: &str) -> Result<TeleopConfig, String> {
+        let c: TeleopConfig = serde_json::from_str(text).map_err(|e| format!("teleop settings: {e}"))?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Reads settings from a file.
+    pub fn load(path: &std::path::Path) -> Result<TeleopConfig, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        TeleopConfig::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// The shipped settings.
+    pub fn defaults() -> TeleopConfig {
+        TeleopConfig::from_json(crate::DEFAULT_TELEOP_JSON).expect("shipped teleop.json is valid")
+    }
+
+    /// Checks ranges.
+    pub fn validate(&self) -> Result<(), String> {
+        if let Some(r) = self.cycle.rate_hz {
+            if !(r > 0.0 && r <= 10_000.0) {
+                return Err(format!("loop.rate_hz {r} outside (0, 10000]"));
+            }
+        }
+        let s = &self.safety;
+        if s.feedback_timeout_cycles == 0 || s.overrun_limit == 0 || s.torque_saturation_cycles == 0 {
+            return Err("safety cycle counts must be positive".into());
+        }
+        let positive = |v: &[f64; 6]| v.iter().all(|x| x.is_finite() && *x > 0.0);
+        if !positive(&s.master_velocity_max) || !positive(&s.slave_velocity_max) || !positive(&s.following_error_max) {
+            return Err("safety limits must be finite and positive".into());
+        }
+        if self.telemetry.decimation == 0
+            || self.telemetry.ring_capacity == 0
+            || self.telemetry.stats_period_s.is_nan()
+            || self.telemetry.stats_period_s <= 0.0
+        {
+            return Err("telemetry decimation, ring capacity and stats period must be positive".into());
+        }
+        if self.velocity_filter_hz.is_nan()
+            || self.velocity_filter_hz < 0.0
+            || self.rig.is_empty()
+            || self.rig.contains(['/', '*', '$', '?', '#'])
+        {
+            return Err("velocity_filter_hz must be >= 0 and rig a plain key chunk".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,448 @@
+//! One cycle of the rig: read → update → write, as ros2_control structures it.
+//!
+//! read: [`Hardware::read`]; update: operator inputs (script or commands), the controller core's
+//! tick, the safety monitor, the state machine, the safe stop; write: [`Hardware::write`]; then
+//! a sample into the telemetry ring. Nothing here allocates, locks, blocks or logs: events go
+//! into a ring and the telemetry thread logs them.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use teleop_core::controller::{Controller, Status, TickInputs, TickOutputs};
+use teleop_core::mapping::PositionGain;
+
+use super::config::{SlaveStop, TeleopConfig};
+use super::input::{Command, Injection, OperatorInputs, OperatorScript};
+use super::safety::{Fault, SafetyMonitor};
+use super::state::{StateInputs, StateMachine, TeleopState};
+use crate::bus::description::{Arm, BusDescription};
+use crate::hw::{Hardware, HwCommands, HwFeedback};
+use crate::rt::{Consumer, Control, CycleTask, LoopTiming, Producer};
+use crate::telemetry::{Event, EventKind, Sample, TimingSample};
+
+/// The loop's ends of the rings (each optional: a test may leave them out).
+#[derive(Default)]
+pub struct Outlets {
+    /// Samples out, every `decimation` cycles.
+    pub samples: Option<Producer<Sample>>,
+    /// Events out.
+    pub events: Option<Producer<Event>>,
+    /// Per-cycle timing out.
+    pub timing: Option<Producer<TimingSample>>,
+    /// Commands in (from stdin).
+    pub commands: Option<Consumer<Command>>,
+}
+
+/// How a run is set up, besides the settings file.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Loop rate, Hz.
+    pub rate_hz: f64,
+    /// End after this many seconds (None: until stopped).
+    pub duration_s: Option<f64>,
+    /// Faults to inject, at seconds after the start.
+    pub injections: Vec<(f64, Injection)>,
+    /// Drive the switches from the scripted operator (commands still override it).
+    pub script: bool,
+}
+
+/// Counters for the exit report.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RunRecord {
+    /// The first fault of the run.
+    pub first_fault: Option<Fault>,
+    /// Faults latched.
+    pub faults: u32,
+    /// Cycle of the last injection.
+    pub last_injection_cycle: Option<u64>,
+    /// Cycles from the last injection to the fault after it (the reaction time).
+    pub reaction_cycles: Option<u64>,
+    /// Cycles spent in "enabled".
+    pub enabled_cycles: u64,
+    /// Highest state reached (by code).
+    pub furthest: TeleopState,
+}
+
+/// The rig's cycle over hardware `H`.
+pub struct Teleop<H> {
+    hw: H,
+    controller: Controller,
+    sm: StateMachine,
+    safety: SafetyMonitor,
+    slave_stop: SlaveStop,
+    align_cycles: u32,
+    enable_timeout_cycles: u64,
+    shutdown_cycles: u32,
+    decimation: u64,
+    alpha: f64,
+    fb: HwFeedback,
+    cmd: HwCommands,
+    qd: [[f64; 6]; 2],
+    out: TickOutputs,
+    inputs: OperatorInputs,
+    overrides: [Option<bool>; 3],
+    script: Option<OperatorScript>,
+    outlets: Outlets,
+    schedule: Vec<(u64, Injection)>,
+    next_injection: usize,
+    stop: Arc<AtomicBool>,
+    stop_at_cycle: Option<u64>,
+    stopping: Option<u32>,
+    pending_reset: bool,
+    record: RunRecord,
+    cycle: u64,
+    t_ns: u64,
+}
+
+impl<H: Hardware> Teleop<H> {
+    /// The cycle over `hw` with `controller` (its sample time is set to the loop's period),
+    /// settings `cfg` and the joint limits of `desc`. `stop` ends the run (a signal handler sets
+    /// it). Allocates; nothing after it does.
+    pub fn new(
+        hw: H,
+        mut controller: Controller,
+        cfg: &TeleopConfig,
+        desc: &BusDescription,
+        options: &RunOptions,
+        outlets: Outlets,
+        stop: Arc<AtomicBool>,
+    ) -> Result<Teleop<H>, String> {
+        let rate = options.rate_hz;
+        if !(rate > 0.0 && rate.is_finite()) {
+            return Err(format!("loop rate {rate} Hz"));
+        }
+        let period = 1.0 / rate;
+        let mut params = *controller.params();
+        params.ts = period;
+        controller.set_params(params).map_err(|e| format!("controller: {e}"))?;
+        let at_cycle = |t: f64| (t * rate).round() as u64;
+        let mut schedule: Vec<(u64, Injection)> = options.injections.iter().map(|&(t, i)| (at_cycle(t), i)).collect();
+        schedule.sort_by_key(|s| s.0);
+        let fc = cfg.velocity_filter_hz;
+        // The outputs of a disabled tick: what holds before the first cycle.
+        let idle = controller.clone().step(&TickInputs::default());
+        Ok(Teleop {
+            hw,
+            controller,
+            sm: StateMachine::new(),
+            safety: SafetyMonitor::new(cfg.safety, desc),
+            slave_stop: cfg.safety.slave_stop,
+            align_cycles: cfg.states.align_cycles,
+            enable_timeout_cycles: cfg.states.enable_timeout_ms * rate as u64 / 1000,
+            shutdown_cycles: cfg.states.shutdown_cycles,
+            decimation: u64::from(cfg.telemetry.decimation),
+            alpha: if fc > 0.0 { 1.0 - (-std::f64::consts::TAU * fc * period).exp() } else { 1.0 },
+            fb: HwFeedback::default(),
+            cmd: HwCommands::default(),
+            qd: [[0.0; 6]; 2],
+            out: idle,
+            inputs: OperatorInputs::default(),
+            overrides: [None; 3],
+            script: options.script.then(|| OperatorScript::new(cfg.operator)),
+            outlets,
+            schedule,
+            next_injection: 0,
+            stop,
+            stop_at_cycle: options.duration_s.map(at_cycle),
+            stopping: None,
+            pending_reset: false,
+            record: RunRecord::default(),
+            cycle: 0,
+            t_ns: 0,
+        })
+    }
+
+    /// The state.
+    pub fn state(&self) -> TeleopState {
+        self.sm.state()
+    }
+    /// The latched fault.
+    pub fn fault(&self) -> Option<Fault> {
+        self.sm.fault()
+    }
+    /// This cycle's feedback.
+    pub fn feedback(&self) -> &HwFeedback {
+        &self.fb
+    }
+    /// This cycle's commands, as written.
+    pub fn commands(&self) -> &HwCommands {
+        &self.cmd
+    }
+    /// The controller core's outputs of this cycle.
+    pub fn outputs(&self) -> &TickOutputs {
+        &self.out
+    }
+    /// The operator's switches of this cycle.
+    pub fn inputs(&self) -> OperatorInputs {
+        self.inputs
+    }
+    /// The hardware.
+    pub fn hardware(&self) -> &H {
+        &self.hw
+    }
+    /// The hardware, mutably (tests reach the virtual rig through it).
+    pub fn hardware_mut(&mut self) -> &mut H {
+        &mut self.hw
+    }
+    /// The controller core.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+    /// What the run did, for the exit report.
+    pub fn record(&self) -> RunRecord {
+        self.record
+    }
+
+    /// Applies a command now (as one from the command ring would be).
+    pub fn command(&mut self, c: Command) {
+        match c {
+            Command::Enable(on) => self.overrides[0] = Some(on),
+            Command::Deadman(on) => self.overrides[1] = Some(on),
+            Command::Clutch(on) => self.overrides[2] = Some(on),
+            Command::Reset => {
+                self.pending_reset = true;
+                self.event(EventKind::Reset);
+            }
+            Command::Gain(g) => {
+                let gr = self.controller.params().gr.unwrap_or(g);
+                match self.controller.set_gains(PositionGain::scalar(g), gr) {
+                    Ok(()) => self.event(EventKind::Gain(g)),
+                    Err(_) => self.event(EventKind::Refused("gain refused by the controller")),
+                }
+            }
+            Command::Inject(i) => {
+                if self.hw.inject(i) {
+                    self.record.last_injection_cycle = Some(self.cycle);
+                    self.record.reaction_cycles = None;
+                    self.event(EventKind::Injected(i));
+                } else {
+                    self.event(EventKind::Refused("this hardware cannot inject that fault"));
+                }
+            }
+            Command::Quit => self.stop.store(true, Ordering::Relaxed),
+        }
+    }
+
+    fn event(&mut self, kind: EventKind) {
+        let e = Event { cycle: self.cycle, t_ns: self.t_ns, kind };
+        if let Some(p) = &mut self.outlets.events {
+            p.push(e);
+        }
+    }
+
+    fn on_transition(&mut self, from: TeleopState, to: TeleopState) {
+        match to {
+            TeleopState::Enabling => self.hw.enable(),
+            TeleopState::Disabled => {
+                if from == TeleopState::Fault {
+                    self.hw.fault_reset();
+                    self.safety.clear();
+                }
+                self.hw.disable();
+            }
+            TeleopState::Fault => {
+                let fault = self.sm.fault();
+                if self.slave_stop == SlaveStop::QuickStop || !fault.is_some_and(|f| f.kind.feedback_trusted()) {
+                    self.hw.quick_stop(Arm::Slave);
+                }
+                self.record.faults += 1;
+                self.record.first_fault = self.record.first_fault.or(fault);
+                if let Some(at) = self.record.last_injection_cycle {
+                    self.record.reaction_cycles.get_or_insert(self.cycle - at);
+                }
+                if let Some(f) = fault {
+                    self.event(EventKind::Fault(f));
+                }
+            }
+            TeleopState::Aligned | TeleopState::Enabled => {}
+        }
+        if to.code() > self.record.furthest.code() && to != TeleopState::Fault {
+            self.record.furthest = to;
+        }
+        self.event(EventKind::State { from, to });
+    }
+
+    fn switches(&mut self, t_s: f64) -> OperatorInputs {
+        let scripted = match &mut self.script {
+            Some(s) => s.inputs(t_s, self.sm.state()),
+            None => OperatorInputs::default(),
+        };
+        let pick = |o: Option<bool>, s: bool| o.unwrap_or(s);
+        OperatorInputs {
+            enable: pick(self.overrides[0], scripted.enable) && self.stopping.is_none(),
+            deadman: pick(self.overrides[1], scripted.deadman),
+            clutch: pick(self.overrides[2], scripted.clutch),
+        }
+    }
+
+    fn filter_velocities(&mut self) {
+        let a = self.alpha;
+        for (f, arm) in self.qd.iter_mut().zip([&self.fb.master, &self.fb.slave]) {
+            for j in 0..6 {
+                // A non-finite reading is passed through, so the NaN guard sees it.
+                f[j] =
+                    if arm.qd[j].is_finite() && f[j].is_finite() { f[j] + a * (arm.qd[j] - f[j]) } else { arm.qd[j] };
+            }
+        }
+    }
+
+    fn push_sample(&mut self, t: &LoopTiming) {
+        let Some(p) = &mut self.outlets.samples else { return };
+        let (fb, out, cmd) = (&self.fb, &self.out, &self.cmd);
+        p.push(Sample {
+            cycle: t.cycle,
+            t_ns: self.t_ns,
+            state: self.sm.state(),
+            mode: out.mode.code(),
+            enable: self.inputs.enable,
+            deadman: self.inputs.deadman,
+            clutch: self.inputs.clutch,
+            status: out.status.0,
+            fault: self.sm.fault(),
+            master_q: fb.master.q,
+            master_qd: self.qd[0],
+            master_tau: cmd.master_tau,
+            slave_theta: fb.slave.q,
+            slave_thetad: self.qd[1],
+            slave_theta_des: out.slave_theta_des,
+            slave_tau: cmd.slave_tau,
+            x_m: out.x_m,
+            r_m: out.r_m,
+            x_s: out.x_s,
+            r_s: out.r_s,
+            x_sd: out.x_sd,
+            err_pos: out.err_pos,
+            err_rot: out.err_rot,
+            wall_f: out.wall_f,
+            wall_contact: out.wall_contact,
+            wall_penetration: out.wall_penetration,
+            latency_ns: t.latency_ns,
+            misses: t.misses,
+            consecutive_misses: t.consecutive_misses,
+            malformed_pdos: fb.health.malformed,
+            send_failures: fb.health.send_failures,
+        });
+    }
+}
+
+impl<H: Hardware> CycleTask for Teleop<H> {
+    fn cycle(&mut self, t: &LoopTiming) -> Control {
+        self.cycle = t.cycle;
+        self.t_ns = t.wake_ns - t.start_ns;
+        let now_us = t.since_start_us();
+        while let Some(c) = self.outlets.commands.as_mut().and_then(Consumer::pop) {
+            self.command(c);
+        }
+        while let Some(&(_, i)) = self.schedule.get(self.next_injection).filter(|s| s.0 <= t.cycle) {
+            self.next_injection += 1;
+            self.command(Command::Inject(i));
+        }
+        let stop_now = self.stop.load(Ordering::Relaxed) || self.stop_at_cycle.is_some_and(|c| t.cycle >= c);
+        if stop_now && self.stopping.is_none() {
+            self.stopping = Some(self.shutdown_cycles);
+            self.event(EventKind::Stopping);
+            self.hw.disable();
+        }
+
+        // read
+        self.hw.read(now_us, &mut self.fb);
+        self.filter_velocities();
+
+        // update
+        self.inputs = self.switches(self.t_ns as f64 * 1e-9);
+        let state = self.sm.state();
+        let hold = state == TeleopState::Fault
+            && self.slave_stop == SlaveStop::Hold
+            && self.sm.fault().is_some_and(|f| f.kind.feedback_trusted());
+        let (enable, clutch) = match state {
+            TeleopState::Aligned => (true, true),
+            TeleopState::Enabled => (true, self.inputs.clutch),
+            TeleopState::Fault if hold => (true, true),
+            _ => (false, false),
+        };
+        let tick = TickInputs {
+            master_q: self.fb.master.q,
+            master_qd: self.qd[0],
+            slave_theta: self.fb.slave.q,
+            slave_thetad: self.qd[1],
+            enable,
+            clutch,
+        };
+        self.out = self.controller.step(&tick);
+        self.cmd = HwCommands {
+            master_tau: self.out.master_tau,
+            slave_tau: self.out.slave_tau,
+            slave_position: self.out.slave_theta_des,
+            master_position: self.fb.master.q,
+        };
+        let mut following = [0.0; 6];
+        for j in 0..6 {
+            following[j] = self.out.slave_theta_des[j] - self.fb.slave.q[j];
+        }
+        let non_finite = self.out.status.has(Status::NON_FINITE_INPUT);
+        let fault = self.safety.check(state, t, &self.fb, &self.cmd, non_finite, &following);
+        let si = StateInputs {
+            enable: self.inputs.enable,
+            deadman: self.inputs.deadman,
+            reset: core::mem::take(&mut self.pending_reset),
+            drives_ready: self.safety.drives_ready(&self.fb),
+            fault,
+        };
+        if let Some(to) = self.sm.step(t.cycle, &si, self.align_cycles, self.enable_timeout_cycles) {
+            self.on_transition(state, to);
+        }
+        let state = self.sm.state();
+        match state {
+            TeleopState::Aligned | TeleopState::Enabled => {}
+            TeleopState::Fault => {
+                // Safe stop: no torque on the master; the slave holds only when allowed.
+                self.cmd.master_tau = [0.0; 6];
+                if !hold {
+                    self.cmd.slave_tau = [0.0; 6];
+                    self.cmd.slave_position = self.fb.slave.q;
+                }
+            }
+            TeleopState::Disabled | TeleopState::Enabling => {
+                self.cmd.master_tau = [0.0; 6];
+                self.cmd.slave_tau = [0.0; 6];
+                self.cmd.slave_position = self.fb.slave.q;
+            }
+        }
+        if state == TeleopState::Enabled {
+            self.record.enabled_cycles += 1;
+        }
+        // A NaN never reaches a drive, whatever the state.
+        for v in self.cmd.master_tau.iter_mut().chain(self.cmd.slave_tau.iter_mut()) {
+            if !v.is_finite() {
+                *v = 0.0;
+            }
+        }
+        for (p, q) in self.cmd.slave_position.iter_mut().zip(self.fb.slave.q) {
+            if !p.is_finite() {
+                *p = if q.is_finite() { q } else { 0.0 };
+            }
+        }
+
+        // write
+        self.hw.write(&self.cmd);
+
+        if t.cycle.is_multiple_of(self.decimation) {
+            self.push_sample(t);
+        }
+        match &mut self.stopping {
+            Some(0) => Control::Stop,
+            Some(n) => {
+                *n -= 1;
+                Control::Continue
+            }
+            None => Control::Continue,
+        }
+    }
+
+    fn finished(&mut self, latency_ns: u64, period_ns: u64, work_ns: u64, missed: bool) {
+        if let Some(p) = &mut self.outlets.timing {
+            let c = |v: u64| v.min(u64::from(u32::MAX)) as u32;
+            p.push(TimingSample { latency_ns: c(latency_ns), period_ns: c(period_ns), work_ns: c(work_ns), missed });
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! What reaches the loop from outside: the operator's switches (from the script or from
+//! commands), commands typed on stdin, and scheduled fault injections. Parsing happens off the
+//! loop (at start-up or on the stdin thread); the loop only sees small `Copy` values.
+
+use super::config::OperatorSettings;
+use super::state::TeleopState;
+
+/// The operator's switches.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OperatorInputs {
+    /// Enable switch.
+    pub enable: bool,
+    /// Deadman (held while teleoperating).
+    pub deadman: bool,
+    /// Clutch (held to move the master without the slave).
+    pub clutch: bool,
+}
+
+/// A fault to inject into the buses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Injection {
+    /// Cut node `0`'s cable (both directions).
+    Silence(u8),
+    /// Reconnect it.
+    Restore(u8),
+    /// Damage the next `count` received frames with this identifier.
+    Corrupt {
+        /// CAN identifier.
+        id: u32,
+        /// Frames.
+        count: u32,
+    },
+    /// Bus `0` goes bus-off.
+    BusOff(u8),
+    /// Bus `0` recovers.
+    BusOn(u8),
+}
+
+/// A command to the loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Command {
+    /// Enable switch on or off (takes over from the script).
+    Enable(bool),
+    /// Deadman pressed or released (takes over from the script).
+    Deadman(bool),
+    /// Clutch pressed or released (takes over from the script).
+    Clutch(bool),
+    /// Fault reset.
+    Reset,
+    /// Position gain `G_p` (and `G_r`, when it follows `G_p`).
+    Gain(f64),
+    /// Inject a fault now.
+    Inject(Injection),
+    /// End the run (as Ctrl-C).
+    Quit,
+}
+
+fn number<T: std::str::FromStr>(s: &str, what: &str) -> Result<T, String> {
+    let t = s.trim();
+    let parsed = match t.strip_prefix("0x").or_else(|| t.strip_prefix("0X")) {
+        Some(hex) => u64::from_str_radix(hex, 16).ok().and_then(|v| v.to_string().parse().ok()),
+        None => t.parse().ok(),
+    };
+    parsed.ok_or_else(|| format!("{what}: `{s}` is not a number"))
+}
+
+impl Injection {
+    /// Parses `silence:NODE`, `restore:NODE`, `corrupt:ID[,N]`, `bus-off[:BUS]`, `bus-on[:BUS]`.
+    pub fn parse(s: &str) -> Result<Injection, String> {
+        let (what, arg) = s.split_once(':').map_or((s, None), |(a, b)| (a, Some(b)));
+        let need = |w: &str| arg.ok_or_else(|| format!("`{w}` needs an argument (`{w}:...`)"));
+        Ok(match what {
+            "silence" => Injection::Silence(number(need(what)?, "node")?),
+            "restore" => Injection::Restore(number(need(what)?, "node")?),
+            "corrupt" => {
+                let a = need(what)?;
+                let (id, count) = a.split_once(',').unwrap_or((a, "1"));
+                Injection::Corrupt { id: number(id, "CAN id")?, count: number(count, "count")? }
+            }
+            "bus-off" => Injection::BusOff(arg.map_or(Ok(0), |a| number(a, "bus"))?),
+            "bus-on" => Injection::BusOn(arg.map_or(Ok(0), |a| number(a, "bus"))?),
+            _ => return Err(format!("unknown fault `{what}` (silence, restore, corrupt, bus-off, bus-on)")),
+        })
+    }
+
+    /// Parses `FAULT@T` (`T` in seconds after the start), as `--inject` takes it.
+    pub fn parse_scheduled(s: &str) -> Result<(f64, Injection), String> {
+        let (what, at) = s.rsplit_once('@').ok_or_else(|| format!("`{s}`: expected FAULT@SECONDS"))?;
+        let t: f64 = number(at, "time")?;
+        if !(t >= 0.0 && t.is_finite()) {
+            return Err(format!("`{s}`: the time must be >= 0"));
+        }
+        Ok((t, Injection::parse(what)?))
+    }
+}
+
+impl core::fmt::Display for Injection {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Injection::Silence(n) => write!(f, "silence:{n}"),
+            Injection::Restore(n) => write!(f, "restore:{n}"),
+            Injection::Corrupt { id, count } => write!(f, "corrupt:{id:#x},{count}"),
+            Injection::BusOff(b) => write!(f, "bus-off:{b}"),
+            Injection::BusOn(b) => write!(f, "bus-on:{b}"),
+        }
+    }
+}
+
+impl Command {
+    /// Parses a stdin line: `enable`, `disable`, `deadman on|off`, `clutch on|off`, `reset`,
+    /// `gain G`, `inject FAULT`, `quit`.
+    pub fn parse(line: &str) -> Result<Command, String> {
+        let mut words = line.split_whitespace();
+        let verb = words.next().unwrap_or("");
+        let arg = words.next();
+        let on_off = |a: Option<&str>| match a {
+            Some("on") | Some("1") | None => Ok(true),
+            Some("off") | Some("0") => Ok(false),
+            Some(x) => Err(format!("`{x}`: expected on or off")),
+        };
+        Ok(match verb {
+            "enable" => Command::Enable(true),
+            "disable" => Command::Enable(false),
+            "deadman" => Command::Deadman(on_off(arg)?),
+            "clutch" => Command::Clutch(on_off(arg)?),
+            "reset" => Command::Reset,
+            "gain" | "gp" => {
+                let g: f64 = number(arg.unwrap_or(""), "gain")?;
+                if !(g.is_finite() && g > 0.0) {
+                    return Err("the gain must be finite and > 0".into());
+                }
+                Command::Gain(g)
+            }
+            "inject" => Command::Inject(Injection::parse(arg.unwrap_or(""))?),
+            "quit" | "exit" => Command::Quit,
+            _ => return Err(format!("unknown command `{verb}` (enable, disable, deadman on|off, clutch on|off, reset, gain G, inject FAULT, quit)")),
+        })
+    }
+}
+
+/// The scripted operator: the enable switch at a fixed time, the deadman some time after the
+/// rig is aligned, the clutch periodically while enabled.
+#[derive(Clone, Copy, Debug)]
+pub struct OperatorScript {
+    settings: OperatorSettings,
+    aligned_at: Option<f64>,
+    enabled_at: Option<f64>,
+}
+
+impl OperatorScript {
+    /// A script with these timings.
+    pub fn new(settings: OperatorSettings) -> OperatorScript {
+        OperatorScript { settings, aligned_at: None, enabled_at: None }
+    }
+
+    /// The switches at `t` s, given the rig's state.
+    pub fn inputs(&mut self, t: f64, state: TeleopState) -> OperatorInputs {
+        let s = &self.settings;
+        let enable = t >= s.enable_at_s;
+        match state {
+            TeleopState::Aligned => {
+                self.aligned_at.get_or_insert(t);
+                self.enabled_at = None;
+            }
+            TeleopState::Enabled => {
+                self.enabled_at.get_or_insert(t);
+            }
+            _ => {
+                self.aligned_at = None;
+                self.enabled_at = None;
+            }
+        }
+        let deadman = match (state, self.aligned_at) {
+            (TeleopState::Aligned | TeleopState::Enabled, Some(a)) => t - a >= s.deadman_after_aligned_s,
+            _ => false,
+        };
+        let clutch = self.enabled_at.is_some_and(|e| {
+            let since = t - e - s.clutch_after_enabled_s;
+            since >= 0.0 && s.clutch_period_s > 0.0 && since % s.clutch_period_s < s.clutch_hold_s
+        });
+        OperatorInputs { enable, deadman, clutch }
+    }
+}

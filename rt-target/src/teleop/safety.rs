@@ -1,0 +1,305 @@
+//! The safety monitor: every cycle it checks the drives, the buses, the feedback, the
+//! controller's outputs and the loop's timing, and names the first fault it finds. The reaction
+//! (the safe stop) is the cycle's business; this only detects. Allocation-free.
+
+use super::config::SafetySettings;
+use super::state::TeleopState;
+use crate::bus::description::{Arm, BusDescription};
+use crate::hw::{HwCommands, HwFeedback};
+use crate::rt::LoopTiming;
+
+/// What went wrong.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaultKind {
+    /// The drives could not be booted (NMT, SDO configuration, enable).
+    BootFailed,
+    /// Enabling took longer than allowed.
+    EnableTimeout,
+    /// A CAN controller went bus-off.
+    BusOff,
+    /// No heartbeat from a drive within its consumer timeout.
+    HeartbeatLost,
+    /// No feedback (TPDO) from a drive for too many cycles.
+    FeedbackLost,
+    /// A drive reports Fault (its EMCY code in `code`).
+    DriveFault,
+    /// A drive left "operation enabled" by itself.
+    DriveNotEnabled,
+    /// A drive's NMT state is wrong (rebooted: its configuration is lost; stopped).
+    NmtLost,
+    /// A NaN or infinite number in the feedback or the controller's outputs.
+    NonFinite,
+    /// A joint beyond its position limit.
+    PositionLimit,
+    /// A joint faster than its limit.
+    VelocityLimit,
+    /// A torque held at its limit for too long.
+    TorqueLimit,
+    /// The slave too far from its target.
+    FollowingError,
+    /// Too many missed deadlines in a row.
+    Overruns,
+}
+
+impl FaultKind {
+    /// The name used in telemetry and logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultKind::BootFailed => "boot_failed",
+            FaultKind::EnableTimeout => "enable_timeout",
+            FaultKind::BusOff => "bus_off",
+            FaultKind::HeartbeatLost => "heartbeat_lost",
+            FaultKind::FeedbackLost => "feedback_lost",
+            FaultKind::DriveFault => "drive_fault",
+            FaultKind::DriveNotEnabled => "drive_not_enabled",
+            FaultKind::NmtLost => "nmt_lost",
+            FaultKind::NonFinite => "non_finite",
+            FaultKind::PositionLimit => "position_limit",
+            FaultKind::VelocityLimit => "velocity_limit",
+            FaultKind::TorqueLimit => "torque_limit",
+            FaultKind::FollowingError => "following_error",
+            FaultKind::Overruns => "overruns",
+        }
+    }
+
+    /// True when the slave's feedback can still be trusted, so that it may hold position
+    /// instead of quick-stopping.
+    pub fn feedback_trusted(self) -> bool {
+        matches!(
+            self,
+            FaultKind::PositionLimit | FaultKind::VelocityLimit | FaultKind::TorqueLimit | FaultKind::FollowingError
+        )
+    }
+}
+
+/// A fault, with where and how much.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fault {
+    /// What.
+    pub kind: FaultKind,
+    /// The arm concerned, if one.
+    pub arm: Option<Arm>,
+    /// The joint concerned (1..=6), 0 if none.
+    pub joint: u8,
+    /// The drive concerned, 0 if none.
+    pub node: u8,
+    /// The value that broke the limit (cycles, rad, rad/s, N·m...).
+    pub value: f64,
+    /// The limit.
+    pub limit: f64,
+    /// A code: the EMCY error code of a drive fault, the bus of a bus-off.
+    pub code: u32,
+    /// The cycle it was detected in.
+    pub cycle: u64,
+}
+
+impl Fault {
+    /// A fault of `kind` without details.
+    pub fn new(kind: FaultKind, cycle: u64) -> Fault {
+        Fault { kind, arm: None, joint: 0, node: 0, value: 0.0, limit: 0.0, code: 0, cycle }
+    }
+
+    fn at(kind: FaultKind, cycle: u64, arm: Arm, joint: usize, node: u8, value: f64, limit: f64) -> Fault {
+        Fault { kind, arm: Some(arm), joint: joint as u8 + 1, node, value, limit, code: 0, cycle }
+    }
+}
+
+impl core::fmt::Display for Fault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{}", self.kind.name())?;
+        if let Some(arm) = self.arm {
+            write!(f, " {} joint {}", if arm == Arm::Master { "master" } else { "slave" }, self.joint)?;
+        }
+        if self.node != 0 {
+            write!(f, " (node {})", self.node)?;
+        }
+        match self.kind {
+            FaultKind::DriveFault => write!(f, " EMCY {:04X}", self.code)?,
+            FaultKind::BusOff => write!(f, " bus {}", self.code)?,
+            FaultKind::BootFailed | FaultKind::EnableTimeout | FaultKind::NmtLost | FaultKind::DriveNotEnabled => {}
+            FaultKind::HeartbeatLost => {}
+            _ => write!(f, ": {:.6} beyond {:.6}", self.value, self.limit)?,
+        }
+        write!(f, " at cycle {}", self.cycle)
+    }
+}
+
+/// Per-joint limits of one arm, from the bus description.
+#[derive(Clone, Copy, Debug)]
+struct ArmLimits {
+    position_min: [f64; 6],
+    position_max: [f64; 6],
+    torque_max: [f64; 6],
+}
+
+/// The monitor and its counters.
+#[derive(Clone, Debug)]
+pub struct SafetyMonitor {
+    settings: SafetySettings,
+    limits: [ArmLimits; 2],
+    missed: [[u32; 6]; 2],
+    saturated: [[u32; 6]; 2],
+}
+
+fn arm_at(a: usize) -> Arm {
+    if a == 0 {
+        Arm::Master
+    } else {
+        Arm::Slave
+    }
+}
+
+impl SafetyMonitor {
+    /// A monitor with these settings and the joint limits of `desc`.
+    pub fn new(settings: SafetySettings, desc: &BusDescription) -> SafetyMonitor {
+        let blank = ArmLimits { position_min: [f64::MIN; 6], position_max: [f64::MAX; 6], torque_max: [f64::MAX; 6] };
+        let mut limits = [blank; 2];
+        for n in desc.buses.iter().flat_map(|b| &b.nodes) {
+            let l = &mut limits[if n.arm == Arm::Master { 0 } else { 1 }];
+            let j = usize::from(n.joint - 1);
+            (l.position_min[j], l.position_max[j], l.torque_max[j]) =
+                (n.limits.position_min, n.limits.position_max, n.limits.torque_max);
+        }
+        SafetyMonitor { settings, limits, missed: [[0; 6]; 2], saturated: [[0; 6]; 2] }
+    }
+
+    /// Forgets the counters (after a reset).
+    pub fn clear(&mut self) {
+        self.missed = [[0; 6]; 2];
+        self.saturated = [[0; 6]; 2];
+    }
+
+    /// True when every drive is enabled and its feedback is fresh, finite and within limits:
+    /// what "aligned" waits for.
+    pub fn drives_ready(&self, fb: &HwFeedback) -> bool {
+        fb.health.running
+            && [&fb.master, &fb.slave].iter().enumerate().all(|(a, arm)| {
+                (0..6).all(|j| {
+                    let l = &self.limits[a];
+                    arm.enabled[j]
+                        && arm.fresh[j]
+                        && arm.q[j].is_finite()
+                        && arm.qd[j].is_finite()
+                        && (l.position_min[j]..=l.position_max[j]).contains(&arm.q[j])
+                })
+            })
+    }
+
+    /// The first fault this cycle, if any. `state`: where the rig is (fewer checks while it is
+    /// disabled); `commands`: what the cycle is about to send (before the safe stop);
+    /// `status`: the controller core's status bits; `following_error`: `theta_des - theta`.
+    pub fn check(
+        &mut self,
+        state: TeleopState,
+        timing: &LoopTiming,
+        fb: &HwFeedback,
+        commands: &HwCommands,
+        core_non_finite: bool,
+        following_error: &[f64; 6],
+    ) -> Option<Fault> {
+        let cycle = timing.cycle;
+        let s = &self.settings;
+        if state == TeleopState::Fault {
+            return None;
+        }
+        if timing.consecutive_misses >= s.overrun_limit {
+            let mut f = Fault::new(FaultKind::Overruns, cycle);
+            (f.value, f.limit) = (f64::from(timing.consecutive_misses), f64::from(s.overrun_limit));
+            return Some(f);
+        }
+        if state == TeleopState::Disabled {
+            self.missed = [[0; 6]; 2];
+            return None;
+        }
+        let h = &fb.health;
+        if let Some(e) = h.boot_error {
+            let mut f = Fault::new(FaultKind::BootFailed, cycle);
+            if let crate::canopen::BootError::Sdo { node, .. } | crate::canopen::BootError::Mismatch { node, .. } = e {
+                f.node = node;
+            }
+            return Some(f);
+        }
+        if !h.running {
+            self.missed = [[0; 6]; 2];
+            return None;
+        }
+        if let Some(bus) = h.bus_off {
+            let mut f = Fault::new(FaultKind::BusOff, cycle);
+            f.code = u32::from(bus);
+            return Some(f);
+        }
+        let live = matches!(state, TeleopState::Aligned | TeleopState::Enabled);
+        let arms = [&fb.master, &fb.slave];
+        for (a, arm) in arms.iter().enumerate() {
+            for j in 0..6 {
+                let node = arm.node[j];
+                self.missed[a][j] = if arm.fresh[j] { 0 } else { self.missed[a][j] + 1 };
+                if self.missed[a][j] > s.feedback_timeout_cycles {
+                    let (v, l) = (f64::from(self.missed[a][j]), f64::from(s.feedback_timeout_cycles));
+                    return Some(Fault::at(FaultKind::FeedbackLost, cycle, arm_at(a), j, node, v, l));
+                }
+                if h.silent.contains(node) {
+                    return Some(Fault::at(FaultKind::HeartbeatLost, cycle, arm_at(a), j, node, 0.0, 0.0));
+                }
+                if h.faulted.contains(node) {
+                    let mut f = Fault::at(FaultKind::DriveFault, cycle, arm_at(a), j, node, 0.0, 0.0);
+                    f.code = h.emcy.filter(|(n, _)| *n == node).map_or(0, |(_, e)| u32::from(e.code));
+                    return Some(f);
+                }
+                if h.nmt_problem.contains(node) {
+                    return Some(Fault::at(FaultKind::NmtLost, cycle, arm_at(a), j, node, 0.0, 0.0));
+                }
+                if live && !arm.enabled[j] {
+                    return Some(Fault::at(FaultKind::DriveNotEnabled, cycle, arm_at(a), j, node, 0.0, 0.0));
+                }
+            }
+        }
+        if !live {
+            return None;
+        }
+        let finite = |xs: &[f64; 6]| xs.iter().all(|x| x.is_finite());
+        if core_non_finite
+            || !arms.iter().all(|a| finite(&a.q) && finite(&a.qd))
+            || !finite(&commands.master_tau)
+            || !finite(&commands.slave_tau)
+            || !finite(&commands.slave_position)
+        {
+            return Some(Fault::new(FaultKind::NonFinite, cycle));
+        }
+        let vmax = [&s.master_velocity_max, &s.slave_velocity_max];
+        let taus = [&commands.master_tau, &commands.slave_tau];
+        for (a, arm) in arms.iter().enumerate() {
+            let l = &self.limits[a];
+            for j in 0..6 {
+                let (q, node) = (arm.q[j], arm.node[j]);
+                if q < l.position_min[j] || q > l.position_max[j] {
+                    let limit = if q < l.position_min[j] { l.position_min[j] } else { l.position_max[j] };
+                    return Some(Fault::at(FaultKind::PositionLimit, cycle, arm_at(a), j, node, q, limit));
+                }
+                if arm.qd[j].abs() > vmax[a][j] {
+                    return Some(Fault::at(FaultKind::VelocityLimit, cycle, arm_at(a), j, node, arm.qd[j], vmax[a][j]));
+                }
+                let at_limit = taus[a][j].abs() >= l.torque_max[j];
+                self.saturated[a][j] = if at_limit { self.saturated[a][j] + 1 } else { 0 };
+                if self.saturated[a][j] > s.torque_saturation_cycles {
+                    return Some(Fault::at(
+                        FaultKind::TorqueLimit,
+                        cycle,
+                        arm_at(a),
+                        j,
+                        node,
+                        taus[a][j],
+                        l.torque_max[j],
+                    ));
+                }
+            }
+        }
+        for j in 0..6 {
+            if following_error[j].abs() > s.following_error_max[j] {
+                let (v, l) = (following_error[j], s.following_error_max[j]);
+                return Some(Fault::at(FaultKind::FollowingError, cycle, Arm::Slave, j, fb.slave.node[j], v, l));
+            }
+        }
+        None
+    }
+}
