@@ -1,0 +1,45 @@
+//! One 1 ms communication step of each plant model, directly on the model structs (what a
+//! plant FMU's `fmi2DoStep` and the real-time target's virtual rig run per tick): the master
+//! arm (4 RK4 steps of ABA + counterbalance RNEA), the Chula III (4 RK4 steps of CRBA + RNEA +
+//! Cholesky in actuator space) and the operator's hand (reference and wrench).
+//!
+//! `cargo bench -p plant-fmus --bench plants -- --warm-up-time 1 --measurement-time 3`
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use plant_fmus::models::{defaults, Chula3Plant, MasterArmPlant, MasterInputs, Operator, StickState};
+use std::hint::black_box;
+use teleop_core::math::rot_from_row_major;
+use teleop_core::{Pose, Vec3};
+
+fn bench(c: &mut Criterion) {
+    let mut master = MasterArmPlant::from_defaults();
+    let inputs = MasterInputs { tau: [0.1, -0.2, 0.5, 0.01, -0.01, 0.02], force: [1.0, -0.5, 2.0], moment: [0.01; 3] };
+    let start = *master.state();
+    c.bench_function("master_arm/do_step_1ms", |b| {
+        b.iter(|| {
+            master.set_state(start);
+            master.advance(black_box(&inputs), 1e-3).expect("step");
+            black_box(master.outputs())
+        })
+    });
+    let mut slave = Chula3Plant::from_defaults(2.0).expect("slave");
+    let tau = slave.holding_torques(&slave.home_actuators()).map(|t| t + 0.5);
+    let start = *slave.state();
+    c.bench_function("chula3/do_step_1ms", |b| {
+        b.iter(|| {
+            slave.set_state(start);
+            slave.advance(black_box(&tau), 1e-3).expect("step");
+            black_box(slave.outputs())
+        })
+    });
+    let m = MasterArmPlant::from_defaults().outputs();
+    let pose = Pose { p: Vec3::from(m.x), r: rot_from_row_major(&m.r) };
+    let hand = Operator::new(defaults::operator(), pose).expect("operator");
+    let stick = StickState { x: pose.p, v: Vec3::new(0.01, 0.0, 0.0), r: pose.r, w: Vec3::zeros() };
+    c.bench_function("operator/do_step_1ms", |b| {
+        b.iter(|| hand.wrench(&hand.reference(black_box(2.345)), black_box(&stick)))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
