@@ -5,7 +5,8 @@
 //!    outputs of the previous communication point, none sees another's new outputs;
 //! 2. every component's outputs are read (`fmi2Get*`, batched per type);
 //! 3. every connection is applied (`fmi2Set*` of the inputs, batched per type);
-//! 4. the recorded signals are appended as the row of `t_{k+1}`.
+//! 4. the recorded signals are appended as the row of `t_{k+1}` (recorded inputs show the
+//!    values just set, i.e. those the next step uses).
 //!
 //! This is what `fmpy.ssp.simulate_ssp` does (it labels the row with `t_k` instead).
 //! Initialization: parameters are set after instantiation, then every component enters
@@ -115,6 +116,11 @@ struct Io {
     real_in: Bank<f64>,
     int_in: Bank<i32>,
     bool_in: Bank<i32>,
+    // Recorded variables that are not outputs (inputs, parameters, locals): read after the
+    // inputs are set, so an input's row shows the value the next step uses.
+    real_extra: Bank<f64>,
+    int_extra: Bank<i32>,
+    bool_extra: Bank<i32>,
     // The links into this component: (input slot, source component, its output slot).
     real_src: Vec<Link>,
     int_src: Vec<Link>,
@@ -140,11 +146,12 @@ fn copy_links<T: Copy + Default>(
     }
 }
 
-/// A recorded signal: component, type, output slot.
+/// A recorded signal: component, type, slot in the output or the extra bank.
 #[derive(Clone, Copy)]
 struct Tap {
     component: usize,
     kind: Kind,
+    output: bool,
     slot: usize,
 }
 
@@ -247,12 +254,17 @@ impl Simulation {
         };
         for (ci, var) in wanted {
             let v = components[ci].variable(&var)?;
-            let slot = match v.kind {
-                Kind::Real => io[ci].real_out.slot(v.vr),
-                Kind::Integer => io[ci].int_out.slot(v.vr),
-                Kind::Boolean => io[ci].bool_out.slot(v.vr),
+            let output = v.causality == "output";
+            let b = &mut io[ci];
+            let slot = match (v.kind, output) {
+                (Kind::Real, true) => b.real_out.slot(v.vr),
+                (Kind::Integer, true) => b.int_out.slot(v.vr),
+                (Kind::Boolean, true) => b.bool_out.slot(v.vr),
+                (Kind::Real, false) => b.real_extra.slot(v.vr),
+                (Kind::Integer, false) => b.int_extra.slot(v.vr),
+                (Kind::Boolean, false) => b.bool_extra.slot(v.vr),
             };
-            taps.push(Tap { component: ci, kind: v.kind, slot });
+            taps.push(Tap { component: ci, kind: v.kind, output, slot });
             names.push(format!("{}.{}", system.components[ci].name, var));
         }
         Ok(Simulation { components, io, taps, names, used: false })
@@ -306,6 +318,7 @@ impl Simulation {
         }
         self.read_outputs()?;
         self.write_inputs(init == Init::Zero)?;
+        self.read_extras()?;
         let mut trace = Trace::with_capacity(self.names.clone(), n + 1);
         self.record(&mut trace, grid.start);
         let every = (n / 100).max(1);
@@ -316,6 +329,7 @@ impl Simulation {
             }
             self.read_outputs()?;
             self.write_inputs(false)?;
+            self.read_extras()?;
             self.record(&mut trace, grid.start + (k + 1) as f64 * grid.step);
             if (k + 1) % every == 0 {
                 progress((k + 1) as f64 / n as f64);
@@ -332,6 +346,15 @@ impl Simulation {
             c.get_reals(&io.real_out.vrs, &mut io.real_out.values)?;
             c.get_integers(&io.int_out.vrs, &mut io.int_out.values)?;
             c.get_booleans(&io.bool_out.vrs, &mut io.bool_out.values)?;
+        }
+        Ok(())
+    }
+
+    fn read_extras(&mut self) -> Result<()> {
+        for (c, io) in self.components.iter_mut().zip(&mut self.io) {
+            c.get_reals(&io.real_extra.vrs, &mut io.real_extra.values)?;
+            c.get_integers(&io.int_extra.vrs, &mut io.int_extra.values)?;
+            c.get_booleans(&io.bool_extra.vrs, &mut io.bool_extra.values)?;
         }
         Ok(())
     }
@@ -355,10 +378,15 @@ impl Simulation {
         let io = &self.io;
         trace.push(std::iter::once(t).chain(self.taps.iter().map(|tap| {
             let b = &io[tap.component];
+            let (real, int, boolean) = if tap.output {
+                (&b.real_out, &b.int_out, &b.bool_out)
+            } else {
+                (&b.real_extra, &b.int_extra, &b.bool_extra)
+            };
             match tap.kind {
-                Kind::Real => b.real_out.values[tap.slot],
-                Kind::Integer => f64::from(b.int_out.values[tap.slot]),
-                Kind::Boolean => f64::from(u8::from(b.bool_out.values[tap.slot] != 0)),
+                Kind::Real => real.values[tap.slot],
+                Kind::Integer => f64::from(int.values[tap.slot]),
+                Kind::Boolean => f64::from(u8::from(boolean.values[tap.slot] != 0)),
             }
         })));
     }

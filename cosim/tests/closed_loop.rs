@@ -1,0 +1,152 @@
+//! The closed loop of the four FMUs in `dist/` (`cargo xtask dist`) through the runner: the
+//! paper's section 7 bounds on every scenario, agreement with the fmpy implementation
+//! (`cosim/python/fmpy_cosim.py`, run by `.venv/bin/python`), and the SSP package read back.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use cosim::metrics::{self, signals, Region};
+use cosim::{paper, Init, Record, Scenario, Simulation, System, Trace};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn dist() -> PathBuf {
+    let d = root().join("dist");
+    for f in ["teleop_controller", "master_arm", "chula3", "operator"] {
+        assert!(d.join(format!("{f}.fmu")).exists(), "dist/{f}.fmu is missing: run `cargo xtask dist`");
+    }
+    d
+}
+
+fn scenarios() -> Vec<Scenario> {
+    let files = paper::scenario_files(&root().join("cosim/data/paper.json")).unwrap();
+    files.iter().map(|f| Scenario::load(f).unwrap()).collect()
+}
+
+#[test]
+fn every_paper_scenario_meets_the_papers_bounds() {
+    let dist = dist();
+    for s in scenarios() {
+        let (trace, o) = paper::run(&s, &dist, false).unwrap_or_else(|e| panic!("{}: {e}", s.name));
+        assert_eq!(trace.len(), s.grid.steps().unwrap() + 1);
+        // §7: "the maximum error in translation and orientation are less than 5 mm and 5 degrees".
+        let t = o.tracking.expect("tracking");
+        assert!(t.max_pos < 0.005, "{}: max err.pos {} m at {} s", s.name, t.max_pos, t.max_pos_at);
+        assert!(t.max_rot < 5f64.to_radians(), "{}: max err.rot {} rad at {} s", s.name, t.max_rot, t.max_rot_at);
+        // err.pos is |x_sd - x_s| of the controller's own position outputs.
+        let e = trace.column(signals::ERR_POS).unwrap();
+        let d: Vec<Vec<f64>> = (0..3)
+            .map(|i| {
+                let a = trace.column(signals::X_SD[i]).unwrap();
+                let b = trace.column(signals::X_S[i]).unwrap();
+                a.iter().zip(&b).map(|(x, y)| x - y).collect()
+            })
+            .collect();
+        for k in (0..trace.len()).step_by(97) {
+            let norm = (d[0][k].powi(2) + d[1][k].powi(2) + d[2][k].powi(2)).sqrt();
+            assert!((norm - e[k]).abs() < 1e-9, "{}: row {k}", s.name);
+        }
+        if let (Some(spec), Some(b)) = (s.metrics.boundary, o.boundary) {
+            // §7: "the initial position is beyond the boundary ... the controller generates the
+            // reaction force to bring the master arm inside the work area boundary".
+            assert!(b.start_penetration >= spec.start_outside, "{}: starts {} m out", s.name, b.start_penetration);
+            let reached = b.reached_at.unwrap_or_else(|| panic!("{}: never inside", s.name));
+            assert!(reached <= spec.reach_within, "{}: inside only at {reached} s", s.name);
+            assert!(b.kept, "{}: left again (max {} m)", s.name, b.max_after);
+            // The controller's penetration output and the geometry of x_sd agree (a second
+            // computation of the distance, from the wall parameters in the scenario).
+            let region = Region::of(&s).unwrap();
+            let pen = trace.column(signals::PENETRATION).unwrap();
+            for k in (0..trace.len()).step_by(13) {
+                let p = [0, 1, 2].map(|i| trace.row(k)[trace.index(signals::X_SD[i]).unwrap()]);
+                assert!(
+                    (region.outside(p) - pen[k]).abs() < 1e-6,
+                    "{}: row {k}: {} vs {}",
+                    s.name,
+                    region.outside(p),
+                    pen[k]
+                );
+            }
+        } else {
+            assert!(o.boundary.is_none() && t.pass);
+        }
+        assert!(o.pass(), "{}", s.name);
+    }
+}
+
+fn python() -> PathBuf {
+    let p = root().join(".venv/bin/python");
+    assert!(p.exists(), "{} is missing: run `bash scripts/setup.sh`", p.display());
+    p
+}
+
+#[test]
+fn runner_and_fmpy_agree_on_every_signal() {
+    // Both are Jacobi on the same FMUs with the same initialization, so they give the same
+    // numbers; the scenario moves the stick and the slave along a 3-D path with a 2 kg load.
+    let dist = dist();
+    let file = root().join("cosim/data/scenarios/general_gp0_5.json");
+    let mut s = Scenario::load(&file).unwrap();
+    s.grid.stop = 1.5;
+    let system = System::load(&s.system, &dist).unwrap();
+    let mut sim = Simulation::new(&system, &Record::AllOutputs).unwrap();
+    let ours = sim.run(s.grid, &s.settings, s.init, &mut |_| {}).unwrap();
+    let csv = std::env::temp_dir().join(format!("cosim_fmpy_{}.csv", std::process::id()));
+    let out = Command::new(python())
+        .arg(root().join("cosim/python/fmpy_cosim.py"))
+        .arg(&file)
+        .args(["--stop", "1.5", "--fmu-dir"])
+        .arg(&dist)
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let theirs = Trace::from_csv(&std::fs::read_to_string(&csv).unwrap()).unwrap();
+    let _ = std::fs::remove_file(&csv);
+    assert_eq!(ours.names(), theirs.names());
+    assert_eq!(ours.len(), theirs.len());
+    let mut worst = (0.0f64, String::new());
+    for k in 0..ours.len() {
+        for (i, (a, b)) in ours.row(k).iter().zip(theirs.row(k)).enumerate() {
+            if (a - b).abs() > worst.0 {
+                worst = ((a - b).abs(), format!("{} at row {k}", ours.names()[i]));
+            }
+        }
+    }
+    assert!(worst.0 <= 1e-9, "largest difference {} in {}", worst.0, worst.1);
+    let x = ours.column(signals::X_SD[0]).unwrap();
+    assert!(
+        x.iter().copied().fold(f64::NEG_INFINITY, f64::max) - x.iter().copied().fold(f64::INFINITY, f64::min) > 0.004
+    );
+}
+
+#[test]
+fn the_ssp_package_wires_what_system_json_wires() {
+    let dist = dist();
+    let ssp = dist.join("teleop.ssp");
+    assert!(ssp.exists(), "dist/teleop.ssp is missing: run `cargo xtask dist`");
+    let from_ssp = System::load(&ssp, &dist).unwrap();
+    let from_json = System::load(&root().join("cosim/data/system.json"), &dist).unwrap();
+    let names = |s: &System| s.components.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&from_ssp), names(&from_json));
+    let mut a = from_ssp.connections.clone();
+    let mut b = from_json.connections.clone();
+    let key = |c: &cosim::system::Connection| {
+        format!("{}.{}>{}.{}", c.from.component, c.from.variable, c.to.component, c.to.variable)
+    };
+    a.sort_by_key(key);
+    b.sort_by_key(key);
+    assert_eq!(a, b);
+    // And it runs: the same trace as from system.json.
+    let s = Scenario::load(&root().join("cosim/data/scenarios/boundary_cylinder.json")).unwrap();
+    let mut grid = s.grid;
+    grid.stop = 0.2;
+    let rec = Record::Signals(vec!["controller.x_sd".into(), "chula3.x".into()]);
+    let t1 = Simulation::new(&from_ssp, &rec).unwrap().run(grid, &s.settings, Init::Propagate, &mut |_| {}).unwrap();
+    let t2 = Simulation::new(&from_json, &rec).unwrap().run(grid, &s.settings, Init::Propagate, &mut |_| {}).unwrap();
+    assert_eq!(t1, t2);
+    assert!(metrics::signals::X_SD.iter().all(|n| t1.index(n).is_some()));
+}

@@ -1,0 +1,147 @@
+"""The closed loop of the four FMUs in dist/ (cargo xtask dist) through fmpy, independently of
+the Rust runner: the paper's section 7 bounds, agreement with the Rust runner
+(teleop-cosim), fmpy.ssp.simulate_ssp on dist/teleop.ssp, and the dask sweep.
+
+The fmpy side is cosim/python/fmpy_cosim.py: FMU2Slave instances wired from
+cosim/data/system.json, Jacobi order (all step on the previous communication point's
+outputs, then all connections are applied). Missing FMUs fail the tests.
+"""
+
+import json
+import math
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "cosim" / "python"))
+sys.path.insert(0, str(ROOT / "cosim"))
+import fmpy_cosim  # noqa: E402
+import sweep_dask  # noqa: E402
+
+DIST = ROOT / "dist"
+SCENARIOS = ROOT / "cosim" / "data" / "scenarios"
+PAPER = [ROOT / "cosim" / "data" / p for p in json.loads((ROOT / "cosim" / "data" / "paper.json").read_text())["scenarios"]]
+
+
+@pytest.fixture(scope="session", autouse=True)
+def fmus():
+    need = ["teleop_controller", "master_arm", "chula3", "operator"]
+    missing = [n for n in need if not (DIST / f"{n}.fmu").is_file()]
+    if missing:
+        pytest.fail(f"missing FMUs in dist/: {missing}; build them with `cargo xtask dist`")
+
+
+def teleop_cosim(*args):
+    """Runs the Rust runner through cargo (built by `cargo test --release` or on demand)."""
+    cmd = ["cargo", "run", "--release", "-q", "-p", "cosim", "--bin", "teleop-cosim", "--", *map(str, args)]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode in (0, 1), f"{cmd} failed:\n{r.stderr}"
+    return r
+
+
+@pytest.mark.parametrize("path", PAPER, ids=[p.stem for p in PAPER])
+def test_paper_scenario_meets_the_papers_bounds_through_fmpy(path):
+    s = fmpy_cosim.Scenario(path)
+    names, rows = fmpy_cosim.run_scenario(s, DIST)
+    assert rows.shape[0] == s.steps() + 1
+    m = fmpy_cosim.metrics(s, names, rows)
+    # Section 7: "the maximum error in translation and orientation are less than 5 mm and 5 degrees".
+    assert m["max_pos"] < 0.005, m
+    assert m["max_rot"] < math.radians(5.0), m
+    t = fmpy_cosim.column(names, rows, "time")
+    status = fmpy_cosim.column(names, rows, "controller.status").astype(int)
+    assert not np.any(status & 1), "no non-finite inputs reached the controller"
+    if s.metrics.get("boundary") is not None:
+        b = s.metrics["boundary"]
+        # The run starts beyond the boundary, the wall brings the stick inside and keeps it there.
+        assert m["start_penetration"] >= b["start_outside"], m
+        assert m["reached_at"] is not None and m["reached_at"] <= b["reach_within"], m
+        assert m["kept"], m
+        pen = fmpy_cosim.column(names, rows, "controller.wall.penetration")
+        # The wall pushes back while the point is outside: the wall force points inwards.
+        x = np.stack([fmpy_cosim.column(names, rows, f"controller.x_sd[{i}]") for i in (1, 2, 3)], axis=1)
+        F = np.stack([fmpy_cosim.column(names, rows, f"controller.wall.F[{i}]") for i in (1, 2, 3)], axis=1)
+        c = np.array([s.value("controller", f"wall.center[{i}]") for i in (1, 2, 3)])
+        out = pen > 1e-4
+        radial = (x - c)[:, :2]
+        assert np.all(np.einsum("ij,ij->i", F[out, :2], radial[out]) < 0), "the wall force points to the axis"
+        assert t[np.argmax(pen <= b["tolerance"])] == m["reached_at"]
+    else:
+        assert m["tracking_pass"]
+
+
+def test_rust_runner_and_fmpy_agree_on_every_signal(tmp_path):
+    # Both are Jacobi on the same FMUs with the same initialization: the same numbers.
+    path = SCENARIOS / "general_gp2.json"
+    csv = tmp_path / "rust.csv"
+    teleop_cosim("run", path, "--stop", 2.0, "--out", csv)
+    rn, rr = fmpy_cosim.read_csv(csv)
+    s = fmpy_cosim.Scenario(path)
+    pn, pr = fmpy_cosim.run_scenario(s, DIST, stop=2.0)
+    assert rn == pn
+    assert rr.shape == pr.shape == (2001, len(pn))
+    diff = np.abs(rr - pr)
+    worst = int(np.argmax(diff.max(axis=0)))
+    assert diff.max() <= 1e-9, f"{pn[worst]} differs by {diff.max()}"
+    # The run moved: this is not a comparison of constants.
+    assert np.ptp(pr[:, pn.index("controller.x_sd[1]")]) > 0.005
+
+
+def test_simulate_ssp_runs_and_the_runner_reproduces_it_with_zero_init(tmp_path):
+    from fmpy.ssp.simulation import simulate_ssp
+
+    ssp = DIST / "teleop.ssp"
+    r = simulate_ssp(str(ssp), stop_time=2, step_size=0.001)
+    assert len(r) == 2001 or len(r) == 2000
+    # simulate_ssp starts every connector at 0.0: in the first step the controller sees
+    # master.q = 0 and slave.theta = 0 and anchors its mapping there. The Rust runner's
+    # --init zero does the same; its row k+1 is simulate_ssp's row k (which carries t_k).
+    scenario = tmp_path / "defaults.json"
+    scenario.write_text(json.dumps({
+        "name": "defaults", "title": "every parameter at its default", "system": str(ROOT / "cosim" / "data" / "system.json"),
+        "start_time": 0.0, "stop_time": 2.0, "step": 0.001, "parameters": {}, "metrics": {"settle": 0.5},
+    }))
+    csv = tmp_path / "zero.csv"
+    teleop_cosim("run", scenario, "--system", ssp, "--init", "zero", "--out", csv, "--signals",
+                 "controller.master.q,controller.slave.theta,chula3.tau,master_arm.tau,operator.hand.F")
+    names, rows = fmpy_cosim.read_csv(csv)
+    n = min(len(r), len(rows) - 1)
+    for name in names[1:]:
+        ours = rows[1:n + 1, names.index(name)]
+        theirs = r[name][:n]
+        assert np.max(np.abs(ours - theirs)) <= 1e-9, name
+    # What the zero start does (reported to the FMU owners): the first step's inputs are
+    # zero, so the controller anchors at master.q = 0 / slave.theta = 0 and drives the slave
+    # away from home with saturated torques.
+    assert rows[0, names.index("controller.master.q[3]")] == 0.0, "the first step sees d3 = 0"
+    assert rows[1, names.index("controller.master.q[3]")] > 0.4, "the second the master's 425 mm"
+    assert np.max(np.abs(r["chula3.tau[2]"][:50])) > 100.0
+    # With the inputs propagated at initialization (the runner's default) nothing of that happens.
+    ok = tmp_path / "propagate.csv"
+    teleop_cosim("run", scenario, "--system", ssp, "--out", ok, "--signals", "chula3.tau")
+    pn, pr = fmpy_cosim.read_csv(ok)
+    assert np.max(np.abs(pr[:50, pn.index("chula3.tau[2]")])) < 100.0
+
+
+def test_dask_sweep_matches_the_rust_sweep(tmp_path):
+    tiny = tmp_path / "tiny.json"
+    tiny.write_text(json.dumps({
+        "name": "tiny", "base": str(SCENARIOS / "boundary_cylinder.json"), "stop_time": 0.8,
+        "vary": [{"name": "controller.Gp", "values": [0.5, 1.0]}, {"name": "controller.wall.K1", "values": [500.0, 2000.0]}],
+    }))
+    header, rows, raw = sweep_dask.sweep(tiny, scheduler="processes", fmu_dir=DIST)
+    assert len(rows) == 4
+    assert all("error" not in m for m in raw), raw
+    # A stiffer wall brings the stick in sooner (same G_p).
+    reached = {(r[0], r[1]): float(r[header.index("reached_s")]) for r in rows}
+    assert reached[("0.5", "2000.0")] < reached[("0.5", "500.0")]
+    out = tmp_path / "rust.csv"
+    teleop_cosim("sweep", tiny, "--out", out)
+    rust = [line.split(",") for line in out.read_text().splitlines()]
+    assert rust[0] == header
+    assert rust[1:] == rows, "fmpy + dask and the Rust runner's threads give the same table"
