@@ -30,6 +30,7 @@ use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment}
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use params::{Applied, Data};
 use teleop_core::controller::{Snapshot, SNAPSHOT_LEN};
+use teleop_core::kinematics::master::{JOINT_EFFORT_UNITS, JOINT_RATE_UNITS, JOINT_UNITS};
 use teleop_core::{Controller, TickInputs, TickOutputs};
 
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
@@ -135,11 +136,13 @@ impl Model for TeleopController {
         t.real("time", |m| &mut m.time).independent().unit("s").describe("simulation time");
         t.real_array("master.q", |m| &mut m.master_q)
             .input()
+            .unit_each(&JOINT_UNITS)
             .start_each(&params::master_home())
             .describe("master joint positions (rad; joint 3 prismatic, m)");
         t.real_array("master.qd", |m| &mut m.master_qd)
             .input()
             .start(0.0)
+            .unit_each(&JOINT_RATE_UNITS)
             .describe("master joint rates (rad/s; joint 3 m/s)");
         t.real_array("slave.theta", |m| &mut m.slave_theta)
             .input()
@@ -161,6 +164,7 @@ impl Model for TeleopController {
         let none: &[&str] = &[];
         t.real_array("master.tau", |m| &mut m.master_tau)
             .output()
+            .unit_each(&JOINT_EFFORT_UNITS)
             .depends_on(none)
             .describe("master joint torques (N.m; joint 3: N)");
         t.real_array("slave.tau", |m| &mut m.slave_tau)
@@ -317,6 +321,13 @@ impl Model for TeleopController {
         Ok(())
     }
 
+    fn check_parameters(&self) -> Result<(), String> {
+        match &self.ctl {
+            Some(ctl) => params::check(ctl, &self.p),
+            None => Ok(()),
+        }
+    }
+
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError> {
         let Some(mut ctl) = self.ctl.take() else {
             return Err(StepError::Error("internal: no controller (initialization did not run)".into()));
@@ -327,6 +338,8 @@ impl Model for TeleopController {
     }
 
     fn save_state(&self, out: &mut Vec<u8>) {
+        // Before initialization there is no controller yet: a state taken then says so.
+        out.push(u8::from(self.ctl.is_some()));
         out.extend_from_slice(&self.next_tick.to_le_bytes());
         out.extend_from_slice(&self.start_time.to_le_bytes());
         self.applied.save(out);
@@ -338,25 +351,36 @@ impl Model for TeleopController {
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let want = 16 + Applied::BYTES + 8 * SNAPSHOT_LEN;
+        let head = 1 + 16 + Applied::BYTES;
+        let has_controller = match bytes.first() {
+            Some(0) => false,
+            Some(1) => true,
+            _ => return Err("controller state: bad header".into()),
+        };
+        let want = head + if has_controller { 8 * SNAPSHOT_LEN } else { 0 };
         if bytes.len() != want {
             return Err(format!("controller state: expected {want} bytes, got {}", bytes.len()));
         }
         let f = |i: usize| f64::from_le_bytes(bytes[i..i + 8].try_into().expect("8 bytes"));
-        let next_tick = u64::from_le_bytes(bytes[0..8].try_into().expect("8 bytes"));
-        let start_time = f(8);
-        let applied = Applied::load(&bytes[16..16 + Applied::BYTES])?;
-        let mut snap = [0.0; SNAPSHOT_LEN];
-        for (k, v) in snap.iter_mut().enumerate() {
-            *v = f(16 + Applied::BYTES + 8 * k);
-        }
-        // Rebuild from the parameters in force when the state was taken, then its memory.
-        let mut ctl = params::rebuild(&self.data, &applied)?;
-        ctl.restore(&Snapshot(snap)).map_err(|e| format!("controller state: {e}"))?;
+        let next_tick = u64::from_le_bytes(bytes[1..9].try_into().expect("8 bytes"));
+        let start_time = f(9);
+        let applied = Applied::load(&bytes[17..head])?;
+        let ctl = if has_controller {
+            let mut snap = [0.0; SNAPSHOT_LEN];
+            for (k, v) in snap.iter_mut().enumerate() {
+                *v = f(head + 8 * k);
+            }
+            // Rebuild from the parameters in force when the state was taken, then its memory.
+            let mut ctl = params::rebuild(&self.data, &applied)?;
+            ctl.restore(&Snapshot(snap)).map_err(|e| format!("controller state: {e}"))?;
+            Some(ctl)
+        } else {
+            None
+        };
         self.next_tick = next_tick;
         self.start_time = start_time;
         self.applied = applied;
-        self.ctl = Some(ctl);
+        self.ctl = ctl;
         Ok(())
     }
 }

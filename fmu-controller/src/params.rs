@@ -312,21 +312,30 @@ pub fn build(data: &Data, p: &Parameters) -> Result<(Controller, Applied), Strin
     Ok((rebuild(data, &applied)?, applied))
 }
 
-/// Applies tunable parameters changed since the last step. A refused change (e.g. a wall
-/// with a zero axis) leaves the controller and `applied` as they were.
-pub fn apply_changes(ctl: &mut Controller, p: &Parameters, applied: &mut Applied) -> Result<(), String> {
+/// The controller with the parameters `p` applied to `ctl`'s state, or why they are refused.
+fn with_parameters(ctl: &Controller, p: &Parameters) -> Result<(Controller, Applied), String> {
     let now = Applied::of(p);
-    if now == *applied {
+    let mut trial = ctl.clone();
+    trial.set_params(now.controller_params(ctl.params())).map_err(|e| format!("controller parameters: {e}"))?;
+    set_walls(&mut trial, &now)?;
+    Ok((trial, now))
+}
+
+/// Whether the parameters `p` can be applied to `ctl` (the layer asks after a tunable change
+/// and puts the old values back if not).
+pub fn check(ctl: &Controller, p: &Parameters) -> Result<(), String> {
+    with_parameters(ctl, p).map(|_| ())
+}
+
+/// Applies tunable parameters changed since the last step. A refused change leaves the
+/// controller and `applied` as they were (the layer's check refuses such values already at
+/// `fmi2Set*`, so this only guards).
+pub fn apply_changes(ctl: &mut Controller, p: &Parameters, applied: &mut Applied) -> Result<(), String> {
+    if Applied::of(p) == *applied {
         return Ok(());
     }
-    let walls_changed = now.p[4..14] != applied.p[4..14];
-    let cp = now.controller_params(&ctl.params().clone());
-    let mut trial = ctl.clone();
-    trial.set_params(cp).map_err(|e| format!("refused parameter change: {e}"))?;
-    if walls_changed {
-        set_walls(&mut trial, &now)?;
-    }
-    *ctl = trial;
+    let (next, now) = with_parameters(ctl, p)?;
+    *ctl = next;
     *applied = now;
     Ok(())
 }

@@ -251,8 +251,12 @@ fn expand(d: &Declaration<impl Sized>, out: &mut Vec<ScalarVariable>) -> Result<
             variability,
             initial,
             start,
-            unit: d.unit,
-            display_unit: d.display_unit,
+            unit: d.unit_each.get(i).map(|u| u.0).or(d.unit),
+            display_unit: match d.unit_each.get(i) {
+                Some((_, "")) => None,
+                Some((_, du)) => Some(*du),
+                None => d.display_unit,
+            },
             min: d.min,
             max: d.max,
             description: d.description.clone(),
@@ -262,21 +266,37 @@ fn expand(d: &Declaration<impl Sized>, out: &mut Vec<ScalarVariable>) -> Result<
     Ok(())
 }
 
-fn check_attributes(d: &Declaration<impl Sized>, ty: VarType) -> Result<(), TableError> {
-    if ty != VarType::Real && (d.unit.is_some() || d.display_unit.is_some()) {
+fn check_unit(ty: VarType, unit: Option<&str>, display_unit: Option<&str>) -> Result<(), TableError> {
+    if ty != VarType::Real && (unit.is_some() || display_unit.is_some()) {
         return err(format!("a {} has no unit", type_name(ty)));
     }
-    if let Some(u) = d.unit {
+    if let Some(u) = unit {
         let Some(def) = units::find(u) else {
             return err(format!("unit `{u}` is not in modeldescription::units::UNITS"));
         };
-        if let Some(du) = d.display_unit {
+        if let Some(du) = display_unit {
             if !def.display.iter().any(|x| x.name == du) {
                 return err(format!("`{du}` is not a display unit of `{u}`"));
             }
         }
-    } else if d.display_unit.is_some() {
+    } else if display_unit.is_some() {
         return err("a displayUnit needs a unit".into());
+    }
+    Ok(())
+}
+
+fn check_attributes(d: &Declaration<impl Sized>, ty: VarType) -> Result<(), TableError> {
+    check_unit(ty, d.unit, d.display_unit)?;
+    if !d.unit_each.is_empty() {
+        if d.unit.is_some() || d.display_unit.is_some() {
+            return err("give either unit/display_unit or unit_each, not both".into());
+        }
+        if d.len != Some(d.unit_each.len()) {
+            return err(format!("{} units in unit_each for {:?} elements", d.unit_each.len(), d.len));
+        }
+        for (u, du) in &d.unit_each {
+            check_unit(ty, Some(u), if du.is_empty() { None } else { Some(du) })?;
+        }
     }
     if matches!(ty, VarType::Boolean | VarType::String) && (d.min.is_some() || d.max.is_some()) {
         return err(format!("a {} has no min/max", type_name(ty)));

@@ -302,8 +302,26 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
+        // A tunable parameter changed between steps may be refused by the model as a whole
+        // (e.g. a wall axis of zero length): keep the old values to put back. Inputs never
+        // take this path, so setting inputs stays allocation-free.
+        let tunable_change = self.layer.state == State::StepComplete
+            && vrs.iter().any(|&vr| self.desc.variables[vr as usize].causality == Causality::Parameter);
+        let old: Vec<T> = if tunable_change {
+            vrs.iter().map(|&vr| access::read(self.desc.access(vr), &mut self.model)).collect()
+        } else {
+            Vec::new()
+        };
         for (i, &vr) in vrs.iter().enumerate() {
             access::write(self.desc.access(vr), &mut self.model, value(i));
+        }
+        if tunable_change {
+            if let Err(why) = self.model.check_parameters() {
+                for (&vr, v) in vrs.iter().zip(old) {
+                    access::write(self.desc.access(vr), &mut self.model, v);
+                }
+                return Err(format!("parameter change refused: {why}; the previous values stay"));
+            }
         }
         self.dirty |= !vrs.is_empty();
         Ok(FMI2_OK)

@@ -100,6 +100,14 @@ pub trait Model: Sized + Send + 'static {
     /// it initializes a loop of FMUs): it must give the same result however often it is called.
     fn initialize(&mut self, experiment: &Experiment) -> Result<(), String>;
 
+    /// Checks the parameters as a whole after the importer changed a tunable one between
+    /// steps; an `Err` makes the layer put the old values back and answer `fmi2Error` with the
+    /// message, so a bad value costs nothing (the instance stays in StepComplete). Default:
+    /// everything the table's min/max allow is fine.
+    fn check_parameters(&self) -> Result<(), String> {
+        Ok(())
+    }
+
     /// Advances from `t` to `t + h`, reading inputs and writing outputs in the fields (the
     /// layer itself sets the independent variable, if declared, to `t + h` afterwards).
     /// Called once per communication step: must not allocate, lock or log.

@@ -168,6 +168,8 @@ pub struct Declaration<M> {
     pub(crate) start: Vec<Value>,
     pub(crate) unit: Option<&'static str>,
     pub(crate) display_unit: Option<&'static str>,
+    /// Per-element units of an array (`(unit, display unit or "")`), overriding `unit`.
+    pub(crate) unit_each: Vec<(&'static str, &'static str)>,
     pub(crate) min: Option<f64>,
     pub(crate) max: Option<f64>,
     pub(crate) description: String,
@@ -186,6 +188,7 @@ impl<M> Declaration<M> {
             start: Vec::new(),
             unit: None,
             display_unit: None,
+            unit_each: Vec::new(),
             min: None,
             max: None,
             description: String::new(),
@@ -266,6 +269,12 @@ impl<M> Declaration<M> {
     /// The SI unit (Real only); must be one of [`crate::units::UNITS`].
     pub fn unit(&mut self, unit: &'static str) -> &mut Self {
         self.unit = Some(unit);
+        self
+    }
+    /// One `(unit, display unit)` per element of an array (`""`: no display unit), for
+    /// arrays whose elements differ, such as the joints of an arm with one prismatic joint.
+    pub fn unit_each(&mut self, units: &[(&'static str, &'static str)]) -> &mut Self {
+        self.unit_each = units.to_vec();
         self
     }
     /// The unit a person sees (e.g. `mm` for `m`, `deg` for `rad`).

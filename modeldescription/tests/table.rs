@@ -489,3 +489,25 @@ fn guid_is_a_hash_of_the_content() {
         "a name changes it"
     );
 }
+
+/// An array whose elements have different units (an arm with one prismatic joint): each
+/// element carries its own; a wrong count or an unknown unit is refused.
+#[test]
+fn arrays_may_give_one_unit_per_element() {
+    let d = build(|t| {
+        t.real_array("a", |m| &mut m.a).input().start(0.0).unit_each(&[("rad", "deg"), ("m", ""), ("rad", "")]);
+    })
+    .unwrap();
+    let units: Vec<_> = (0..3).map(|vr| d.variable(vr).map(|v| (v.unit, v.display_unit))).collect();
+    assert_eq!(units, vec![Some((Some("rad"), Some("deg"))), Some((Some("m"), None)), Some((Some("rad"), None))]);
+    let xml = d.xml();
+    assert!(xml.contains("name=\"a[2]\"") && xml.contains("unit=\"m\""));
+    for bad in [&[("rad", ""), ("m", "")][..], &[("rad", ""), ("furlong", ""), ("m", "")][..]] {
+        let e = build(|t| {
+            t.real_array("a", |m| &mut m.a).input().start(0.0).unit_each(bad);
+        })
+        .err()
+        .expect("refused");
+        assert!(e.contains("unit"), "{e}");
+    }
+}

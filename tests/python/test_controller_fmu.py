@@ -662,26 +662,21 @@ def test_a_corrupted_fmu_state_is_refused_and_changes_nothing(ctl, io):
     fmu.freeInstance()
 
 
-def test_an_invalid_wall_change_refuses_the_step_and_the_controller_goes_on(ctl, io, reference):
+def test_an_invalid_wall_change_is_refused_at_set_and_the_controller_goes_on(ctl, io, reference):
+    """A tunable change the controller cannot take (a zero cylinder axis) is refused by
+    fmi2SetReal itself: fmi2Error, a log line, the old values kept, the instance still in
+    StepComplete, and the run goes on exactly as with the old (valid) wall."""
     lines = script(ctl, 80, enable_at=5, clutch=(0, 0))
     fmu = ready(ctl, "axis")
     out = drive(fmu, io, lines[:40])
     io.set_inputs(fmu, lines[40])
     fmu.setInteger([ctl.vr["wall.shape"]], [1])
     axis = [ctl.vr[f"wall.axis[{i}]"] for i in (1, 2, 3)]
-    fmu.setReal(axis, [0.0, 0.0, 0.0])
-    before = fmu.getFMUstate()  # what an importer that retries keeps
-    msg = refused(fmu, fmu.doStep, 0.040, TS, status=fmi2Discard)
+    msg = refused(fmu, fmu.setReal, axis, [0.0, 0.0, 0.0])
     assert "wall" in msg and "axis" in msg
-    assert fmu.getRealStatus(fmi2LastSuccessfulTime) == pytest.approx(0.040, abs=1e-15)
-    assert io.ticks(fmu) == 40
-    same([io.outputs(fmu)], out[-1:])  # outputs of the last good tick
-    # Back to the state before the step, fix the parameter, and go on.
-    fmu.setFMUstate(before)
-    fmu.setReal(axis, [0.0, 0.0, 1.0])
+    assert list(fmu.getReal(axis)) == [0.0, 0.0, 1.0]
     out += drive(fmu, io, lines[40:], start=0.040)
     same(out, reference(lines[:40] + [dict(lines[40], walls=[paper_cylinder()])] + lines[41:]))
-    fmu.freeFMUstate(before)
     fmu.freeInstance()
 
 

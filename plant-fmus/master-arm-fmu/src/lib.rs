@@ -18,6 +18,7 @@ use plant_fmus::dynamics::JointState;
 use plant_fmus::models::defaults::{self, load_or, MASTER_ARM_DYNAMICS_JSON};
 use plant_fmus::models::{MasterArmPlant, MasterInputs};
 use plant_fmus::state_bytes;
+use teleop_core::kinematics::master::{JOINT_EFFORT_UNITS, JOINT_RATE_UNITS, JOINT_UNITS};
 use teleop_core::params::MASTER_ARM_JSON;
 
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
@@ -76,6 +77,7 @@ impl Model for MasterArmFmu {
         t.real_array("tau", |m| &mut m.tau)
             .input()
             .start(0.0)
+            .unit_each(&JOINT_EFFORT_UNITS)
             .describe("motor torques at the joints (N.m; joint 3: N)");
         t.real_array("hand.F", |m| &mut m.hand_f)
             .input()
@@ -89,6 +91,7 @@ impl Model for MasterArmFmu {
             .describe("the operator's moment on the stick about the stick point, base frame");
         t.real_array("q0", |m| &mut m.q0)
             .parameter()
+            .unit_each(&JOINT_UNITS)
             .start_each(&arm.home)
             .describe("start joints (rad; joint 3: m), at rest; default home (stick at [425, 10, 0] mm)");
         t.real("counterbalance", |m| &mut m.counterbalance)
@@ -107,9 +110,14 @@ impl Model for MasterArmFmu {
             .describe("internal RK4 step; a communication step h takes ceil(h / h_internal) equal steps");
         t.real_array("q", |m| &mut m.q)
             .output()
+            .unit_each(&JOINT_UNITS)
             .depends_on(none)
             .describe("joint positions as the encoders read them (rad; joint 3: m)");
-        t.real_array("qd", |m| &mut m.qd).output().depends_on(none).describe("true joint rates (rad/s; joint 3: m/s)");
+        t.real_array("qd", |m| &mut m.qd)
+            .output()
+            .unit_each(&JOINT_RATE_UNITS)
+            .depends_on(none)
+            .describe("true joint rates (rad/s; joint 3: m/s)");
         t.real_array("x", |m| &mut m.x)
             .output()
             .unit("m")

@@ -10,6 +10,23 @@ use crate::math::{Pose, Vec3};
 use nalgebra::{Matrix6, Vector6};
 use serde::Deserialize;
 
+/// `(SI unit, display unit)` of each joint variable, for user interfaces (FMU variables,
+/// reports): joint 3 is the prismatic slider.
+pub const JOINT_UNITS: [(&str, &str); 6] =
+    [("rad", "deg"), ("rad", "deg"), ("m", "mm"), ("rad", "deg"), ("rad", "deg"), ("rad", "deg")];
+/// Units of the joint rates.
+pub const JOINT_RATE_UNITS: [(&str, &str); 6] = [
+    ("rad/s", "deg/s"),
+    ("rad/s", "deg/s"),
+    ("m/s", "mm/s"),
+    ("rad/s", "deg/s"),
+    ("rad/s", "deg/s"),
+    ("rad/s", "deg/s"),
+];
+/// Units of the joint efforts (no display unit: "" ).
+pub const JOINT_EFFORT_UNITS: [(&str, &str); 6] =
+    [("N.m", ""), ("N.m", ""), ("N", ""), ("N.m", ""), ("N.m", ""), ("N.m", "")];
+
 /// Master-arm data (the `data/master_arm.json` file).
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
