@@ -1,0 +1,91 @@
+//! Telemetry over zenoh, end to end: `teleop-rt --duration 5` (the default virtual rig) and a
+//! subscriber on loopback. Checks the rate of the `state` key against the configured one, the
+//! sequence numbers (gaps counted and small), and the payloads (fields present, numbers
+//! finite, the state reaching "enabled").
+#![cfg(feature = "telemetry")]
+
+use std::collections::BTreeMap;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use zenoh::Wait;
+
+// A port of this test's own, so tests run in parallel without clashing (the default is 7447).
+const ENDPOINT: &str = "tcp/127.0.0.1:17461";
+
+#[test]
+fn a_default_run_publishes_its_state_at_the_configured_rate_with_few_gaps() {
+    let cfg = rt_target::teleop::TeleopConfig::defaults();
+    // This shared 2-core VM stalls for up to ~100 ms under load: the default overrun limit
+    // (20 missed 1 ms cycles) would, rightly, stop the rig. The test is about telemetry.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_teleop-rt"))
+        .args(["--duration", "5", "--listen", ENDPOINT, "--overrun-limit", "1000000", "--quiet"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("teleop-rt starts");
+    std::thread::sleep(Duration::from_millis(300));
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"peer\"").unwrap();
+    c.insert_json5("connect/endpoints", &format!("[\"{ENDPOINT}\"]")).unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    let session = zenoh::open(c).wait().expect("zenoh session");
+    let sub = session.declare_subscriber("teleop/sim/**").wait().unwrap();
+    let start = Instant::now();
+    let mut by_key: BTreeMap<String, Vec<Value>> = BTreeMap::new();
+    while start.elapsed() < Duration::from_secs(8) {
+        match sub.recv_timeout(Duration::from_millis(200)) {
+            Ok(Some(s)) => {
+                let text = s.payload().try_to_string().unwrap().into_owned();
+                let v: Value = serde_json::from_str(&text).expect("JSON payload");
+                by_key.entry(s.key_expr().as_str().to_string()).or_default().push(v);
+            }
+            _ if child.try_wait().unwrap().is_some() => break,
+            _ => {}
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("TELEOP-RT-DONE state=disabled furthest=enabled faults=0"), "{stdout}");
+
+    for k in rt_target::telemetry::SAMPLE_KEYS.iter().chain(&["stats"]) {
+        assert!(by_key.contains_key(&format!("teleop/sim/{k}")), "no {k}: {:?}", by_key.keys());
+    }
+    let state = &by_key["teleop/sim/state"];
+    // Rate: the configured one (loop rate / decimation), ±20 %, over the samples' own clock.
+    let want = 1000.0 / f64::from(cfg.telemetry.decimation);
+    let (t0, t1) = (state[0]["t"].as_f64().unwrap(), state[state.len() - 1]["t"].as_f64().unwrap());
+    let rate = (state.len() - 1) as f64 / (t1 - t0);
+    assert!((rate - want).abs() <= 0.2 * want, "state at {rate:.1} Hz, configured {want} Hz");
+    assert!(state.len() as f64 > 0.8 * want * 4.0, "{} state samples in ~4.5 s", state.len());
+    // Sequence continuity on every key.
+    for (k, msgs) in &by_key {
+        let seqs: Vec<u64> = msgs.iter().map(|m| m["seq"].as_u64().unwrap()).collect();
+        let gaps: u64 = seqs.windows(2).map(|w| w[1] - w[0] - 1).sum();
+        assert!(seqs.windows(2).all(|w| w[1] > w[0]), "{k}: sequence not increasing");
+        assert!(gaps as f64 <= 0.01 * seqs.len() as f64, "{k}: {gaps} gaps in {}", seqs.len());
+    }
+    // Cycles step by the decimation (ring drops would show as larger steps).
+    let cycles: Vec<u64> = state.iter().map(|m| m["cycle"].as_u64().unwrap()).collect();
+    assert!(cycles.windows(2).all(|w| (w[1] - w[0]) % u64::from(cfg.telemetry.decimation) == 0));
+    // Content.
+    let names: Vec<&str> = state.iter().map(|m| m["state"].as_str().unwrap()).collect();
+    let enabled_at = names.iter().position(|&n| n == "enabled").expect("reaches enabled");
+    assert!(names[..enabled_at].iter().all(|n| ["disabled", "enabling", "aligned"].contains(n)), "{names:?}");
+    assert!(state.iter().any(|m| m["mode"] == "clutched"), "the script's clutch shows");
+    let finite = |v: &Value| v.as_array().unwrap().iter().all(|x| x.as_f64().is_some_and(f64::is_finite));
+    for m in &by_key["teleop/sim/master/joint_state"] {
+        assert!(finite(&m["q"]) && finite(&m["qd"]) && m["q"].as_array().unwrap().len() == 6);
+    }
+    for m in &by_key["teleop/sim/slave/pose"] {
+        assert!(finite(&m["x"]) && finite(&m["R"]) && finite(&m["x_des"]) && m["err_pos"].as_f64().is_some());
+    }
+    let xs: Vec<f64> = by_key["teleop/sim/master/pose"].iter().map(|m| m["x"][1].as_f64().unwrap()).collect();
+    let span = xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(span > 0.01, "the stick moved {span} m sideways");
+    let stats = by_key["teleop/sim/stats"].last().unwrap();
+    assert!(stats["latency_us"]["p50"].as_f64().is_some() && stats["ring"]["samples_dropped"] == 0, "{stats}");
+}

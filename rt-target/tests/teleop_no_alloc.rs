@@ -1,0 +1,101 @@
+//! The teleop cycle does not allocate: a counting global allocator around every cycle of a run
+//! on the in-process virtual rig with all rings attached — boot, alignment, teleoperation with
+//! the clutch, a silenced node, the safe stop, reset, reboot and teleoperation again.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use rt_target::bus::description::BusDescription;
+use rt_target::rig::{in_process_hardware, start_positions};
+use rt_target::rt::{Control, CycleTask, LoopTiming};
+use rt_target::teleop::cycle::RunOptions;
+use rt_target::teleop::{Command, Injection, Teleop, TeleopConfig, TeleopState};
+use teleop_core::controller::Controller;
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn a_whole_run_of_cycles_does_not_allocate() {
+    let desc = BusDescription::from_json(rt_target::DEFAULT_BUS_JSON).unwrap();
+    let cfg = TeleopConfig::defaults();
+    let controller = Controller::from_defaults();
+    let q0 = start_positions(&desc, &controller).unwrap();
+    let hw = in_process_hardware(&desc, q0, cfg.virtual_rig.hand).unwrap();
+    let (outlets, mut rings, mut commands) = rt_target::telemetry::publisher::rings(4096);
+    let options = RunOptions { rate_hz: 1000.0, duration_s: None, injections: vec![], script: true };
+    let mut t = Teleop::new(hw, controller, &cfg, &desc, &options, outlets, Arc::new(AtomicBool::new(false))).unwrap();
+    let mut states = Vec::with_capacity(64);
+    let mut per_phase = Vec::with_capacity(16);
+    let mut cycle = 0u64;
+    let mut run = |t: &mut Teleop<_>, n: u64, states: &mut Vec<TeleopState>| {
+        COUNTING.with(|c| c.set(true));
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        for _ in 0..n {
+            let now = cycle * 1_000_000;
+            let timing = LoopTiming { cycle, deadline_ns: now, wake_ns: now, start_ns: 0, ..LoopTiming::default() };
+            assert_eq!(t.cycle(&timing), Control::Continue);
+            t.finished(0, 1_000_000, 20_000, false);
+            cycle += 1;
+            if states.last() != Some(&t.state()) && states.len() < states.capacity() {
+                states.push(t.state());
+            }
+        }
+        let n = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        COUNTING.with(|c| c.set(false));
+        n
+    };
+    per_phase.push(run(&mut t, 4000, &mut states));
+    commands.push(Command::Inject(Injection::Silence(5)));
+    per_phase.push(run(&mut t, 100, &mut states));
+    commands.push(Command::Inject(Injection::Restore(5)));
+    commands.push(Command::Deadman(false));
+    commands.push(Command::Reset);
+    per_phase.push(run(&mut t, 10, &mut states));
+    commands.push(Command::Enable(false));
+    per_phase.push(run(&mut t, 2, &mut states));
+    commands.push(Command::Enable(true));
+    commands.push(Command::Deadman(true));
+    per_phase.push(run(&mut t, 200, &mut states));
+    commands.push(Command::Deadman(false));
+    per_phase.push(run(&mut t, 2, &mut states));
+    commands.push(Command::Deadman(true));
+    commands.push(Command::Gain(0.5));
+    per_phase.push(run(&mut t, 1500, &mut states));
+    use TeleopState::*;
+    assert_eq!(
+        states,
+        vec![Enabling, Aligned, Enabled, Fault, Disabled, Enabling, Aligned, Enabled],
+        "the run went through every state"
+    );
+    assert!(rings.samples.pop().is_some() && rings.events.pop().is_some() && rings.timing.pop().is_some());
+    // The counter works: a Vec counts.
+    COUNTING.with(|c| c.set(true));
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    std::hint::black_box(vec![1u8; 3]);
+    let one = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(one, 1);
+    assert_eq!(per_phase, vec![0; per_phase.len()], "allocations per phase");
+}
