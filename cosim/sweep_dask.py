@@ -21,7 +21,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent / "python"))
 import fmpy_cosim  # noqa: E402
 
 ROOT = fmpy_cosim.ROOT
-COLUMNS = ["max_err_pos_mm", "max_err_rot_deg", "reached_s", "kept", "max_penetration_mm", "pass", "error"]
+COLUMNS = ["max_err_pos_mm", "max_err_rot_deg", "reached_s", "kept", "max_penetration_after_settle_mm", "pass", "error"]
 
 
 def load(sweep_file):
@@ -63,7 +63,7 @@ def cells(m):
         num(m.get("max_rot"), 180 / math.pi),
         num(m.get("reached_at"), 1.0),
         "" if "kept" not in m else str(m["kept"]).lower(),
-        num(m.get("max_after"), 1e3),
+        num(m.get("max_after_settle"), 1e3),
         str(m["pass"]).lower(),
         "",
     ]

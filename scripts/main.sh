@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# The project's main job. For now: print the master and slave home poses and a few mapped
-# poses from teleop-core (the closed-loop co-simulation of the paper's experiments replaces
-# this once the FMUs exist).
+# The project's main job: the closed-loop co-simulation of the paper's experiments (section 7).
+# Builds the FMUs (cargo xtask dist: dist/*.fmu and dist/teleop.ssp), then runs every scenario
+# of cosim/data/paper.json through the Rust co-simulation runner (teleop-cosim paper): prints
+# the table beside the paper's bounds and writes CSVs and SVG plots (Figs. 11-13) into out/.
+# Extra arguments go to `teleop-cosim paper` (e.g. --docs docs/cosim).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cargo run --release -q -p teleop-core --example home_poses
+cargo xtask dist
+cargo run --release -q -p cosim --bin teleop-cosim -- paper "$@"

@@ -314,6 +314,7 @@ def metrics(scenario, names, rows):
         early = t < t[0] + 0.010 - 1e-12
         early[0] = True
         out["start_penetration"] = float(np.max(pen[early]))
+        out["max_after_settle"] = float(np.max(pen[after]))
         inside = np.nonzero(pen <= b["tolerance"])[0]
         if len(inside) == 0:
             out.update(reached_at=None, kept=False, max_after=float("nan"))

@@ -19,7 +19,7 @@ commands:
       --stop T --step H   override the scenario's stop time / communication step
   paper                   the paper's experiments (cosim/data/paper.json): table, CSVs and plots in out/
       --build             run `cargo xtask dist` first (done anyway when an FMU is missing)
-      --docs DIR          also copy the plots into DIR
+      --docs DIR          also copy the plots the list names under `docs` into DIR
   sweep <sweep.json>      every combination of the sweep's values, in parallel; table on stdout and out/<name>.csv
       --jobs N            worker threads (default: available cores)
   bench                   wall time of the 10 s general-motion scenario, median of several runs
@@ -180,6 +180,7 @@ fn cmd_paper(args: &Args) -> Result<bool> {
     }
     let out = PathBuf::from(args.get("out").unwrap_or("out"));
     let docs = args.get("docs").map(PathBuf::from);
+    let doc_plots = paper::doc_plots(&list)?;
     let mut rows = Vec::new();
     let mut all = true;
     for s in &scenarios {
@@ -188,7 +189,7 @@ fn cmd_paper(args: &Args) -> Result<bool> {
         let plots = paper::write_plots(s, &trace, &out)?;
         if let Some(d) = &docs {
             std::fs::create_dir_all(d).map_err(|e| Error::file(d, e))?;
-            for p in &plots {
+            for p in plots.iter().filter(|p| doc_plots.iter().any(|n| p.ends_with(n))) {
                 let to = d.join(p.file_name().expect("a file"));
                 std::fs::copy(p, &to).map_err(|e| Error::file(&to, e))?;
             }
@@ -253,6 +254,7 @@ fn cmd_bench(args: &Args) -> Result<bool> {
     let mut sim = Simulation::new(&system, &Record::AllOutputs)?;
     let load = t_load.elapsed().as_secs_f64();
     let mut walls = Vec::new();
+    sim.measure_steps();
     for k in 0..runs {
         let t = Instant::now();
         let trace = sim.run(s.grid, &s.settings, s.init, &mut |_| {})?;
@@ -267,6 +269,14 @@ fn cmd_bench(args: &Args) -> Result<bool> {
         "rust runner (fmi crate, every output recorded): median {m:.4} s wall (min {lo:.4}, max {hi:.4}) = {:.0}x real time; \
          loading and instantiating the FMUs {load:.3} s",
         simulated / m
+    );
+    let steps = sim.step_times();
+    let in_fmus: f64 = steps.iter().map(|(_, t)| t).sum::<f64>() / runs as f64;
+    let per: Vec<String> = steps.iter().map(|(n, t)| format!("{n} {:.4}", t / runs as f64)).collect();
+    println!(
+        "  of which inside fmi2DoStep (mean per run, s): {} = {in_fmus:.4}; the runner itself (get/set, wiring, recording): {:.4} s",
+        per.join(", "),
+        walls.iter().sum::<f64>() / runs as f64 - in_fmus
     );
     if args.flag("--fmpy") {
         let out = Command::new(".venv/bin/python")

@@ -48,8 +48,10 @@ pub struct Boundary {
     pub reached_at: Option<f64>,
     /// From then on, it stays within the tolerance.
     pub kept: bool,
-    /// Max penetration after `reached_at` (the controller's `wall.penetration`), m.
+    /// Max penetration from `reached_at` on (the controller's `wall.penetration`), m.
     pub max_after: f64,
+    /// Max penetration after the settling time (the stick resting against the grip), m.
+    pub max_after_settle: f64,
     /// Max distance of `x_sd` outside the boundary after `reached_at`, from the geometry, m.
     pub max_outside_after: f64,
     /// Share of the time after `reached_at` with `wall.contact` true.
@@ -152,7 +154,7 @@ pub fn tracking(trace: &Trace, settle: f64, spec: &TrackingSpec) -> Result<Track
 
 /// Boundary metrics: where the penetration first falls within the tolerance, and whether
 /// it stays there to the end.
-pub fn boundary(trace: &Trace, region: &Region, spec: &BoundarySpec) -> Result<Boundary> {
+pub fn boundary(trace: &Trace, settle: f64, region: &Region, spec: &BoundarySpec) -> Result<Boundary> {
     let time = trace.column("time")?;
     let pen = trace.column(signals::PENETRATION)?;
     let contact = trace.column(signals::CONTACT)?;
@@ -171,9 +173,19 @@ pub fn boundary(trace: &Trace, region: &Region, spec: &BoundarySpec) -> Result<B
         }
     };
     let reached_at = reached.map(|k| time[k]);
+    let (max_after_settle, _) = max_from(&pen, after(&time, t0 + settle));
     let pass =
         start_penetration >= spec.start_outside && reached_at.is_some_and(|t| t <= t0 + spec.reach_within) && kept;
-    Ok(Boundary { start_penetration, reached_at, kept, max_after, max_outside_after, contact_share, pass })
+    Ok(Boundary {
+        start_penetration,
+        reached_at,
+        kept,
+        max_after,
+        max_after_settle,
+        max_outside_after,
+        contact_share,
+        pass,
+    })
 }
 
 /// Every metric the scenario asks for.
@@ -182,7 +194,7 @@ pub fn evaluate(trace: &Trace, scenario: &Scenario) -> Result<Outcome> {
     let tracking = m.tracking.as_ref().map(|t| tracking(trace, m.settle, t)).transpose()?;
     let boundary = match &m.boundary {
         None => None,
-        Some(b) => Some(boundary(trace, &Region::of(scenario)?, b)?),
+        Some(b) => Some(boundary(trace, m.settle, &Region::of(scenario)?, b)?),
     };
     Ok(Outcome { tracking, boundary })
 }

@@ -21,14 +21,24 @@ struct File {
     #[allow(dead_code)]
     notes: Option<String>,
     scenarios: Vec<String>,
+    #[serde(default)]
+    docs: Vec<String>,
+}
+
+fn list_file(list: &Path) -> Result<File> {
+    let text = std::fs::read_to_string(list).map_err(|e| Error::file(list, e))?;
+    serde_json::from_str(&text).map_err(|e| Error::file(list, e))
 }
 
 /// The scenario files of a list file (`cosim/data/paper.json`), resolved against it.
 pub fn scenario_files(list: &Path) -> Result<Vec<PathBuf>> {
-    let text = std::fs::read_to_string(list).map_err(|e| Error::file(list, e))?;
-    let f: File = serde_json::from_str(&text).map_err(|e| Error::file(list, e))?;
     let dir = list.parent().unwrap_or(Path::new("."));
-    Ok(f.scenarios.iter().map(|s| dir.join(s)).collect())
+    Ok(list_file(list)?.scenarios.iter().map(|s| dir.join(s)).collect())
+}
+
+/// The plot files (names in the output folder) the list says go into the docs.
+pub fn doc_plots(list: &Path) -> Result<Vec<String>> {
+    Ok(list_file(list)?.docs)
 }
 
 /// Runs one scenario with its FMUs from `fmu_dir`, recording every output; with `show`,
@@ -89,7 +99,7 @@ pub fn header() -> Vec<String> {
         "bound",
         "boundary reached (s)",
         "kept",
-        "max penetration after (mm)",
+        "max penetration after settle (mm)",
         "result",
     ]
     .map(String::from)
@@ -111,7 +121,7 @@ pub fn row(s: &Scenario, o: &Outcome) -> Vec<String> {
         Some(b) => (
             b.reached_at.map_or("never".into(), |t| format!("{t:.3}")),
             if b.kept { "yes" } else { "no" }.to_owned(),
-            if b.max_after.is_finite() { format!("{:.3}", b.max_after * 1e3) } else { String::new() },
+            format!("{:.3}", b.max_after_settle * 1e3),
         ),
         None => (String::new(), String::new(), String::new()),
     };

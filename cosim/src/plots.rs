@@ -66,5 +66,5 @@ pub fn path_xy(trace: &Trace, region: &Region, title: &str) -> Result<String> {
         ],
         equal_aspect: true,
     };
-    Ok(svg::render(title, &[panel], 1, 560.0, 520.0))
+    Ok(svg::render(title, &[panel], 1, 760.0, 560.0))
 }

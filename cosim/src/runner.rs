@@ -163,6 +163,8 @@ pub struct Simulation {
     taps: Vec<Tap>,
     names: Vec<String>,
     used: bool,
+    // Wall time inside each component's fmi2DoStep, when timing is on.
+    timing: Option<Vec<std::time::Duration>>,
 }
 
 impl Simulation {
@@ -267,12 +269,25 @@ impl Simulation {
             taps.push(Tap { component: ci, kind: v.kind, output, slot });
             names.push(format!("{}.{}", system.components[ci].name, var));
         }
-        Ok(Simulation { components, io, taps, names, used: false })
+        Ok(Simulation { components, io, taps, names, used: false, timing: None })
     }
 
     /// The recorded column names (`time` first).
     pub fn signal_names(&self) -> &[String] {
         &self.names
+    }
+
+    /// Measures the wall time each component spends in `fmi2DoStep` from now on (two clock
+    /// reads per step and component; for benchmarks).
+    pub fn measure_steps(&mut self) {
+        self.timing = Some(vec![std::time::Duration::ZERO; self.components.len()]);
+    }
+
+    /// The measured time in `fmi2DoStep` per component (instance name, seconds) since
+    /// [`Simulation::measure_steps`].
+    pub fn step_times(&self) -> Vec<(String, f64)> {
+        let t = self.timing.as_deref().unwrap_or(&[]);
+        self.components.iter().zip(t).map(|(c, d)| (c.name().to_owned(), d.as_secs_f64())).collect()
     }
 
     /// A component by instance name.
@@ -324,8 +339,19 @@ impl Simulation {
         let every = (n / 100).max(1);
         for k in 0..n {
             let t = grid.start + k as f64 * grid.step;
-            for c in &mut self.components {
-                c.do_step(t, grid.step)?;
+            match self.timing.as_mut() {
+                None => {
+                    for c in &mut self.components {
+                        c.do_step(t, grid.step)?;
+                    }
+                }
+                Some(spent) => {
+                    for (c, d) in self.components.iter_mut().zip(spent.iter_mut()) {
+                        let t0 = std::time::Instant::now();
+                        c.do_step(t, grid.step)?;
+                        *d += t0.elapsed();
+                    }
+                }
             }
             self.read_outputs()?;
             self.write_inputs(false)?;

@@ -44,7 +44,7 @@ pub struct Panel {
 }
 
 /// At most this many points of a series are drawn (evenly picked, ends kept).
-pub const MAX_POINTS: usize = 1200;
+pub const MAX_POINTS: usize = 600;
 
 /// Tick positions inside `[lo, hi]` at a step of 1, 2 or 5 times a power of ten: the one
 /// nearest (in ratio) to `(hi - lo) / target`.
@@ -203,6 +203,18 @@ fn panel(s: &mut String, p: &Panel, x0: f64, y0: f64, w: f64, h: f64) {
             "<polyline fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"{dash} points=\"{}\"/>",
             series.color,
             pts.join(" ")
+        );
+    }
+    // The legend, on a translucent box so the lines under it stay visible.
+    let longest = p.series.iter().map(|s| s.label.chars().count()).max().unwrap_or(0) as f64;
+    if !p.series.is_empty() {
+        let _ = writeln!(
+            s,
+            "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"white\" fill-opacity=\"0.8\" stroke=\"#cccccc\"/>",
+            left + 4.0,
+            top + 4.0,
+            40.0 + 6.8 * longest,
+            6.0 + 16.0 * p.series.len() as f64
         );
     }
     for (k, series) in p.series.iter().enumerate() {

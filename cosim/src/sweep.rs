@@ -146,7 +146,7 @@ fn split(name: &str) -> Result<(&str, &str)> {
 pub fn header(sweep: &Sweep) -> Vec<String> {
     let mut h: Vec<String> = sweep.axes.iter().map(|a| a.name.clone()).collect();
     h.extend(
-        ["max_err_pos_mm", "max_err_rot_deg", "reached_s", "kept", "max_penetration_mm", "pass", "error"]
+        ["max_err_pos_mm", "max_err_rot_deg", "reached_s", "kept", "max_penetration_after_settle_mm", "pass", "error"]
             .map(String::from),
     );
     h
@@ -164,7 +164,7 @@ pub fn cells(run: &Run) -> Vec<String> {
             c.push(num(t.map(|t| t.max_rot), 180.0 / std::f64::consts::PI));
             c.push(num(b.and_then(|b| b.reached_at), 1.0));
             c.push(b.map_or(String::new(), |b| b.kept.to_string()));
-            c.push(num(b.map(|b| b.max_after), 1e3));
+            c.push(num(b.map(|b| b.max_after_settle), 1e3));
             c.push(o.pass().to_string());
             c.push(String::new());
         }

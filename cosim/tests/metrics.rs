@@ -90,7 +90,7 @@ fn decay(tau: f64, d0: f64, bump: Option<(f64, f64)>) -> Trace {
 #[test]
 fn boundary_reached_at_the_analytic_time_and_kept() {
     let spec = BoundarySpec { reach_within: 2.0, tolerance: 0.0005, start_outside: 0.003 };
-    let b = boundary(&decay(0.2, 0.005, None), &CYL, &spec).unwrap();
+    let b = boundary(&decay(0.2, 0.005, None), 0.5, &CYL, &spec).unwrap();
     // d0 e^{-t/tau} = tol at t = tau ln(d0 / tol) = 0.2 ln 10, on the 1 ms grid.
     let t = 0.2 * 10f64.ln();
     let reached = b.reached_at.unwrap();
@@ -98,14 +98,15 @@ fn boundary_reached_at_the_analytic_time_and_kept() {
     assert!((b.start_penetration - 0.005).abs() < 1e-12);
     assert!(b.kept && b.pass);
     assert!(b.max_after <= 0.0005);
+    assert!((b.max_after_settle - 0.005 * (-0.5f64 / 0.2).exp()).abs() < 1e-12, "the value at t = 0.5 s");
     assert!((b.max_outside_after - b.max_after).abs() < 1e-12, "geometry and penetration agree");
     // Leaving again later: not kept.
-    let out = boundary(&decay(0.2, 0.005, Some((2.5, 0.002))), &CYL, &spec).unwrap();
+    let out = boundary(&decay(0.2, 0.005, Some((2.5, 0.002))), 0.5, &CYL, &spec).unwrap();
     assert!(out.reached_at.is_some() && !out.kept && !out.pass);
     // Too slow: reached after reach_within.
-    let slow = boundary(&decay(1.0, 0.005, None), &CYL, &spec).unwrap();
+    let slow = boundary(&decay(1.0, 0.005, None), 0.5, &CYL, &spec).unwrap();
     assert!(slow.reached_at.unwrap() > 2.0 && !slow.pass);
     // Starting inside is not the paper's experiment.
-    let inside = boundary(&decay(0.2, 0.0004, None), &CYL, &spec).unwrap();
+    let inside = boundary(&decay(0.2, 0.0004, None), 0.5, &CYL, &spec).unwrap();
     assert!(!inside.pass);
 }
