@@ -138,25 +138,20 @@ class _Component:
         else:
             self.fmu.setBoolean(vr, [bool(value)])
 
+    def _batch(self, banks, calls):
+        c = self.fmu.component
+        for kind, call in zip(KINDS, calls):
+            b = banks[kind]
+            if b.n:
+                call(c, b.vr, b.n, b.c)
+
     def read(self, extra=False):
-        f, c = self.fmu, self.fmu.component
-        b = self.extra_b if extra else self.out_b
-        if b["Real"].n:
-            f.fmi2GetReal(c, b["Real"].vr, b["Real"].n, b["Real"].c)
-        if b["Integer"].n:
-            f.fmi2GetInteger(c, b["Integer"].vr, b["Integer"].n, b["Integer"].c)
-        if b["Boolean"].n:
-            f.fmi2GetBoolean(c, b["Boolean"].vr, b["Boolean"].n, b["Boolean"].c)
+        f = self.fmu
+        self._batch(self.extra_b if extra else self.out_b, (f.fmi2GetReal, f.fmi2GetInteger, f.fmi2GetBoolean))
 
     def write(self):
-        f, c = self.fmu, self.fmu.component
-        b = self.in_b
-        if b["Real"].n:
-            f.fmi2SetReal(c, b["Real"].vr, b["Real"].n, b["Real"].c)
-        if b["Integer"].n:
-            f.fmi2SetInteger(c, b["Integer"].vr, b["Integer"].n, b["Integer"].c)
-        if b["Boolean"].n:
-            f.fmi2SetBoolean(c, b["Boolean"].vr, b["Boolean"].n, b["Boolean"].c)
+        f = self.fmu
+        self._batch(self.in_b, (f.fmi2SetReal, f.fmi2SetInteger, f.fmi2SetBoolean))
 
 
 class Cosim:

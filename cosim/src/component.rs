@@ -191,57 +191,47 @@ impl Component {
         self.check("fmi2Terminate", None, r)
     }
 
-    /// `fmi2GetReal` of `vrs` into `out`.
-    pub fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
-        if vrs.is_empty() {
+    /// One batched get/set call: nothing for no variables, else `f` and its status checked.
+    fn batch(
+        &mut self,
+        call: &'static str,
+        n: usize,
+        f: impl FnOnce(&mut InstanceCS) -> std::result::Result<Fmi2Res, Fmi2Error>,
+    ) -> Result<()> {
+        if n == 0 {
             return Ok(());
         }
-        let r = self.instance.get_real(vrs, out);
-        self.check("fmi2GetReal", None, r)
+        let r = f(&mut self.instance);
+        self.check(call, None, r)
+    }
+
+    /// `fmi2GetReal` of `vrs` into `out`.
+    pub fn get_reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
+        self.batch("fmi2GetReal", vrs.len(), |i| i.get_real(vrs, out))
     }
 
     /// `fmi2GetInteger` of `vrs` into `out`.
     pub fn get_integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let r = self.instance.get_integer(vrs, out);
-        self.check("fmi2GetInteger", None, r)
+        self.batch("fmi2GetInteger", vrs.len(), |i| i.get_integer(vrs, out))
     }
 
     /// `fmi2GetBoolean` of `vrs` into `out` (0 false, else true).
     pub fn get_booleans(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let r = self.instance.get_boolean(vrs, out);
-        self.check("fmi2GetBoolean", None, r)
+        self.batch("fmi2GetBoolean", vrs.len(), |i| i.get_boolean(vrs, out))
     }
 
     /// `fmi2SetReal`.
     pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<()> {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let r = self.instance.set_real(vrs, values);
-        self.check("fmi2SetReal", None, r)
+        self.batch("fmi2SetReal", vrs.len(), |i| i.set_real(vrs, values))
     }
 
     /// `fmi2SetInteger`.
     pub fn set_integers(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let r = self.instance.set_integer(vrs, values);
-        self.check("fmi2SetInteger", None, r)
+        self.batch("fmi2SetInteger", vrs.len(), |i| i.set_integer(vrs, values))
     }
 
     /// `fmi2SetBoolean`.
     pub fn set_booleans(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let r = self.instance.set_boolean(vrs, values);
-        self.check("fmi2SetBoolean", None, r)
+        self.batch("fmi2SetBoolean", vrs.len(), |i| i.set_boolean(vrs, values))
     }
 }

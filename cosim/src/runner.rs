@@ -107,20 +107,53 @@ impl<T: Copy + Default> Bank<T> {
     }
 }
 
+/// One bank per type.
+#[derive(Default)]
+struct Banks {
+    real: Bank<f64>,
+    int: Bank<i32>,
+    boolean: Bank<i32>,
+}
+
+impl Banks {
+    fn slot(&mut self, kind: Kind, vr: u32) -> usize {
+        match kind {
+            Kind::Real => self.real.slot(vr),
+            Kind::Integer => self.int.slot(vr),
+            Kind::Boolean => self.boolean.slot(vr),
+        }
+    }
+
+    fn get(&mut self, c: &mut Component) -> Result<()> {
+        c.get_reals(&self.real.vrs, &mut self.real.values)?;
+        c.get_integers(&self.int.vrs, &mut self.int.values)?;
+        c.get_booleans(&self.boolean.vrs, &mut self.boolean.values)
+    }
+
+    fn set(&self, c: &mut Component) -> Result<()> {
+        c.set_reals(&self.real.vrs, &self.real.values)?;
+        c.set_integers(&self.int.vrs, &self.int.values)?;
+        c.set_booleans(&self.boolean.vrs, &self.boolean.values)
+    }
+
+    /// A slot's value as f64 (Booleans 0 / 1).
+    fn value(&self, kind: Kind, slot: usize) -> f64 {
+        match kind {
+            Kind::Real => self.real.values[slot],
+            Kind::Integer => f64::from(self.int.values[slot]),
+            Kind::Boolean => f64::from(u8::from(self.boolean.values[slot] != 0)),
+        }
+    }
+}
+
 /// What is read from one component after a step and written to it before the next.
 #[derive(Default)]
 struct Io {
-    real_out: Bank<f64>,
-    int_out: Bank<i32>,
-    bool_out: Bank<i32>,
-    real_in: Bank<f64>,
-    int_in: Bank<i32>,
-    bool_in: Bank<i32>,
+    out: Banks,
+    inp: Banks,
     // Recorded variables that are not outputs (inputs, parameters, locals): read after the
     // inputs are set, so an input's row shows the value the next step uses.
-    real_extra: Bank<f64>,
-    int_extra: Bank<i32>,
-    bool_extra: Bank<i32>,
+    extra: Banks,
     // The links into this component: (input slot, source component, its output slot).
     real_src: Vec<Link>,
     int_src: Vec<Link>,
@@ -207,23 +240,14 @@ impl Simulation {
                     format!("is {:?} but {}.{} is {:?}", to.kind, c.from.component, c.from.variable, from.kind),
                 ));
             }
-            match from.kind {
-                Kind::Real => {
-                    let s = io[fi].real_out.slot(from.vr);
-                    let d = io[ti].real_in.slot(to.vr);
-                    io[ti].real_src.push((d, fi, s));
-                }
-                Kind::Integer => {
-                    let s = io[fi].int_out.slot(from.vr);
-                    let d = io[ti].int_in.slot(to.vr);
-                    io[ti].int_src.push((d, fi, s));
-                }
-                Kind::Boolean => {
-                    let s = io[fi].bool_out.slot(from.vr);
-                    let d = io[ti].bool_in.slot(to.vr);
-                    io[ti].bool_src.push((d, fi, s));
-                }
-            }
+            let s = io[fi].out.slot(from.kind, from.vr);
+            let d = io[ti].inp.slot(to.kind, to.vr);
+            let links = match from.kind {
+                Kind::Real => &mut io[ti].real_src,
+                Kind::Integer => &mut io[ti].int_src,
+                Kind::Boolean => &mut io[ti].bool_src,
+            };
+            links.push((d, fi, s));
         }
         let mut taps = Vec::new();
         let mut names = vec!["time".to_owned()];
@@ -257,15 +281,8 @@ impl Simulation {
         for (ci, var) in wanted {
             let v = components[ci].variable(&var)?;
             let output = v.causality == "output";
-            let b = &mut io[ci];
-            let slot = match (v.kind, output) {
-                (Kind::Real, true) => b.real_out.slot(v.vr),
-                (Kind::Integer, true) => b.int_out.slot(v.vr),
-                (Kind::Boolean, true) => b.bool_out.slot(v.vr),
-                (Kind::Real, false) => b.real_extra.slot(v.vr),
-                (Kind::Integer, false) => b.int_extra.slot(v.vr),
-                (Kind::Boolean, false) => b.bool_extra.slot(v.vr),
-            };
+            let bank = if output { &mut io[ci].out } else { &mut io[ci].extra };
+            let slot = bank.slot(v.kind, v.vr);
             taps.push(Tap { component: ci, kind: v.kind, output, slot });
             names.push(format!("{}.{}", system.components[ci].name, var));
         }
@@ -367,35 +384,44 @@ impl Simulation {
         Ok(trace)
     }
 
-    fn read_outputs(&mut self) -> Result<()> {
+    /// Reads one bank of every component (the outputs, or the recorded non-outputs).
+    fn read(&mut self, bank: fn(&mut Io) -> &mut Banks) -> Result<()> {
         for (c, io) in self.components.iter_mut().zip(&mut self.io) {
-            c.get_reals(&io.real_out.vrs, &mut io.real_out.values)?;
-            c.get_integers(&io.int_out.vrs, &mut io.int_out.values)?;
-            c.get_booleans(&io.bool_out.vrs, &mut io.bool_out.values)?;
+            bank(io).get(c)?;
         }
         Ok(())
     }
 
+    fn read_outputs(&mut self) -> Result<()> {
+        self.read(|io| &mut io.out)
+    }
+
     fn read_extras(&mut self) -> Result<()> {
-        for (c, io) in self.components.iter_mut().zip(&mut self.io) {
-            c.get_reals(&io.real_extra.vrs, &mut io.real_extra.values)?;
-            c.get_integers(&io.int_extra.vrs, &mut io.int_extra.values)?;
-            c.get_booleans(&io.bool_extra.vrs, &mut io.bool_extra.values)?;
-        }
-        Ok(())
+        self.read(|io| &mut io.extra)
     }
 
     /// Copies every connection's output value to its input, then sets the inputs; with
     /// `zero`, sets every connected input to 0 / false instead.
     fn write_inputs(&mut self, zero: bool) -> Result<()> {
         for i in 0..self.io.len() {
-            copy_links(&mut self.io, i, zero, |io| &io.real_src, |io| &io.real_out.values, |io| &mut io.real_in.values);
-            copy_links(&mut self.io, i, zero, |io| &io.int_src, |io| &io.int_out.values, |io| &mut io.int_in.values);
-            copy_links(&mut self.io, i, zero, |io| &io.bool_src, |io| &io.bool_out.values, |io| &mut io.bool_in.values);
-            let (c, io) = (&mut self.components[i], &self.io[i]);
-            c.set_reals(&io.real_in.vrs, &io.real_in.values)?;
-            c.set_integers(&io.int_in.vrs, &io.int_in.values)?;
-            c.set_booleans(&io.bool_in.vrs, &io.bool_in.values)?;
+            copy_links(
+                &mut self.io,
+                i,
+                zero,
+                |io| &io.real_src,
+                |io| &io.out.real.values,
+                |io| &mut io.inp.real.values,
+            );
+            copy_links(&mut self.io, i, zero, |io| &io.int_src, |io| &io.out.int.values, |io| &mut io.inp.int.values);
+            copy_links(
+                &mut self.io,
+                i,
+                zero,
+                |io| &io.bool_src,
+                |io| &io.out.boolean.values,
+                |io| &mut io.inp.boolean.values,
+            );
+            self.io[i].inp.set(&mut self.components[i])?;
         }
         Ok(())
     }
@@ -404,16 +430,7 @@ impl Simulation {
         let io = &self.io;
         trace.push(std::iter::once(t).chain(self.taps.iter().map(|tap| {
             let b = &io[tap.component];
-            let (real, int, boolean) = if tap.output {
-                (&b.real_out, &b.int_out, &b.bool_out)
-            } else {
-                (&b.real_extra, &b.int_extra, &b.bool_extra)
-            };
-            match tap.kind {
-                Kind::Real => real.values[tap.slot],
-                Kind::Integer => f64::from(int.values[tap.slot]),
-                Kind::Boolean => f64::from(u8::from(boolean.values[tap.slot] != 0)),
-            }
+            if tap.output { &b.out } else { &b.extra }.value(tap.kind, tap.slot)
         })));
     }
 }
