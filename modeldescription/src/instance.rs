@@ -175,14 +175,23 @@ impl<M: Model> Instance<M> {
         Ok(FMI2_OK)
     }
 
-    /// In Initialization Mode, recomputes what depends on values set since the last time;
-    /// `Some(status)` if the model failed.
+    /// Recomputes what depends on values set since the last time, before a `fmi2Get*`: in
+    /// Initialization Mode through [`Model::initialize`], between steps through
+    /// [`Model::refresh_outputs`] (outputs with direct feedthrough). `Some(status)` if the
+    /// model failed.
     fn refresh(&mut self, call: Call) -> Option<fmi2Status> {
-        if self.layer.state != State::InitializationMode || !self.dirty {
+        if !self.dirty {
             return None;
         }
-        let exp = self.layer.experiment;
-        match self.model.initialize(&exp) {
+        let result = match self.layer.state {
+            State::InitializationMode => {
+                let exp = self.layer.experiment;
+                self.model.initialize(&exp)
+            }
+            State::StepComplete => self.model.refresh_outputs(self.layer.time),
+            _ => return None,
+        };
+        match result {
             Ok(()) => {
                 self.dirty = false;
                 None
@@ -349,6 +358,7 @@ impl<M: Model> Instance<M> {
         }
         match self.model.do_step(t, h) {
             Ok(()) => {
+                self.dirty = false;
                 self.set_time(end);
                 self.layer.last_successful_time = end;
                 Ok(FMI2_OK)

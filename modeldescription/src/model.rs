@@ -108,6 +108,14 @@ pub trait Model: Sized + Send + 'static {
         Ok(())
     }
 
+    /// Between steps, after the importer set inputs and before it reads outputs: recompute the
+    /// outputs that depend directly on inputs (those declared with a non-empty
+    /// `depends_on`), at time `t`, without advancing. Default: nothing (no feedthrough).
+    /// Called at most once per set/get sequence; must not allocate.
+    fn refresh_outputs(&mut self, _t: f64) -> Result<(), String> {
+        Ok(())
+    }
+
     /// Advances from `t` to `t + h`, reading inputs and writing outputs in the fields (the
     /// layer itself sets the independent variable, if declared, to `t + h` afterwards).
     /// Called once per communication step: must not allocate, lock or log.

@@ -141,3 +141,20 @@ def test_operator_force_is_the_spring_damper_formula(harnesses):
     assert angle > 1e-3
     assert np.max(np.abs(turn @ r - r_ref)) < 1e-12
     fmu.freeInstance()
+
+
+def test_operator_force_follows_the_stick_without_a_step(harnesses):
+    """hand.F declares a direct dependency on x and v: between steps, a new stick state set
+    by the importer shows in hand.F at once (the reference stays where the last step left it),
+    as an importer iterating on an algebraic loop needs."""
+    h = harnesses["operator"]
+    fmu = h.ready("feedthrough", K=400.0, B=5.0)
+    t = run(fmu, 500)
+    x_ref = array(fmu, h, "x_ref", 3)
+    for x, v in [([0.41, 0.03, 0.01], [0.05, -0.1, 0.2]), ([0.43, 0.0, -0.02], [0.0, 0.0, 0.0])]:
+        set_array(fmu, h, "x", x)
+        set_array(fmu, h, "v", v)
+        assert np.array_equal(array(fmu, h, "x_ref", 3), x_ref)
+        assert np.array_equal(array(fmu, h, "hand.F", 3), 400.0 * (x_ref - np.array(x)) - 5.0 * np.array(v))
+    run(fmu, 1, t0=t)
+    fmu.freeInstance()

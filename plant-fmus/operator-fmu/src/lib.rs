@@ -280,6 +280,16 @@ impl Model for OperatorFmu {
         Ok(())
     }
 
+    fn refresh_outputs(&mut self, t: f64) -> Result<(), String> {
+        // hand.F and hand.M depend on the stick directly: recompute them for the stick just set.
+        if !self.started {
+            return Ok(()); // before the first step the hand holds still at the stick: no force
+        }
+        let hand = self.hand()?;
+        self.publish(&hand, t - self.t_start);
+        Ok(())
+    }
+
     fn save_state(&self, out: &mut Vec<u8>) {
         state_bytes::put(out, &[self.t_start, if self.started { 1.0 } else { 0.0 }]);
         state_bytes::put(out, self.start.p.as_slice());
