@@ -1,1 +1,48 @@
-fn main() {}
+//! Telemetry's cost on the loop thread: one push of a `Sample` (what a cycle hands out every
+//! `decimation` cycles) and of a `TimingSample` (every cycle) into the SPSC ring, with a
+//! consumer draining on another thread as the telemetry thread does; and the push into a full
+//! ring (the drop path). For comparison, the telemetry thread's JSON for one sample.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rt_target::rt::ring;
+use rt_target::telemetry::{json, Sample, TimingSample};
+
+fn sample() -> Sample {
+    Sample { cycle: 1234, t_ns: 1_234_000_000, master_q: [0.1, 1.5, 0.42, 0.0, 0.1, -0.1], ..Sample::default() }
+}
+
+fn pushes(c: &mut Criterion) {
+    let stop = Arc::new(AtomicBool::new(false));
+    let (mut tx, mut rx) = ring::<Sample>(1024);
+    let (mut ttx, mut trx) = ring::<TimingSample>(8192);
+    let s = Arc::clone(&stop);
+    let drain = std::thread::spawn(move || {
+        while !s.load(Ordering::Relaxed) {
+            while rx.pop().is_some() {}
+            while trx.pop().is_some() {}
+            std::hint::spin_loop();
+        }
+    });
+    let x = sample();
+    c.bench_function("ring push Sample (drained)", |b| b.iter(|| tx.push(std::hint::black_box(x))));
+    let t = TimingSample { latency_ns: 40_000, period_ns: 1_000_000, work_ns: 14_000, missed: false };
+    c.bench_function("ring push TimingSample (drained)", |b| b.iter(|| ttx.push(std::hint::black_box(t))));
+    stop.store(true, Ordering::Relaxed);
+    drain.join().unwrap();
+
+    let (mut full, _keep) = ring::<Sample>(16);
+    while full.push(x) {}
+    c.bench_function("ring push Sample (full: dropped)", |b| b.iter(|| full.push(std::hint::black_box(x))));
+
+    c.bench_function("telemetry thread: JSON of one sample (8 keys)", |b| {
+        b.iter(|| {
+            json::sample_payloads(std::hint::black_box(&x), &[0; 8]).iter().map(|v| v.to_string().len()).sum::<usize>()
+        })
+    });
+}
+
+criterion_group!(benches, pushes);
+criterion_main!(benches);

@@ -89,3 +89,11 @@ fn a_default_run_publishes_its_state_at_the_configured_rate_with_few_gaps() {
     let stats = by_key["teleop/sim/stats"].last().unwrap();
     assert!(stats["latency_us"]["p50"].as_f64().is_some() && stats["ring"]["samples_dropped"] == 0, "{stats}");
 }
+
+#[test]
+fn the_shipped_site_config_is_a_valid_zenoh_client_config() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/zenoh-client.json5");
+    let c = zenoh::Config::from_file(path).expect("valid zenoh JSON5");
+    let text = format!("{c:?}");
+    assert!(text.contains("192.0.2.10"), "the router endpoint is read");
+}

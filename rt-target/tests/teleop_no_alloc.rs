@@ -2,9 +2,7 @@
 //! on the in-process virtual rig with all rings attached — boot, alignment, teleoperation with
 //! the clutch, a silenced node, the safe stop, reset, reboot and teleoperation again.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use rt_target::bus::description::BusDescription;
@@ -14,24 +12,9 @@ use rt_target::teleop::cycle::RunOptions;
 use rt_target::teleop::{Command, Injection, Teleop, TeleopConfig, TeleopState};
 use teleop_core::controller::Controller;
 
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+mod alloc_counter;
 
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use alloc_counter::{assert_counter_works, counted, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -50,21 +33,19 @@ fn a_whole_run_of_cycles_does_not_allocate() {
     let mut per_phase = Vec::with_capacity(16);
     let mut cycle = 0u64;
     let mut run = |t: &mut Teleop<_>, n: u64, states: &mut Vec<TeleopState>| {
-        COUNTING.with(|c| c.set(true));
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
-        for _ in 0..n {
-            let now = cycle * 1_000_000;
-            let timing = LoopTiming { cycle, deadline_ns: now, wake_ns: now, start_ns: 0, ..LoopTiming::default() };
-            assert_eq!(t.cycle(&timing), Control::Continue);
-            t.finished(0, 1_000_000, 20_000, false);
-            cycle += 1;
-            if states.last() != Some(&t.state()) && states.len() < states.capacity() {
-                states.push(t.state());
+        counted(|| {
+            for _ in 0..n {
+                let now = cycle * 1_000_000;
+                let timing = LoopTiming { cycle, deadline_ns: now, wake_ns: now, start_ns: 0, ..LoopTiming::default() };
+                assert_eq!(t.cycle(&timing), Control::Continue);
+                t.finished(0, 1_000_000, 20_000, false);
+                cycle += 1;
+                if states.last() != Some(&t.state()) && states.len() < states.capacity() {
+                    states.push(t.state());
+                }
             }
-        }
-        let n = ALLOCATIONS.load(Ordering::Relaxed) - before;
-        COUNTING.with(|c| c.set(false));
-        n
+        })
+        .1
     };
     per_phase.push(run(&mut t, 4000, &mut states));
     commands.push(Command::Inject(Injection::Silence(5)));
@@ -90,12 +71,6 @@ fn a_whole_run_of_cycles_does_not_allocate() {
         "the run went through every state"
     );
     assert!(rings.samples.pop().is_some() && rings.events.pop().is_some() && rings.timing.pop().is_some());
-    // The counter works: a Vec counts.
-    COUNTING.with(|c| c.set(true));
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    std::hint::black_box(vec![1u8; 3]);
-    let one = ALLOCATIONS.load(Ordering::Relaxed) - before;
-    COUNTING.with(|c| c.set(false));
-    assert_eq!(one, 1);
+    assert_counter_works();
     assert_eq!(per_phase, vec![0; per_phase.len()], "allocations per phase");
 }

@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# teleop-rt over real SocketCAN in the qemu VM (see README.md here): the emulated drives
+# (`teleop-rt emulate`) and the master (`teleop-rt --bus ...`) as two processes on vcan0/vcan1
+# run the closed loop to "enabled"; a silenced node gives a safe stop within the configured
+# bound; a description with four axes on one bus is refused with the numbers.
+# Builds teleop-rt static first. Prints "N passed, N failed" last; exit status 0 only when every
+# check passed.
+# The guest commands are single-quoted on purpose: the guest's sh expands them.
+# shellcheck disable=SC2016
+set -euo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+cache=${VM_CACHE_DIR:-$repo/target/vm-cache}
+export VM_CACHE_DIR=$cache
+run="$here/run-in-vm.sh"
+out="$cache/test-rt"
+rm -rf "$out"
+mkdir -p "$out"
+
+target=${CARGO_TARGET_DIR:-$repo/target}
+(
+  cd "$repo"
+  unset CARGO_ENCODED_RUSTFLAGS
+  RUSTFLAGS="-C target-feature=+crt-static" \
+    cargo build --quiet --release --target x86_64-unknown-linux-gnu -p rt-target --bin teleop-rt
+)
+bin="$target/x86_64-unknown-linux-gnu/release/teleop-rt"
+if readelf -l "$bin" | grep -q 'program interpreter'; then
+  echo "test-rt: $bin is not static" >&2
+  exit 1
+fi
+
+passed=0
+failed=0
+
+# check NAME WANT_STATUS 'PATTERN...' -- GUEST COMMAND...
+# Passes when the guest command exits with WANT_STATUS and the console has a line matching each
+# extended regular expression in PATTERN... (one per line).
+check() {
+  local name=$1 want=$2 patterns=$3 status log pattern missing=
+  shift 3
+  log="$out/$name.log"
+  set +e
+  "$run" --timeout 400 --file "$bin" --file "$repo/rt-target/data:/root/data" -- "$@" >"$log" 2>&1
+  status=$?
+  set -e
+  while IFS= read -r pattern; do
+    [ -z "$pattern" ] || grep -Eq -- "$pattern" "$log" || missing="$missing [$pattern]"
+  done <<<"$patterns"
+  if [ "$status" = "$want" ] && [ -z "$missing" ]; then
+    echo "test-rt: ok   $name (exit $status)"
+    passed=$((passed + 1))
+    return 0
+  fi
+  echo "test-rt: FAIL $name: exit $status (want $want), missing lines:${missing:- none}"
+  sed 's/^/  | /' "$log" | tail -60
+  failed=$((failed + 1))
+  return 1
+}
+
+# The drives in the background (ready once their sockets are open), the master in front; then
+# the drives are stopped with SIGINT and print their own marker. $1: the master's extra options.
+two_processes='teleop-rt emulate --bus data/bus-vcan.json --config data/teleop-vm.json --ready /tmp/emu-ready &
+  emu=$!
+  while [ ! -e /tmp/emu-ready ] && kill -0 $emu 2>/dev/null; do sleep 0.05; done
+  teleop-rt --bus data/bus-vcan.json --config data/teleop-vm.json --duration 12 $0
+  status=$?
+  kill -INT $emu; wait $emu
+  exit $status'
+
+check closed-loop 0 '^TELEOP-RT-DONE state=disabled furthest=enabled faults=0
+drives on SocketCAN vcan0, vcan1
+^TELEOP-RT-EMULATE-DONE polls=[0-9]+ plant_steps master=[1-9][0-9]* slave=[1-9][0-9]*' \
+  sh -c "$two_processes" "--quiet" || true
+
+# Node 12 (slave joint 2) cut at 8 s: a fault names it, the safe stop comes within the bound.
+if check silenced-node 3 '^TELEOP-RT-FAULT kind=(feedback_lost|heartbeat_lost) node=12
+state enabled -> fault' \
+  sh -c "$two_processes" "--inject silence:12@8"; then
+  line=$(grep -E '^TELEOP-RT-FAULT' "$out/silenced-node.log" | head -1)
+  reaction=$(sed -n 's/.*reaction_cycles=\([0-9]*\).*/\1/p' <<<"$line")
+  bound=$(sed -n 's/.*bound_cycles=\([0-9]*\).*/\1/p' <<<"$line")
+  if [ -n "$reaction" ] && [ "$reaction" -le "$bound" ]; then
+    echo "test-rt: ok   silenced-node reaction $reaction cycles <= bound $bound"
+    passed=$((passed + 1))
+  else
+    echo "test-rt: FAIL silenced-node reaction '$reaction' cycles, bound '$bound': $line"
+    failed=$((failed + 1))
+  fi
+fi
+
+check bus-load-refused 2 '^\s*\[OVER\] bus `master-a` at 1000 kbit/s: 90\.0 %
+refused: bus load above the 70 % limit' \
+  teleop-rt --bus data/bus-overload.json --duration 1 || true
+
+echo "test-rt: logs in $out"
+echo "$passed passed, $failed failed"
+[ "$failed" = 0 ]
