@@ -1,6 +1,6 @@
 //! [`Hardware`] over CANopen: one [`CanopenMaster`] per bus of the description, each on its
-//! own [`CanBus`]; optionally a [`Peer`] (the emulated drives of the virtual rig) stepped after
-//! every write, so master and drives can share one thread and one clock.
+//! own [`CanBus`]; optionally a [`Peer`] (the emulated drives of the virtual rig) stepped at
+//! the start of every read, so master and drives can share one thread and one clock.
 
 use super::faulty::FaultyBus;
 use super::{ArmFeedback, Hardware, HwCommands, HwFeedback, HwHealth};
@@ -10,8 +10,8 @@ use crate::canopen::cia402::DriveState;
 use crate::canopen::{BootProgress, CanopenMaster, Commands, Feedback, NodeSet};
 use crate::teleop::Injection;
 
-/// Something on the far side of the buses that must run once per cycle after the commands
-/// went out (the virtual rig's drive emulators).
+/// Something on the far side of the buses that runs once per cycle, before the master reads
+/// (the virtual rig's drive emulators).
 pub trait Peer {
     /// One cycle of the far side, at `now_us`.
     fn step(&mut self, now_us: u64);
@@ -93,7 +93,7 @@ impl<B: CanBus> CanopenHardware<B> {
         })
     }
 
-    /// Adds the far side to step after every write.
+    /// Adds the far side to step at the start of every read.
     pub fn with_peer(mut self, peer: Box<dyn Peer + Send>) -> CanopenHardware<B> {
         self.peer = Some(peer);
         self
@@ -153,6 +153,12 @@ impl<B: CanBus> CanopenHardware<B> {
 impl<B: CanBus> Hardware for CanopenHardware<B> {
     fn read(&mut self, now_us: u64, fb: &mut HwFeedback) {
         self.now_us = now_us;
+        // The far side first, at this cycle's time: it answers what the last write sent, and
+        // its heartbeats carry the time the master checks them at (after a stall of the shared
+        // thread the drives would otherwise look silent, which real drives would not).
+        if let Some(p) = &mut self.peer {
+            p.step(now_us);
+        }
         let mut h = HwHealth { boot_error: self.boot_error, ..HwHealth::default() };
         if self.boot == Boot::Running {
             self.poll_boot(now_us);
@@ -216,9 +222,6 @@ impl<B: CanBus> Hardware for CanopenHardware<B> {
             }
         } else if self.boot == Boot::Needed && self.boot_requested {
             self.boot = Boot::Running;
-        }
-        if let Some(p) = &mut self.peer {
-            p.step(self.now_us);
         }
     }
 
