@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use rt_target::bus::description::BusDescription;
-use rt_target::rig::{in_process_hardware, start_positions};
+use rt_target::rig::in_process_hardware;
 use rt_target::rt::{Control, CycleTask, LoopTiming};
 use rt_target::teleop::cycle::RunOptions;
 use rt_target::teleop::{Command, Injection, Teleop, TeleopConfig, TeleopState};
@@ -24,8 +24,7 @@ fn a_whole_run_of_cycles_does_not_allocate() {
     let desc = BusDescription::from_json(rt_target::DEFAULT_BUS_JSON).unwrap();
     let cfg = TeleopConfig::defaults();
     let controller = Controller::from_defaults();
-    let q0 = start_positions(&desc, &controller).unwrap();
-    let hw = in_process_hardware(&desc, q0, cfg.virtual_rig.hand).unwrap();
+    let hw = in_process_hardware(&desc, &cfg.virtual_rig).unwrap();
     let (outlets, mut rings, mut commands) = rt_target::telemetry::publisher::rings(4096);
     let options = RunOptions { rate_hz: 1000.0, duration_s: None, injections: vec![], script: true };
     let mut t = Teleop::new(hw, controller, &cfg, &desc, &options, outlets, Arc::new(AtomicBool::new(false))).unwrap();

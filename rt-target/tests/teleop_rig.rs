@@ -10,7 +10,7 @@ use rt_target::bus::description::BusDescription;
 use rt_target::bus::inproc::InprocEndpoint;
 use rt_target::hw::canopen::CanopenHardware;
 use rt_target::hw::{Hardware, HwCommands, HwFeedback};
-use rt_target::rig::{in_process_hardware, start_positions};
+use rt_target::rig::in_process_hardware;
 use rt_target::rt::{run, Control, CycleTask, LoopTiming, SimClock, TimingStats};
 use rt_target::teleop::cycle::RunOptions;
 use rt_target::teleop::{Command, FaultKind, Injection, Outlets, Teleop, TeleopConfig, TeleopState};
@@ -23,8 +23,7 @@ fn desc() -> BusDescription {
 }
 
 fn hardware(desc: &BusDescription, cfg: &TeleopConfig) -> CanopenHardware<InprocEndpoint> {
-    let q0 = start_positions(desc, &Controller::from_defaults()).unwrap();
-    in_process_hardware(desc, q0, cfg.virtual_rig.hand).unwrap()
+    in_process_hardware(desc, &cfg.virtual_rig).unwrap()
 }
 
 fn teleop<H: Hardware>(hw: H, desc: &BusDescription, cfg: &TeleopConfig) -> Teleop<H> {
@@ -115,7 +114,7 @@ fn the_script_enables_the_rig_and_the_slave_follows_the_master_with_clutch() {
     assert!(dist(t.outputs().x_m, xm_c) > 0.002, "the stick moved during the clutch");
     // Release: re-anchored, no jump of the target.
     let before = t.outputs().x_sd;
-    s.until(&mut t, 400, |t| !t.inputs().clutch).expect("clutch released");
+    s.until(&mut t, 4000, |t| !t.inputs().clutch).expect("clutch released");
     assert!(dist(t.outputs().x_sd, before) < 1e-3, "no jump at clutch release");
     assert_eq!(t.state(), Enabled);
 }
@@ -178,8 +177,8 @@ fn a_silent_node_gives_a_quick_stop_within_the_feedback_timeout() {
 fn a_joint_beyond_its_position_limit_stops_the_rig() {
     let cfg = TeleopConfig::defaults();
     let mut desc = desc();
-    // The hand swings master joint 1 by ±0.12 rad: a 0.05 rad limit is crossed.
-    desc.buses[0].nodes[0].limits.position_max = 0.05;
+    // The hand's script swings master joint 1 by about ±0.05 rad: a 0.03 rad limit is crossed.
+    desc.buses[0].nodes[0].limits.position_max = 0.03;
     let (mut t, mut s) = enabled_rig(&cfg, &desc);
     let mut last_q = t.feedback().master.q[0];
     for _ in 0..5000 {
@@ -191,8 +190,8 @@ fn a_joint_beyond_its_position_limit_stops_the_rig() {
     }
     let f = t.fault().expect("fault");
     assert_eq!((f.kind, f.node, f.joint), (FaultKind::PositionLimit, 1, 1));
-    assert!(f.value > 0.05 && last_q <= 0.05, "first cycle beyond: {last_q} then {}", f.value);
-    assert_eq!(f.limit, 0.05);
+    assert!(f.value > 0.03 && last_q <= 0.03, "first cycle beyond: {last_q} then {}", f.value);
+    assert_eq!(f.limit, 0.03);
     assert_eq!(t.commands().master_tau, [0.0; 6]);
 }
 

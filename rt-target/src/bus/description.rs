@@ -152,6 +152,11 @@ pub struct SimAxis {
     pub velocity_gain: f64,
     /// Start position.
     pub initial_position: f64,
+    /// The motor has a holding brake: engaged whenever the power stage is off (every drive
+    /// state but "operation enabled") and at a quick stop, so an axis under gravity does not
+    /// fall while the drive is not servoing it.
+    #[serde(default)]
+    pub holding_brake: bool,
 }
 
 /// A description that cannot be used, with the reason.
@@ -178,6 +183,11 @@ impl BusDescription {
     pub fn load(path: &std::path::Path) -> Result<BusDescription, DescriptionError> {
         let text = std::fs::read_to_string(path).map_err(|e| DescriptionError(format!("{}: {e}", path.display())))?;
         BusDescription::from_json(&text).map_err(|e| DescriptionError(format!("{}: {}", path.display(), e.0)))
+    }
+
+    /// True when every bus is `inproc`: the virtual rig in this process.
+    pub fn all_in_process(&self) -> bool {
+        self.buses.iter().all(|b| b.interface == "inproc")
     }
 
     /// The cycle period in µs.

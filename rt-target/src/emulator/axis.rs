@@ -13,6 +13,9 @@ pub trait Axis {
     fn apply_torque(&mut self, torque: f64);
     /// Position to servo to until the next command, with the torque the drive allows.
     fn apply_position_target(&mut self, position: f64, torque_limit: f64);
+    /// The motor's holding brake until the next command: the axis stays where it is, whatever
+    /// else acts on it (the brake is rated for the arm's load), and no motor torque.
+    fn apply_brake(&mut self);
     /// Integrates the motion over `dt` seconds with the last command.
     fn advance(&mut self, dt: f64);
     /// Joint position.
@@ -39,6 +42,7 @@ pub struct InertiaAxis {
 enum AxisCommand {
     Torque(f64),
     Position { target: f64, limit: f64 },
+    Brake,
 }
 
 impl InertiaAxis {
@@ -67,8 +71,15 @@ impl Axis for InertiaAxis {
     fn apply_position_target(&mut self, position: f64, torque_limit: f64) {
         self.command = AxisCommand::Position { target: position, limit: torque_limit };
     }
+    fn apply_brake(&mut self) {
+        self.command = AxisCommand::Brake;
+    }
     fn advance(&mut self, dt: f64) {
         self.torque = match self.command {
+            AxisCommand::Brake => {
+                (self.qd, self.torque) = (0.0, 0.0);
+                return;
+            }
             AxisCommand::Torque(t) => t,
             AxisCommand::Position { target, limit } => {
                 let t = self.params.position_gain * (target - self.q) - self.params.velocity_gain * self.qd;

@@ -4,7 +4,7 @@
 
 use super::axis::Axis;
 use super::dictionary::Dictionary;
-use crate::bus::description::{BusConfig, NodeConfig};
+use crate::bus::description::{BusConfig, NodeConfig, SimAxis};
 use crate::bus::{CanBus, Frame};
 use crate::canopen::cia402::{self, Command, DriveState, OperationMode};
 use crate::canopen::cob::Cob;
@@ -27,6 +27,7 @@ pub struct DriveEmulator<A: Axis> {
     axis: A,
     scaling: Scaling,
     brake_gain: f64,
+    holding_brake: bool,
     needs_boot_up: bool,
     last_heartbeat_us: u64,
     previous_cw: u16,
@@ -39,8 +40,10 @@ pub struct DriveEmulator<A: Axis> {
 
 impl<A: Axis> DriveEmulator<A> {
     /// A drive at `node` with `axis`, scaled as `node` describes, on `bus` (FD or classic).
-    /// `brake_gain` (N·m·s/rad) sets the quick-stop deceleration `τ = −brake_gain · q̇`.
-    pub fn new(node: &NodeConfig, bus: &BusConfig, axis: A, brake_gain: f64) -> DriveEmulator<A> {
+    /// From `sim`: an axis with a holding brake is braked whenever the drive is not in
+    /// "operation enabled" (a quick stop included); one without decelerates at a quick stop
+    /// with `τ = −velocity_gain · q̇` and is left free otherwise.
+    pub fn new(node: &NodeConfig, bus: &BusConfig, axis: A, sim: &SimAxis) -> DriveEmulator<A> {
         let rated_mnm = (node.rated_torque * 1000.0).round() as u32;
         let max_bytes = if bus.is_fd() { 64 } else { 8 };
         let od = Dictionary::new(node.node_id, rated_mnm, node.quick_stop_option, max_bytes);
@@ -54,7 +57,8 @@ impl<A: Axis> DriveEmulator<A> {
             state: DriveState::NotReadyToSwitchOn,
             axis,
             scaling: Scaling::of(node),
-            brake_gain,
+            brake_gain: sim.velocity_gain,
+            holding_brake: sim.holding_brake,
             needs_boot_up: true,
             last_heartbeat_us: 0,
             previous_cw: 0,
@@ -204,7 +208,11 @@ impl<A: Axis> DriveEmulator<A> {
         self.rpdo_pending = [None; MAX_PDOS];
         self.previous_cw = 0;
         self.last_heartbeat_us = now_us;
-        self.axis.apply_torque(0.0);
+        if self.holding_brake {
+            self.axis.apply_brake();
+        } else {
+            self.axis.apply_torque(0.0);
+        }
     }
 
     fn on_rpdo<B: CanBus + ?Sized>(&mut self, i: usize, frame: &Frame, bus: &mut B) {
@@ -330,6 +338,7 @@ impl<A: Axis> DriveEmulator<A> {
                 }
                 None => self.axis.apply_torque(0.0),
             },
+            _ if self.holding_brake => self.axis.apply_brake(),
             DriveState::QuickStopActive => {
                 let brake = (-self.brake_gain * self.axis.velocity()).clamp(-limit, limit);
                 self.axis.apply_torque(brake);

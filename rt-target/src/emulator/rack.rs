@@ -19,7 +19,7 @@ impl DriveRack<InertiaAxis> {
             let sim = n
                 .sim
                 .ok_or_else(|| format!("bus `{}`, node {}: no `sim` parameters to emulate it", bus.name, n.node_id))?;
-            drives.push(DriveEmulator::new(n, bus, InertiaAxis::new(sim), sim.velocity_gain));
+            drives.push(DriveEmulator::new(n, bus, InertiaAxis::new(sim), &sim));
         }
         Ok(DriveRack::new(drives))
     }

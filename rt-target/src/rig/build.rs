@@ -1,46 +1,44 @@
-//! Wiring of the virtual rig: start positions, plants, and the in-process hardware (masters and
+//! Wiring of the virtual rig: the plant models, and the in-process hardware (masters and
 //! emulated drives on in-process buses, stepped in one thread).
 
-use teleop_core::controller::Controller;
-
-use super::hand::{HandParams, OperatedArm};
-use super::virtual_rig::{decoupled_plants, sim_params, VirtualRig};
-use crate::bus::description::{Arm, BusDescription};
+use super::master_model::OperatedMaster;
+use super::slave_model::Chula3Arm;
+use super::virtual_rig::VirtualRig;
+use crate::bus::description::BusDescription;
 use crate::bus::inproc::{InprocBus, InprocEndpoint};
 use crate::hw::canopen::CanopenHardware;
+use crate::teleop::config::VirtualRigSettings;
 
-/// Where the virtual arms start: the master where its description's `sim` values put it (its
-/// home), the slave at the home pose of the controller's Chula III (inverse kinematics), which
-/// the description cannot know.
-pub fn start_positions(desc: &BusDescription, controller: &Controller) -> Result<[[f64; 6]; 2], String> {
-    let master = sim_params(desc, Arm::Master)?.map(|s| s.initial_position);
-    let slave = controller.slave();
-    let home = slave.home_joints().map_err(|e| format!("slave home pose: {e:?}"))?;
-    Ok([master, slave.five_bar().actuators_from_joints(&home.q)])
+/// The plants of the virtual rig: the master arm at its start (home unless the settings say)
+/// with the operator's hand, the Chula III at its home with its payload.
+pub fn model_plants(settings: &VirtualRigSettings) -> Result<(OperatedMaster, Chula3Arm), String> {
+    let mut arm = plant_fmus::models::MasterArmPlant::from_defaults();
+    if let Some(q) = settings.master_start {
+        arm.set_state(plant_fmus::dynamics::JointState { q, qd: [0.0; 6] });
+    }
+    let master = OperatedMaster::new(arm, settings.hand_script())?;
+    Ok((master, Chula3Arm::from_defaults(settings.payload_kg)?))
 }
 
-/// The drive side of the virtual rig on `buses`: the shipped decoupled plants at `q0`, the
-/// operator's hand on the master.
+/// The drive side of the virtual rig on `buses`: emulated drives moving the plant models.
 pub fn virtual_rig<B: crate::bus::CanBus>(
     desc: &BusDescription,
     buses: Vec<B>,
-    q0: [[f64; 6]; 2],
-    hand: HandParams,
+    settings: &VirtualRigSettings,
 ) -> Result<VirtualRig<B>, String> {
-    let [master, slave] = decoupled_plants(desc, q0)?;
-    VirtualRig::new(desc, buses, Box::new(OperatedArm::new(master, hand)), Box::new(slave))
+    let (master, slave) = model_plants(settings)?;
+    VirtualRig::new(desc, buses, Box::new(master), Box::new(slave))
 }
 
 /// Masters and emulated drives on one in-process bus per bus of `desc` (whatever interfaces
 /// it names), the drives stepped after every write.
 pub fn in_process_hardware(
     desc: &BusDescription,
-    q0: [[f64; 6]; 2],
-    hand: HandParams,
+    settings: &VirtualRigSettings,
 ) -> Result<CanopenHardware<InprocEndpoint>, String> {
     let buses: Vec<InprocBus> = desc.buses.iter().map(|_| InprocBus::new(1024)).collect();
     let masters = buses.iter().map(InprocBus::endpoint).collect();
     let drives = buses.iter().map(InprocBus::endpoint).collect();
-    let rig = virtual_rig(desc, drives, q0, hand)?;
+    let rig = virtual_rig(desc, drives, settings)?;
     Ok(CanopenHardware::new(desc, masters)?.with_peer(Box::new(rig)))
 }

@@ -1,18 +1,20 @@
-//! The virtual rig: emulated CiA 402 drives on the far side of the buses, moving two arm
-//! plants, with a scripted operator's hand on the master.
+//! The virtual rig: emulated CiA 402 drives on the far side of the buses, moving the plant
+//! models of `plant-fmus`, with the scripted operator's hand on the master.
 //!
-//! Whole-arm plants plug in through [`plant::ArmPlant`] (six joints stepped together from the
-//! six drives' torques); [`plant::PlantAxis`] is the adapter that makes one joint of such a plant
-//! look like an emulator [`crate::emulator::Axis`] to its drive. The shipped plant is
-//! [`plant::DecoupledArm`] (six independent inertias from the description's `sim` values);
-//! [`hand::OperatedArm`] adds the operator's hand to any plant.
+//! Whole-arm plants plug in through [`plant::ArmPlant`] (six axes stepped together from the
+//! six drives' torques, braked axes held); [`plant::PlantAxis`] is the adapter that makes one
+//! axis of such a plant look like an emulator [`crate::emulator::Axis`] to its drive. The
+//! plants: [`master_model::OperatedMaster`] (the master arm model with the operator's hand on
+//! its stick) and [`slave_model::Chula3Arm`] (the Chula III model with its payload).
 
 pub mod build;
-pub mod hand;
+pub mod master_model;
 pub mod plant;
+pub mod slave_model;
 pub mod virtual_rig;
 
-pub use build::{in_process_hardware, start_positions, virtual_rig};
-pub use hand::{HandParams, OperatedArm};
-pub use plant::{ArmLink, ArmPlant, DecoupledArm, PlantAxis};
+pub use build::{in_process_hardware, model_plants, virtual_rig};
+pub use master_model::OperatedMaster;
+pub use plant::{ArmLink, ArmPlant, PlantAxis};
+pub use slave_model::Chula3Arm;
 pub use virtual_rig::VirtualRig;

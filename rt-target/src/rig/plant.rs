@@ -1,20 +1,25 @@
 //! Arm plants and the adapter that puts one joint of a plant behind each emulated drive.
 
-use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use crate::bus::description::SimAxis;
-use crate::emulator::{Axis, InertiaAxis};
+use crate::emulator::Axis;
 
 /// A model of one whole arm: six joints stepped together (a coupled rigid-body model steps
-/// them as one). Torques and states are at the joints, in SI (rad or m, N·m or N).
+/// them as one). Torques and states are at the drives' axes, in SI (rad or m, N·m or N).
 pub trait ArmPlant: Send {
-    /// Integrates over `dt` with the drives' torques held.
+    /// Integrates over `dt` with the drives' torques held. A step the model refuses (a
+    /// non-finite result) keeps the state and is counted in [`ArmPlant::failed_steps`].
     fn step(&mut self, drive_torque: &[f64; 6], dt: f64);
-    /// Joint positions.
+    /// Axis positions.
     fn q(&self) -> [f64; 6];
-    /// Joint velocities.
+    /// Axis velocities.
     fn qd(&self) -> [f64; 6];
+    /// Puts the arm at `q`, `qd` (the link uses it to hold braked axes).
+    fn set_state(&mut self, q: &[f64; 6], qd: &[f64; 6]);
+    /// Steps the model refused so far.
+    fn failed_steps(&self) -> u64;
 }
 
 impl<P: ArmPlant + ?Sized> ArmPlant for Box<P> {
@@ -27,35 +32,11 @@ impl<P: ArmPlant + ?Sized> ArmPlant for Box<P> {
     fn qd(&self) -> [f64; 6] {
         (**self).qd()
     }
-}
-
-/// Six independent joints, each an inertia with viscous friction (the description's `sim`
-/// values), integrated exactly per step.
-#[derive(Clone, Copy, Debug)]
-pub struct DecoupledArm {
-    params: [SimAxis; 6],
-    q: [f64; 6],
-    qd: [f64; 6],
-}
-
-impl DecoupledArm {
-    /// At rest at `q0`.
-    pub fn new(params: [SimAxis; 6], q0: [f64; 6]) -> DecoupledArm {
-        DecoupledArm { params, q: q0, qd: [0.0; 6] }
+    fn set_state(&mut self, q: &[f64; 6], qd: &[f64; 6]) {
+        (**self).set_state(q, qd)
     }
-}
-
-impl ArmPlant for DecoupledArm {
-    fn step(&mut self, tau: &[f64; 6], dt: f64) {
-        for j in 0..6 {
-            (self.q[j], self.qd[j]) = InertiaAxis::step_exact(&self.params[j], self.q[j], self.qd[j], tau[j], dt);
-        }
-    }
-    fn q(&self) -> [f64; 6] {
-        self.q
-    }
-    fn qd(&self) -> [f64; 6] {
-        self.qd
+    fn failed_steps(&self) -> u64 {
+        (**self).failed_steps()
     }
 }
 
@@ -67,6 +48,7 @@ struct JointCell {
     q: AtomicU64,
     qd: AtomicU64,
     advanced: AtomicU32,
+    braked: AtomicBool,
 }
 
 fn load(a: &AtomicU64) -> f64 {
@@ -77,31 +59,36 @@ fn store(a: &AtomicU64, v: f64) {
     a.store(v.to_bits(), Ordering::Relaxed)
 }
 
-/// One joint of an [`ArmPlant`] as an emulator [`Axis`]: the drive's torque goes to the plant,
-/// the plant's state comes back; `advance` only notes that the drive's SYNC happened (the plant
-/// is stepped by its [`ArmLink`] once all six drives have applied their torques).
+/// One joint of an [`ArmPlant`] as an emulator [`Axis`]: the drive's torque (or its brake) goes
+/// to the plant, the plant's state comes back; `advance` only notes that the drive's SYNC
+/// happened (the plant is stepped by its [`ArmLink`] once all six drives have acted).
 pub struct PlantAxis {
     cells: Arc<[JointCell; 6]>,
     joint: usize,
     torque: f64,
+    braked: bool,
     position_gain: f64,
     velocity_gain: f64,
 }
 
 impl Axis for PlantAxis {
     fn apply_torque(&mut self, torque: f64) {
-        self.torque = torque;
+        (self.torque, self.braked) = (torque, false);
     }
     fn apply_position_target(&mut self, position: f64, torque_limit: f64) {
         // The drive's own position loop (CSP), on the plant's state at the step start.
         let c = &self.cells[self.joint];
         let t = self.position_gain * (position - load(&c.q)) - self.velocity_gain * load(&c.qd);
-        self.torque = t.clamp(-torque_limit, torque_limit);
+        (self.torque, self.braked) = (t.clamp(-torque_limit, torque_limit), false);
+    }
+    fn apply_brake(&mut self) {
+        (self.torque, self.braked) = (0.0, true);
     }
     fn advance(&mut self, _dt: f64) {
         // The plant steps by its link's period: the SYNC period of the description.
         let c = &self.cells[self.joint];
         store(&c.torque, self.torque);
+        c.braked.store(self.braked, Ordering::Relaxed);
         c.advanced.fetch_add(1, Ordering::Relaxed);
     }
     fn position(&self) -> f64 {
@@ -121,13 +108,15 @@ pub struct ArmLink<P> {
     cells: Arc<[JointCell; 6]>,
     dt: f64,
     steps: u64,
+    /// Where each braked axis was when its brake engaged (the brake holds it there).
+    locked: [Option<f64>; 6],
 }
 
 impl<P: ArmPlant> ArmLink<P> {
     /// `plant`, stepped by `dt` (the SYNC period) per cycle.
     pub fn new(plant: P, dt: f64) -> ArmLink<P> {
         let cells: Arc<[JointCell; 6]> = Arc::new(Default::default());
-        let link = ArmLink { plant, cells, dt, steps: 0 };
+        let link = ArmLink { plant, cells, dt, steps: 0, locked: [None; 6] };
         link.publish();
         link
     }
@@ -138,6 +127,8 @@ impl<P: ArmPlant> ArmLink<P> {
             cells: Arc::clone(&self.cells),
             joint: usize::from(joint - 1),
             torque: 0.0,
+            // Until its drive first acts, an axis is as its drive left it at power-up.
+            braked: false,
             position_gain: sim.position_gain,
             velocity_gain: sim.velocity_gain,
         }
@@ -160,7 +151,28 @@ impl<P: ArmPlant> ArmLink<P> {
             return false;
         }
         let tau = self.cells.each_ref().map(|c| load(&c.torque));
-        self.plant.step(&tau, self.dt);
+        let q_now = self.plant.q();
+        for (j, c) in self.cells.iter().enumerate() {
+            let braked = c.braked.load(Ordering::Relaxed);
+            self.locked[j] = braked.then(|| self.locked[j].unwrap_or(q_now[j]));
+        }
+        if self.locked.iter().all(Option::is_some) {
+            // Every axis braked: nothing moves (and the model need not be integrated).
+            self.plant.set_state(&self.locked.map(|l| l.unwrap_or_default()), &[0.0; 6]);
+        } else {
+            self.plant.step(&tau, self.dt);
+            if self.locked.iter().any(Option::is_some) {
+                // A brake is a rigid lock: the braked axes are put back where they engaged,
+                // at rest; the free ones keep what the step gave them.
+                let (mut q, mut qd) = (self.plant.q(), self.plant.qd());
+                for j in 0..6 {
+                    if let Some(l) = self.locked[j] {
+                        (q[j], qd[j]) = (l, 0.0);
+                    }
+                }
+                self.plant.set_state(&q, &qd);
+            }
+        }
         for c in self.cells.iter() {
             c.advanced.store(0, Ordering::Relaxed);
         }
@@ -174,8 +186,13 @@ impl<P: ArmPlant> ArmLink<P> {
         &self.plant
     }
 
-    /// Plant steps taken.
+    /// Plant steps taken (SYNCs served, braked or not).
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// Axes whose brake is engaged (bit `j` for axis `j + 1`).
+    pub fn braked(&self) -> u8 {
+        (0..6).filter(|&j| self.locked[j].is_some()).fold(0, |b, j| b | (1 << j))
     }
 }

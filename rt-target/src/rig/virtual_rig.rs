@@ -2,8 +2,8 @@
 //! of the two arm plants; stepped once per cycle (as a [`Peer`] of the master's hardware in one
 //! process, or on its own in `teleop-rt emulate`).
 
-use super::plant::{ArmLink, ArmPlant, DecoupledArm, PlantAxis};
-use crate::bus::description::{Arm, BusDescription, SimAxis};
+use super::plant::{ArmLink, ArmPlant, PlantAxis};
+use crate::bus::description::{Arm, BusDescription};
 use crate::bus::CanBus;
 use crate::emulator::{DriveEmulator, DriveRack};
 use crate::hw::canopen::Peer;
@@ -13,27 +13,6 @@ pub struct VirtualRig<B> {
     racks: Vec<(DriveRack<PlantAxis>, B)>,
     master: ArmLink<Box<dyn ArmPlant>>,
     slave: ArmLink<Box<dyn ArmPlant>>,
-}
-
-/// The `sim` values of the six joints of `arm`, in joint order; an error names a joint that
-/// has none.
-pub fn sim_params(desc: &BusDescription, arm: Arm) -> Result<[SimAxis; 6], String> {
-    let mut out = [None; 6];
-    for n in desc.buses.iter().flat_map(|b| &b.nodes).filter(|n| n.arm == arm) {
-        out[usize::from(n.joint - 1)] = n.sim;
-    }
-    if let Some(j) = out.iter().position(Option::is_none) {
-        return Err(format!("{arm:?} joint {}: no `sim` parameters to emulate it", j + 1));
-    }
-    Ok(out.map(|s| s.expect("checked above")))
-}
-
-/// The shipped plants: [`DecoupledArm`]s starting at `q0` of each arm.
-pub fn decoupled_plants(desc: &BusDescription, q0: [[f64; 6]; 2]) -> Result<[DecoupledArm; 2], String> {
-    Ok([
-        DecoupledArm::new(sim_params(desc, Arm::Master)?, q0[0]),
-        DecoupledArm::new(sim_params(desc, Arm::Slave)?, q0[1]),
-    ])
 }
 
 impl<B: CanBus> VirtualRig<B> {
@@ -56,7 +35,7 @@ impl<B: CanBus> VirtualRig<B> {
             for n in &cfg.nodes {
                 let sim = n.sim.ok_or_else(|| format!("node {}: no `sim` parameters to emulate it", n.node_id))?;
                 let link = if n.arm == Arm::Master { &master } else { &slave };
-                drives.push(DriveEmulator::new(n, cfg, link.axis(n.joint, &sim), sim.velocity_gain));
+                drives.push(DriveEmulator::new(n, cfg, link.axis(n.joint, &sim), &sim));
             }
             racks.push((DriveRack::new(drives), bus));
         }

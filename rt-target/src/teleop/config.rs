@@ -3,8 +3,8 @@
 
 use serde::Deserialize;
 
-use crate::rig::HandParams;
 use crate::rt::sched::RtSettings;
+use plant_fmus::models::OperatorData;
 
 /// Everything a run is configured with.
 #[derive(Clone, Debug, Deserialize)]
@@ -125,14 +125,35 @@ pub struct OperatorSettings {
     pub clutch_period_s: f64,
 }
 
-/// The virtual rig.
+/// The virtual rig: the plant models of `plant-fmus` behind the emulated drives.
 #[derive(Clone, Copy, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VirtualRigSettings {
-    /// The operator's hand on the master.
-    pub hand: HandParams,
+    /// Free text.
+    #[serde(default)]
+    pub comment: serde::de::IgnoredAny,
+    /// The operator's hand on the master's stick: its script and grip
+    /// (`plant-fmus/data/operator.json` format); `null` takes that file's.
+    pub hand: Option<OperatorData>,
+    /// Where the master arm starts, at rest (its joints: rad, joint 3 m); `null` for the arm's
+    /// home (`teleop-core/data/master_arm.json`).
+    pub master_start: Option<[f64; 6]>,
+    /// Payload of the Chula III, kg; `null` takes `plant-fmus/data/chula3_dynamics.json`'s.
+    pub payload_kg: Option<f64>,
+    /// Missed deadlines in a row that stop the virtual rig, replacing `safety.overrun_limit`
+    /// on in-process buses (the plants run on the loop's own clock, so a stall of the host
+    /// pauses them with the loop instead of leaving an arm unattended); `null` keeps the
+    /// safety setting. Misses are counted and reported either way.
+    pub overrun_limit: Option<u32>,
     /// Poll period of the drive emulators in `emulate` mode, µs.
     pub emulate_poll_us: u64,
+}
+
+impl VirtualRigSettings {
+    /// The hand's script and grip in force.
+    pub fn hand_script(&self) -> OperatorData {
+        self.hand.unwrap_or_else(plant_fmus::models::defaults::operator)
+    }
 }
 
 impl TeleopConfig {
@@ -162,7 +183,11 @@ impl TeleopConfig {
             }
         }
         let s = &self.safety;
-        if s.feedback_timeout_cycles == 0 || s.overrun_limit == 0 || s.torque_saturation_cycles == 0 {
+        if s.feedback_timeout_cycles == 0
+            || s.overrun_limit == 0
+            || s.torque_saturation_cycles == 0
+            || self.virtual_rig.overrun_limit == Some(0)
+        {
             return Err("safety cycle counts must be positive".into());
         }
         let positive = |v: &[f64; 6]| v.iter().all(|x| x.is_finite() && *x > 0.0);
@@ -182,6 +207,19 @@ impl TeleopConfig {
             || self.rig.contains(['/', '*', '$', '?', '#'])
         {
             return Err("velocity_filter_hz must be >= 0 and rig a plain key chunk".into());
+        }
+        let (hold, period) = (self.operator.clutch_hold_s, self.virtual_rig.hand_script().period);
+        let turns = hold / period;
+        if self.operator.clutch_period_s > 0.0 && hold > 0.0 && (turns < 0.5 || (turns - turns.round()).abs() > 1e-6) {
+            // Each hold indexes the slave by the stick's travel during it: only whole periods of
+            // the hand's script bring the stick back, otherwise the slave walks press by press
+            // to the edge of its workspace.
+            return Err(format!(
+                "operator.clutch_hold_s {hold} s must be a whole number of the hand's script periods ({period} s)"
+            ));
+        }
+        if self.virtual_rig.payload_kg.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
+            return Err("virtual_rig.payload_kg must be finite and >= 0".into());
         }
         Ok(())
     }

@@ -6,7 +6,6 @@ use rt_target::hw::faulty::FaultyBus;
 use rt_target::rig::VirtualRig;
 use rt_target::rt::{self, Control, CycleTask, LoopTiming, MonotonicClock, TimingStats};
 use rt_target::teleop::Injection;
-use teleop_core::controller::Controller;
 
 use crate::cli::RunArgs;
 
@@ -63,9 +62,7 @@ pub fn emulate(a: &RunArgs) -> Result<i32, String> {
         let bus = SocketCanBus::open(&b.interface, b.is_fd()).map_err(|e| format!("{}: {e}", b.interface))?;
         buses.push(FaultyBus::new(bus));
     }
-    let controller = Controller::from_defaults();
-    let q0 = rt_target::rig::start_positions(&desc, &controller)?;
-    let rig = rt_target::rig::virtual_rig(&desc, buses, q0, cfg.virtual_rig.hand)?;
+    let rig = rt_target::rig::virtual_rig(&desc, buses, &cfg.virtual_rig)?;
     let nodes: usize = desc.buses.iter().map(|b| b.nodes.len()).sum();
     let names: Vec<&str> = desc.buses.iter().map(|b| b.interface.as_str()).collect();
     println!("teleop-rt emulate: {nodes} emulated drives on {} ({rate} Hz SYNC expected)", names.join(", "));

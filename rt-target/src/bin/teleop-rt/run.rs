@@ -45,6 +45,14 @@ pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String>
     }
     if let Some(n) = a.overrun_limit {
         cfg.safety.overrun_limit = n;
+    } else if let Some(n) = cfg.virtual_rig.overrun_limit.filter(|_| desc.all_in_process()) {
+        eprintln!(
+            "teleop-rt: warning: virtual rig: a safe stop after {n} missed deadlines in a row \
+             (virtual_rig.overrun_limit), not {} (safety.overrun_limit, which real drives get): \
+             host stalls pause the plants with the loop; misses are still counted and reported",
+            cfg.safety.overrun_limit
+        );
+        cfg.safety.overrun_limit = n;
     }
     cfg.validate()?;
     Ok((cfg, desc, rate))
@@ -55,9 +63,8 @@ pub fn run(a: &RunArgs, bench: bool) -> Result<i32, String> {
     let controller = Controller::from_defaults();
     let inproc = desc.buses.iter().filter(|b| b.interface == "inproc").count();
     let nodes: usize = desc.buses.iter().map(|b| b.nodes.len()).sum();
-    if inproc == desc.buses.len() {
-        let q0 = rt_target::rig::start_positions(&desc, &controller)?;
-        let hw = rt_target::rig::in_process_hardware(&desc, q0, cfg.virtual_rig.hand)?;
+    if desc.all_in_process() {
+        let hw = rt_target::rig::in_process_hardware(&desc, &cfg.virtual_rig)?;
         println!(
             "teleop-rt: virtual rig `{}`: {nodes} emulated drives on {} in-process buses, {rate} Hz",
             cfg.rig,
