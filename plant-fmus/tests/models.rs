@@ -5,7 +5,9 @@ mod common;
 
 use common::Rng;
 use plant_fmus::dynamics::JointState;
-use plant_fmus::models::{defaults, Chula3Plant, MasterArmData, MasterArmPlant, MasterInputs, Operator, StickState};
+use plant_fmus::models::{
+    defaults, Chula3Plant, Integrator, MasterArmData, MasterArmPlant, MasterInputs, Operator, StickState,
+};
 use teleop_core::control::JointFriction;
 use teleop_core::kinematics::dh::JointKind;
 use teleop_core::math::{rot_from_row_major, rotation_angle, so3_exp, Pose, Vec3};
@@ -28,43 +30,54 @@ fn master_friction_is_the_model_the_controller_compensates() {
     assert_eq!(defaults::master_arm().friction, controller.master_friction.joints);
 }
 
+/// The integrators the tests hold the models to, with the relative energy drift each may
+/// show: RK4 at 0.25 ms (fourth order, the reference) and the default ROS2 at 1 ms (second
+/// order and L-stable, hence slightly dissipative).
+const INTEGRATORS: [(Integrator, f64, f64); 2] =
+    [(Integrator::Rk4, 0.25e-3, 1e-7), (Integrator::Rosenbrock2, 1e-3, 1e-5)];
+
 /// With gravity, friction and end stops off and no inputs, kinetic energy is all there is and
-/// must stay constant over 10 s (RK4 at the default 0.25 ms step).
+/// must stay constant over 10 s.
 #[test]
 fn energy_is_conserved_without_losses() {
-    let mut rng = Rng::new(41);
-    let mut master = master_with(|d| {
-        d.gravity = [0.0; 3];
-        d.friction = lossless_friction();
-        d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
-    });
-    let home = master.arm().params.home;
-    master.set_state(JointState { q: home, qd: [0.8, -0.6, 0.05, 1.5, -1.2, 2.0] });
-    let mut slave = Chula3Plant::new(
-        teleop_core::params::defaults::chula3(),
-        {
-            let mut d = defaults::chula3();
+    for setting in INTEGRATORS {
+        let mut rng = Rng::new(41);
+        let mut master = master_with(|d| {
             d.gravity = [0.0; 3];
             d.friction = lossless_friction();
             d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
-            d
-        },
-        2.0,
-    )
-    .expect("slave data");
-    let theta = slave.home_actuators();
-    slave.set_state(JointState { q: theta, qd: rng.symmetric(1.5) });
-    let (e_master, e_slave) = (master.energy().total(), slave.energy().total());
-    let (mut drift_master, mut drift_slave) = (0.0_f64, 0.0_f64);
-    for _ in 0..10_000 {
-        master.advance(&MasterInputs::default(), 1e-3).expect("master step");
-        slave.advance(&[0.0; 6], 1e-3).expect("slave step");
-        drift_master = drift_master.max((master.energy().total() - e_master).abs() / e_master);
-        drift_slave = drift_slave.max((slave.energy().total() - e_slave).abs() / e_slave);
+            (d.integrator, d.h_internal) = (setting.0, setting.1);
+        });
+        let home = master.arm().params.home;
+        master.set_state(JointState { q: home, qd: [0.8, -0.6, 0.05, 1.5, -1.2, 2.0] });
+        let mut slave = Chula3Plant::new(
+            teleop_core::params::defaults::chula3(),
+            {
+                let mut d = defaults::chula3();
+                d.gravity = [0.0; 3];
+                d.friction = lossless_friction();
+                d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
+                (d.integrator, d.h_internal) = (setting.0, setting.1);
+                d
+            },
+            2.0,
+        )
+        .expect("slave data");
+        let theta = slave.home_actuators();
+        slave.set_state(JointState { q: theta, qd: rng.symmetric(1.5) });
+        let (e_master, e_slave) = (master.energy().total(), slave.energy().total());
+        let (mut drift_master, mut drift_slave) = (0.0_f64, 0.0_f64);
+        for _ in 0..10_000 {
+            master.advance(&MasterInputs::default(), 1e-3).expect("master step");
+            slave.advance(&[0.0; 6], 1e-3).expect("slave step");
+            drift_master = drift_master.max((master.energy().total() - e_master).abs() / e_master);
+            drift_slave = drift_slave.max((slave.energy().total() - e_slave).abs() / e_slave);
+        }
+        let (name, _, bound) = setting;
+        eprintln!("{name:?}: relative energy drift over 10 s: master {drift_master:e}, Chula III {drift_slave:e}");
+        assert!(drift_master < bound, "{name:?} master: {drift_master:e}");
+        assert!(drift_slave < bound, "{name:?} Chula III: {drift_slave:e}");
     }
-    eprintln!("relative energy drift over 10 s: master {drift_master:e}, Chula III {drift_slave:e}");
-    assert!(drift_master < 1e-7, "master: {drift_master:e}");
-    assert!(drift_slave < 1e-7, "Chula III: {drift_slave:e}");
 }
 
 /// Gravity on, half balanced, friction and stops off: the arm falls, and kinetic plus the
@@ -72,24 +85,29 @@ fn energy_is_conserved_without_losses() {
 /// `c g(q) = c dV/dq`).
 #[test]
 fn partly_counterbalanced_master_conserves_energy_with_gravity() {
-    let mut master = master_with(|d| {
-        d.friction = lossless_friction();
-        d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
-        d.counterbalance = 0.5;
-    });
-    let q = [0.2, 1.4, 0.43, 0.3, 0.4, -0.2];
-    master.set_state(JointState { q, qd: [0.0; 6] });
-    let e0 = master.energy().total();
-    let mut worst = 0.0_f64;
-    let mut kinetic_max = 0.0_f64;
-    for _ in 0..2_000 {
-        master.advance(&MasterInputs::default(), 1e-3).expect("step");
-        let e = master.energy();
-        worst = worst.max((e.total() - e0).abs());
-        kinetic_max = kinetic_max.max(e.kinetic);
+    for setting in INTEGRATORS {
+        let mut master = master_with(|d| {
+            d.friction = lossless_friction();
+            d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
+            d.counterbalance = 0.5;
+            (d.integrator, d.h_internal) = (setting.0, setting.1);
+        });
+        let q = [0.2, 1.4, 0.43, 0.3, 0.4, -0.2];
+        master.set_state(JointState { q, qd: [0.0; 6] });
+        let e0 = master.energy().total();
+        let mut worst = 0.0_f64;
+        let mut kinetic_max = 0.0_f64;
+        for _ in 0..2_000 {
+            master.advance(&MasterInputs::default(), 1e-3).expect("step");
+            let e = master.energy();
+            worst = worst.max((e.total() - e0).abs());
+            kinetic_max = kinetic_max.max(e.kinetic);
+        }
+        let (name, _, bound) = setting;
+        assert!(kinetic_max > 1e-3, "the arm should fall: {kinetic_max}");
+        // A tenth of the 10 s test's bound: 2 s of motion.
+        assert!(worst / kinetic_max < 0.1 * bound, "{name:?}: drift {:e}", worst / kinetic_max);
     }
-    assert!(kinetic_max > 1e-3, "the arm should fall: {kinetic_max}");
-    assert!(worst / kinetic_max < 1e-8, "drift {:e}", worst / kinetic_max);
 }
 
 /// Without counterweights, joint 2 must hold the weight of the rod and wrist: each body's mass
@@ -98,7 +116,7 @@ fn partly_counterbalanced_master_conserves_energy_with_gravity() {
 /// point, z6 = -z4 at theta5 = 0).
 #[test]
 fn master_gravity_torque_at_home_is_the_weight_times_the_lever() {
-    let master = master_with(|_| {});
+    let master = master_with(|d| d.counterbalance = 0.0);
     let d = defaults::master_arm();
     let rod = master.arm().params.home[2];
     let levers = [rod + d.links[2].com[2], rod + d.links[3].com[2], rod, rod - d.links[5].com[2]];

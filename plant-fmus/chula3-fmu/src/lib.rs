@@ -1,11 +1,12 @@
 //! The `chula3` FMU: the Chula III slave of `plant_fmus::models` as an FMI 2.0 co-simulation
 //! slave, with the variables of the interface contract (design.md §4) plus the parameter
-//! `h_internal` and the outputs `q` (DH joint angles), `limits` and `saturated`.
+//! `h_internal`, `integrator` and the outputs `q` (DH joint angles), `limits` and `saturated`.
 //!
 //! Inputs are the actuator torques at the link side (joint 3: the five-bar's forearm
 //! actuator), clamped at the drives' limits; outputs are actuator angles as the encoders read
 //! them, true rates and the tool pose from the true state. Each `fmi2DoStep(t, h)` integrates
-//! `ceil(h / h_internal)` equal RK4 steps with the inputs held. The payload (kg, at the tool
+//! `ceil(h / h_internal)` equal steps (ROS2 by default, RK4 if `integrator` = 2) with the
+//! inputs held. The payload (kg, at the tool
 //! point) is fixed at initialization; the hidden state saved with the FMU state is the
 //! payload in force and the true actuator state.
 //!
@@ -16,7 +17,7 @@ use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment}
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use plant_fmus::dynamics::JointState;
 use plant_fmus::models::defaults::{self, load_or, CHULA3_DYNAMICS_JSON};
-use plant_fmus::models::{Chula3Data, Chula3Plant};
+use plant_fmus::models::{Chula3Data, Chula3Plant, Integrator};
 use plant_fmus::state_bytes;
 use teleop_core::kinematics::Chula3Params;
 use teleop_core::params::CHULA3_JSON;
@@ -28,6 +29,7 @@ pub struct Chula3Fmu {
     payload: f64,
     theta0: [f64; 6],
     h_internal: f64,
+    integrator: i32,
     theta: [f64; 6],
     thetad: [f64; 6],
     x: [f64; 3],
@@ -55,6 +57,7 @@ impl Chula3Fmu {
             self.plant = Chula3Plant::new(self.geometry, self.data, payload).map_err(|e| e.to_string())?;
             self.plant.set_state(state);
         }
+        self.plant.set_integrator(Integrator::from_code(self.integrator)?);
         self.plant.set_h_internal(self.h_internal).map_err(|e| e.to_string())
     }
 }
@@ -103,7 +106,13 @@ impl Model for Chula3Fmu {
             .min(1e-6)
             .max(0.01)
             .unit("s")
-            .describe("internal RK4 step; a communication step h takes ceil(h / h_internal) equal steps");
+            .describe("internal step; a communication step h takes ceil(h / h_internal) equal steps");
+        t.integer("integrator", |m| &mut m.integrator)
+            .parameter()
+            .start(data.integrator.code())
+            .min(1.0)
+            .max(2.0)
+            .describe(Integrator::DESCRIPTION);
         t.real_array("theta", |m| &mut m.theta)
             .output()
             .unit("rad")
@@ -149,6 +158,7 @@ impl Model for Chula3Fmu {
             payload: data.payload,
             theta0: [0.0; 6],
             h_internal: data.h_internal,
+            integrator: data.integrator.code(),
             theta: [0.0; 6],
             thetad: [0.0; 6],
             x: [0.0; 3],
@@ -173,6 +183,7 @@ impl Model for Chula3Fmu {
         // A restored FMU state rebuilt the plant for its payload already; h_internal is kept
         // within its min/max by the layer, so this neither allocates nor fails here.
         self.plant.set_h_internal(self.h_internal).map_err(|e| StepError::Discard(e.to_string()))?;
+        self.plant.set_integrator(Integrator::from_code(self.integrator).map_err(StepError::Discard)?);
         self.plant.advance(&self.tau, h).map_err(|e| StepError::Discard(e.to_string()))?;
         self.publish();
         Ok(())

@@ -1,9 +1,9 @@
 //! The `master_arm` FMU: the tendon-pulley master arm of `plant_fmus::models` as an FMI 2.0
 //! co-simulation slave, with the variables of the interface contract (design.md §4) plus the
-//! parameters `counterbalance` and `h_internal` and the output `limits`.
+//! parameters `counterbalance`, `h_internal` and `integrator` and the output `limits`.
 //!
-//! Each `fmi2DoStep(t, h)` integrates `ceil(h / h_internal)` equal RK4 steps with the inputs
-//! held as they were set before the step. Outputs depend on the state only (no direct
+//! Each `fmi2DoStep(t, h)` integrates `ceil(h / h_internal)` equal steps (ROS2 by default,
+//! RK4 if `integrator` = 2) with the inputs held as they were set before the step. Outputs depend on the state only (no direct
 //! feedthrough): `q` as the encoders read it, `qd` the true rates, the stick's pose and twist
 //! from the true state (the operator's hand holds the real stick). The true joint state is
 //! the hidden state saved with the FMU state.
@@ -16,7 +16,7 @@ use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment}
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use plant_fmus::dynamics::JointState;
 use plant_fmus::models::defaults::{self, load_or, MASTER_ARM_DYNAMICS_JSON};
-use plant_fmus::models::{MasterArmPlant, MasterInputs};
+use plant_fmus::models::{Integrator, MasterArmPlant, MasterInputs};
 use plant_fmus::state_bytes;
 use teleop_core::kinematics::master::{JOINT_EFFORT_UNITS, JOINT_RATE_UNITS, JOINT_UNITS};
 use teleop_core::params::MASTER_ARM_JSON;
@@ -30,6 +30,7 @@ pub struct MasterArmFmu {
     q0: [f64; 6],
     counterbalance: f64,
     h_internal: f64,
+    integrator: i32,
     q: [f64; 6],
     qd: [f64; 6],
     x: [f64; 3],
@@ -49,6 +50,7 @@ impl MasterArmFmu {
 
     fn apply_parameters(&mut self) -> Result<(), String> {
         self.plant.set_counterbalance(self.counterbalance).map_err(|e| e.to_string())?;
+        self.plant.set_integrator(Integrator::from_code(self.integrator)?);
         self.plant.set_h_internal(self.h_internal).map_err(|e| e.to_string())
     }
 }
@@ -107,7 +109,13 @@ impl Model for MasterArmFmu {
             .min(1e-6)
             .max(0.01)
             .unit("s")
-            .describe("internal RK4 step; a communication step h takes ceil(h / h_internal) equal steps");
+            .describe("internal step; a communication step h takes ceil(h / h_internal) equal steps");
+        t.integer("integrator", |m| &mut m.integrator)
+            .parameter()
+            .start(data.integrator.code())
+            .min(1.0)
+            .max(2.0)
+            .describe(Integrator::DESCRIPTION);
         t.real_array("q", |m| &mut m.q)
             .output()
             .unit_each(&JOINT_UNITS)
@@ -150,6 +158,7 @@ impl Model for MasterArmFmu {
             q0: [0.0; 6],
             counterbalance: 0.0,
             h_internal: 0.0,
+            integrator: 1,
             q: [0.0; 6],
             qd: [0.0; 6],
             x: [0.0; 3],

@@ -1,5 +1,5 @@
 //! The master_arm FMU through its generated fmi2* functions: start pose against Table 1's
-//! forward kinematics, FMU state, reset, a discarded step.
+//! forward kinematics, FMU state, reset, a discarded step, the integrator parameter.
 
 #[path = "../../tests/common/mod.rs"]
 mod common;
@@ -8,7 +8,7 @@ mod harness;
 
 use harness::Fmu;
 use master_arm::MasterArmFmu;
-use modeldescription::ffi::FMI2_DISCARD;
+use modeldescription::ffi::{FMI2_DISCARD, FMI2_ERROR};
 use teleop_core::kinematics::MasterArm;
 use teleop_core::math::rot_to_row_major;
 
@@ -48,21 +48,42 @@ fn fmu_state_round_trip_and_reset() {
     fmu.check_state_and_reset(&[], &outputs, 1e-3, 100, 100);
 }
 
-#[test]
-fn a_step_that_blows_up_is_discarded_with_a_message() {
-    // A 10 ms internal step is far beyond what the wrist's friction and stops allow.
-    let params = [("h_internal", 0.01)];
-    let fmu = Fmu::<MasterArmFmu>::ready(api(), &params);
+/// Full torque for 10 s in 10 ms internal steps: far beyond what the wrist's friction and
+/// stops allow an explicit method.
+fn hammer(fmu: &Fmu<MasterArmFmu>) -> i32 {
     fmu.set_array("tau", &[3.0, 3.0, 20.0, 0.5, 0.5, 0.5]);
     let mut t = 0.0;
-    let status = loop {
+    loop {
         let s = fmu.step(t, 0.01);
         t += 0.01;
         if s != 0 || t > 10.0 {
             break s;
         }
-    };
+    }
+}
+
+#[test]
+fn a_step_that_blows_up_is_discarded_with_a_message() {
+    let fmu = Fmu::<MasterArmFmu>::new(api());
+    fmu.set_integer("integrator", 2);
+    fmu.initialize(&[("h_internal", 0.01)]);
+    let status = hammer(&fmu);
     assert_eq!(status, FMI2_DISCARD, "{:?}", fmu.messages());
     assert!(fmu.messages().iter().any(|m| m.contains("non-finite")), "{:?}", fmu.messages());
     assert!(fmu.get("q[1]").is_finite(), "the state before the failed step is kept");
+}
+
+#[test]
+fn the_implicit_default_survives_steps_that_break_rk4() {
+    let fmu = Fmu::<MasterArmFmu>::ready(api(), &[("h_internal", 0.01)]);
+    assert_eq!(hammer(&fmu), 0, "{:?}", fmu.messages());
+    // Every joint ends pressed into its upper stop, at rest.
+    let max = teleop_core::params::defaults::master_arm().joint_max;
+    for i in 0..6 {
+        assert!(fmu.get(&format!("q[{}]", i + 1)) > max[i], "joint {}", i + 1);
+        assert!(fmu.get(&format!("qd[{}]", i + 1)).abs() < 1e-3, "joint {}", i + 1);
+    }
+    let refused = Fmu::<MasterArmFmu>::new(api());
+    assert_eq!(refused.try_set_integer("integrator", 3), FMI2_ERROR, "outside [1, 2]");
+    assert!(refused.messages().iter().any(|m| m.contains("integrator")), "{:?}", refused.messages());
 }

@@ -15,7 +15,8 @@
 //!   from actuators behind a constant linear [`Transmission`] `q = T a + c` (the Chula III's
 //!   five-bar), rotor inertias on the actuator side;
 //! - [`rk4`]: a fixed-step RK4 integrator over [`JointState`] (or any [`Integrable`] state),
-//!   driven by [`Chain::state_rate`].
+//!   driven by [`Chain::state_rate`]; [`rosenbrock`]: the linearly implicit ROS2, which treats
+//!   the stiff joint effects (friction near rest, end stops) implicitly and so takes 1 ms steps.
 //!
 //! Conventions: link `i`'s body is rigid with DH frame `i`, and joint `i` turns about (or slides
 //! along) that frame's z axis. Spatial vectors follow Featherstone (angular part first). Every
@@ -32,6 +33,7 @@ mod inverse;
 mod mass_matrix;
 pub mod params;
 pub mod rk4;
+pub mod rosenbrock;
 mod spatial;
 mod transmission;
 
@@ -39,4 +41,5 @@ pub use chain::{Chain, ChainDynamics, Energy, JointState, Wrench};
 pub use error::{DynamicsError, InertiaError};
 pub use inertia::LinkInertia;
 pub use rk4::{rk4_advance, rk4_step, Integrable};
+pub use rosenbrock::{ros2_advance, ros2_step, Linearization};
 pub use transmission::Transmission;

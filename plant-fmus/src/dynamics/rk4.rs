@@ -46,17 +46,25 @@ where
     X: Integrable,
     F: FnMut(f64, &X) -> X,
 {
-    if !(duration.is_finite() && duration > 0.0 && max_step > 0.0) {
+    let Some((steps, h)) = equal_steps(duration, max_step) else {
         return *x;
-    }
-    // The tiny slack keeps 1 ms / 0.25 ms at 4 steps despite rounding in the division.
-    let steps = ((duration / max_step) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-    let h = duration / steps as f64;
+    };
     let mut state = *x;
     for k in 0..steps {
         state = rk4_step(&mut rate, t + k as f64 * h, &state, h);
     }
     state
+}
+
+/// How a fixed-step integrator covers `duration` in equal steps no longer than `max_step`:
+/// `(count, length)`, or `None` when there is nothing to cover (zero, negative or non-finite).
+pub(crate) fn equal_steps(duration: f64, max_step: f64) -> Option<(usize, f64)> {
+    if !(duration.is_finite() && duration > 0.0 && max_step > 0.0) {
+        return None;
+    }
+    // The tiny slack keeps 1 ms / 0.25 ms at 4 steps despite rounding in the division.
+    let steps = ((duration / max_step) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+    Some((steps, duration / steps as f64))
 }
 
 #[cfg(test)]

@@ -15,9 +15,10 @@
 //! true state.
 
 use super::joint::{limit_bits, quantize, EndStop};
-use super::{advance_checked, chain_dynamics, positive, ModelError, StepFailure};
+use super::{advance_checked, chain_dynamics, positive, Dynamics, Integrator, ModelError, StepFailure, Stepping};
 use crate::dynamics::params::BodyData;
-use crate::dynamics::{Chain, Energy, JointState, Transmission};
+use crate::dynamics::{Chain, Energy, JointState, Linearization, Transmission};
+use nalgebra::SMatrix;
 use serde::Deserialize;
 use teleop_core::control::JointFriction;
 use teleop_core::kinematics::dh::JointKind;
@@ -69,8 +70,13 @@ pub struct Chula3Data {
     pub encoder_counts: [f64; 6],
     /// Default payload at the tool point, kg.
     pub payload: f64,
-    /// Internal RK4 step, s.
+    /// Internal step, s.
     pub h_internal: f64,
+    /// Internal step of ROS2 while a joint is in (or about to enter) an end stop, s.
+    pub h_contact: f64,
+    /// How the internal steps integrate (default ROS2).
+    #[serde(default)]
+    pub integrator: Integrator,
 }
 
 /// What the Chula III shows.
@@ -124,6 +130,7 @@ impl Chula3Plant {
             positive(&format!("encoder_counts[{}]", i + 1), data.encoder_counts[i])?;
         }
         positive("h_internal", data.h_internal)?;
+        positive("h_contact", data.h_contact)?;
         let transmission = Transmission {
             t: kin.five_bar().jacobian(),
             rotor: data.actuators.map(|a| a.ratio * a.ratio * a.rotor_inertia),
@@ -180,10 +187,19 @@ impl Chula3Plant {
         self.kin.five_bar().actuators_from_joints(&home.q)
     }
 
-    /// Sets the internal RK4 step, s.
+    /// Sets the internal step, s.
     pub fn set_h_internal(&mut self, h: f64) -> Result<(), ModelError> {
         self.data.h_internal = positive("h_internal", h)?;
         Ok(())
+    }
+
+    /// Sets how the internal steps integrate.
+    pub fn set_integrator(&mut self, integrator: Integrator) {
+        self.data.integrator = integrator;
+    }
+
+    fn stepping(&self) -> Stepping {
+        Stepping { integrator: self.data.integrator, h_internal: self.data.h_internal, h_contact: self.data.h_contact }
     }
 
     /// DH joint state of actuator state `x`.
@@ -227,12 +243,34 @@ impl Chula3Plant {
         JointState { q: x.qd, qd: add }
     }
 
+    /// The actuator-space mass matrix `T^T M T + diag(rotor)` and the stiff parts over a step
+    /// from actuator state `x` toward `predicted`: gear friction chords at the actuators, end stops on the DH joints seen
+    /// through the five-bar (`T^T K T`, `T^T D T`).
+    pub fn linearize(&self, x: &JointState<6>, predicted: &JointState<6>) -> Linearization<6> {
+        let joints = self.joints(x);
+        let p = &self.kin.params;
+        let (mut k, mut d) = ([0.0; 6], [0.0; 6]);
+        for i in 0..6 {
+            (k[i], d[i]) =
+                self.data.end_stops[i].linearization(joints.q[i], joints.qd[i], p.joint_min[i], p.joint_max[i]);
+        }
+        let t = &self.transmission.t;
+        let through = |m: [f64; 6]| t.tr_mul(&(SMatrix::from_diagonal(&m.into()) * t));
+        let friction: [f64; 6] = core::array::from_fn(|i| self.data.friction[i].chord(x.qd[i], predicted.qd[i]));
+        Linearization {
+            mass: t.tr_mul(&(self.chain.mass_matrix(&joints.q) * t))
+                + SMatrix::from_diagonal(&self.transmission.rotor.into()),
+            stiffness: through(k),
+            damping: through(d) + SMatrix::from_diagonal(&friction.into()),
+        }
+    }
+
     /// Advances the state over `h` seconds with `tau` held, in `ceil(h / h_internal)` equal
-    /// RK4 steps. A non-finite result is refused and the state kept.
+    /// steps of the data's integrator. A non-finite result is refused and the state kept.
     pub fn advance(&mut self, tau: &[f64; 6], h: f64) -> Result<(), StepFailure> {
-        let h_internal = self.data.h_internal;
         let mut state = self.state;
-        let result = advance_checked(&mut state, h, h_internal, |_t, x| self.rate(x, tau));
+        let model = Held { plant: self, tau };
+        let result = advance_checked(&mut state, h, self.stepping(), &model);
         self.state = state;
         result
     }
@@ -260,5 +298,24 @@ impl Chula3Plant {
         let e = self.chain.energy(&joints.q, &joints.qd);
         let rotors: f64 = (0..6).map(|i| self.transmission.rotor[i] * self.state.qd[i] * self.state.qd[i]).sum();
         Energy { kinetic: e.kinetic + 0.5 * rotors, potential: e.potential }
+    }
+}
+
+/// The arm under actuator torques held over a step.
+struct Held<'a> {
+    plant: &'a Chula3Plant,
+    tau: &'a [f64; 6],
+}
+
+impl Dynamics for Held<'_> {
+    fn rate(&self, x: &JointState<6>) -> JointState<6> {
+        self.plant.rate(x, self.tau)
+    }
+    fn linearize(&self, x: &JointState<6>, predicted: &JointState<6>) -> Linearization<6> {
+        self.plant.linearize(x, predicted)
+    }
+    fn in_stop(&self, theta: &[f64; 6]) -> bool {
+        let p = &self.plant.kin.params;
+        limit_bits(&self.plant.kin.five_bar().joints_from_actuators(theta), &p.joint_min, &p.joint_max) != 0
     }
 }

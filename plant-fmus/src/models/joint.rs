@@ -46,6 +46,16 @@ impl EndStop {
             0.0
         }
     }
+
+    /// `(K, D) = (-d tau / dq, -d tau / dqd)` of [`torque`](Self::torque) at `(q, qd)`: the
+    /// spring and damper while the stop pushes, zero inside the limits or once it lets go.
+    pub fn linearization(&self, q: f64, qd: f64, lo: f64, hi: f64) -> (f64, f64) {
+        if self.torque(q, qd, lo, hi) != 0.0 {
+            (self.stiffness, self.damping)
+        } else {
+            (0.0, 0.0)
+        }
+    }
 }
 
 /// The encoder reading of joint position `q`: `q` rounded to the nearest count, with
@@ -76,6 +86,18 @@ mod tests {
         // Leaving fast: the damper would pull, so nothing.
         assert_eq!(stop.torque(1.01, -5.0, 0.0, 1.0), 0.0);
         assert!((stop.torque(-0.02, 0.0, 0.0, 1.0) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn end_stop_linearization_is_the_torque_derivative() {
+        let stop = EndStop { stiffness: 100.0, damping: 2.0 };
+        for (q, qd) in [(1.01, 0.5), (-0.02, -0.3), (0.5, 1.0), (1.01, -5.0)] {
+            let e = 1e-8;
+            let k = -(stop.torque(q + e, qd, 0.0, 1.0) - stop.torque(q - e, qd, 0.0, 1.0)) / (2.0 * e);
+            let d = -(stop.torque(q, qd + e, 0.0, 1.0) - stop.torque(q, qd - e, 0.0, 1.0)) / (2.0 * e);
+            let (kl, dl) = stop.linearization(q, qd, 0.0, 1.0);
+            assert!((k - kl).abs() < 1e-5 && (d - dl).abs() < 1e-5, "at ({q}, {qd}): ({kl}, {dl}) vs ({k}, {d})");
+        }
     }
 
     #[test]

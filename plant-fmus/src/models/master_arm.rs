@@ -2,18 +2,21 @@
 //! [`MasterArm`]) with assumed inertias ([`MasterArmData`]).
 //!
 //! Joint torques on the arm: `tau_motor` (clamped at the motors' `torque_limit`) `- tau_f(qd)`
-//! (friction) `+ tau_stop(q, qd)` (end stops) `+ c g(q)` (counterweights balancing a fraction
-//! `c` of the arm's own gravity), and the operator's hand wrench at the stick through `J^T`.
-//! The motors' rotors add `n^2 J_m` to the mass matrix's diagonal.
+//! (friction) `+ tau_stop(q, qd)` (end stops), and the operator's hand wrench at the stick
+//! through `J^T`. Counterweights balance a fraction `c` of the arm's own gravity torque; as
+//! `g(q)` is linear in the gravity vector, the chain carries gravity `(1 - c) g` instead of
+//! adding `c g(q)` (the same torques, without a second recursion per evaluation). The motors'
+//! rotors add `n^2 J_m` to the mass matrix's diagonal.
 //!
 //! Outputs: `q` as the encoders read it (quantized); `qd` the true rates (what a drive's
 //! velocity estimate gives at 1 kHz, without the noise of differencing counts); the stick's
 //! pose and twist from the true state, because the operator's hand holds the real stick.
 
 use super::joint::{limit_bits, quantize, EndStop, MotorData};
-use super::{advance_checked, chain_dynamics, positive, ModelError, StepFailure};
+use super::{advance_checked, chain_dynamics, positive, Dynamics, Integrator, ModelError, StepFailure, Stepping};
 use crate::dynamics::params::BodyData;
-use crate::dynamics::{Chain, Energy, JointState, Wrench};
+use crate::dynamics::{Chain, Energy, JointState, Linearization, Wrench};
+use nalgebra::SMatrix;
 use serde::Deserialize;
 use teleop_core::control::JointFriction;
 use teleop_core::kinematics::{MasterArm, MasterArmParams};
@@ -40,8 +43,13 @@ pub struct MasterArmData {
     pub encoder_counts: [f64; 6],
     /// Fraction of the arm's gravity torque balanced by counterweights.
     pub counterbalance: f64,
-    /// Internal RK4 step, s.
+    /// Internal step, s.
     pub h_internal: f64,
+    /// Internal step of ROS2 while a joint is in (or about to enter) an end stop, s.
+    pub h_contact: f64,
+    /// How the internal steps integrate (default ROS2).
+    #[serde(default)]
+    pub integrator: Integrator,
 }
 
 /// What acts on the master arm over a step (held constant).
@@ -93,9 +101,11 @@ impl MasterArmPlant {
             positive(&format!("encoder_counts[{}]", i + 1), *c)?;
         }
         positive("h_internal", data.h_internal)?;
-        check_counterbalance(data.counterbalance)?;
+        positive("h_contact", data.h_contact)?;
         let state = JointState { q: arm.home, qd: [0.0; 6] };
-        Ok(MasterArmPlant { arm: kin, chain, data, state })
+        let mut plant = MasterArmPlant { arm: kin, chain, data, state };
+        plant.set_counterbalance(data.counterbalance)?;
+        Ok(plant)
     }
 
     /// The shipped arm (`teleop-core/data/master_arm.json` and
@@ -110,7 +120,7 @@ impl MasterArmPlant {
         &self.arm
     }
 
-    /// The rigid-body chain.
+    /// The rigid-body chain, with the gravity the counterweights leave, `(1 - c) g`.
     pub fn chain(&self) -> &Chain<6> {
         &self.chain
     }
@@ -133,26 +143,33 @@ impl MasterArmPlant {
     /// Sets the counterbalanced fraction of gravity (0 none, 1 full; up to 1.5 allowed).
     pub fn set_counterbalance(&mut self, fraction: f64) -> Result<(), ModelError> {
         self.data.counterbalance = check_counterbalance(fraction)?;
-        Ok(())
+        let left = Vec3::from(self.data.gravity) * (1.0 - self.data.counterbalance);
+        self.chain.set_gravity(left).map_err(ModelError::Dynamics)
     }
 
-    /// Sets the internal RK4 step, s.
+    /// Sets the internal step, s.
     pub fn set_h_internal(&mut self, h: f64) -> Result<(), ModelError> {
         self.data.h_internal = positive("h_internal", h)?;
         Ok(())
     }
 
-    /// The joint torques other than the hand's: clamped motor torques, friction, end stops
-    /// and counterweights, at state `x`.
+    /// Sets how the internal steps integrate.
+    pub fn set_integrator(&mut self, integrator: Integrator) {
+        self.data.integrator = integrator;
+    }
+
+    fn stepping(&self) -> Stepping {
+        Stepping { integrator: self.data.integrator, h_internal: self.data.h_internal, h_contact: self.data.h_contact }
+    }
+
+    /// The joint torques other than the hand's and gravity's: clamped motor torques,
+    /// friction and end stops, at state `x`.
     pub fn joint_torques(&self, x: &JointState<6>, tau_motor: &[f64; 6]) -> [f64; 6] {
         let p = &self.arm.params;
-        let c = self.data.counterbalance;
-        let balance = if c != 0.0 { self.chain.gravity_torques(&x.q) } else { [0.0; 6] };
         core::array::from_fn(|i| {
             let limit = p.torque_limit[i];
             tau_motor[i].clamp(-limit, limit) - self.data.friction[i].torque(x.qd[i])
                 + self.data.end_stops[i].torque(x.q[i], x.qd[i], p.joint_min[i], p.joint_max[i])
-                + c * balance[i]
         })
     }
 
@@ -163,12 +180,30 @@ impl MasterArmPlant {
         self.chain.state_rate(x, &tau, Some(&wrench))
     }
 
+    /// The mass matrix and the joints' stiff parts over a step from `x` toward `predicted`:
+    /// the friction's chord between the two rates, the end stops' spring and damper where they
+    /// push at `x`.
+    pub fn linearize(&self, x: &JointState<6>, predicted: &JointState<6>) -> Linearization<6> {
+        let p = &self.arm.params;
+        let (mut k, mut d) = ([0.0; 6], [0.0; 6]);
+        for i in 0..6 {
+            let (ks, ds) = self.data.end_stops[i].linearization(x.q[i], x.qd[i], p.joint_min[i], p.joint_max[i]);
+            k[i] = ks;
+            d[i] = ds + self.data.friction[i].chord(x.qd[i], predicted.qd[i]);
+        }
+        Linearization {
+            mass: self.chain.mass_matrix(&x.q),
+            stiffness: SMatrix::from_diagonal(&k.into()),
+            damping: SMatrix::from_diagonal(&d.into()),
+        }
+    }
+
     /// Advances the state over `h` seconds with `inputs` held, in `ceil(h / h_internal)` equal
-    /// RK4 steps. A non-finite result is refused and the state kept.
+    /// steps of the data's integrator. A non-finite result is refused and the state kept.
     pub fn advance(&mut self, inputs: &MasterInputs, h: f64) -> Result<(), StepFailure> {
-        let h_internal = self.data.h_internal;
         let mut state = self.state;
-        let result = advance_checked(&mut state, h, h_internal, |_t, x| self.rate(x, inputs));
+        let model = Held { plant: self, inputs };
+        let result = advance_checked(&mut state, h, self.stepping(), &model);
         self.state = state;
         result
     }
@@ -192,8 +227,26 @@ impl MasterArmPlant {
     /// Kinetic energy and the potential energy left unbalanced, `(1 - c) V(q)` (J): with
     /// friction and end stops off and no inputs, their sum is constant.
     pub fn energy(&self) -> Energy {
-        let e = self.chain.energy(&self.state.q, &self.state.qd);
-        Energy { kinetic: e.kinetic, potential: (1.0 - self.data.counterbalance) * e.potential }
+        self.chain.energy(&self.state.q, &self.state.qd)
+    }
+}
+
+/// The arm under inputs held over a step.
+struct Held<'a> {
+    plant: &'a MasterArmPlant,
+    inputs: &'a MasterInputs,
+}
+
+impl Dynamics for Held<'_> {
+    fn rate(&self, x: &JointState<6>) -> JointState<6> {
+        self.plant.rate(x, self.inputs)
+    }
+    fn linearize(&self, x: &JointState<6>, predicted: &JointState<6>) -> Linearization<6> {
+        self.plant.linearize(x, predicted)
+    }
+    fn in_stop(&self, q: &[f64; 6]) -> bool {
+        let p = &self.plant.arm.params;
+        limit_bits(q, &p.joint_min, &p.joint_max) != 0
     }
 }
 

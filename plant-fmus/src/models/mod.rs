@@ -14,7 +14,9 @@
 //! defaults ([`defaults`]) and loadable from elsewhere.
 //!
 //! Integration: each plant advances over a communication step `h` in `ceil(h / h_internal)`
-//! equal RK4 steps with its inputs held ([`rk4_advance`](crate::dynamics::rk4_advance)). A step
+//! equal steps with its inputs held, by the linearly implicit ROS2 at 1 ms
+//! ([`ros2_advance`](crate::dynamics::ros2_advance), the default) or by RK4
+//! ([`rk4_advance`](crate::dynamics::rk4_advance)) at a quarter of that ([`Integrator`]). A step
 //! whose result is not finite is refused and leaves the state as it was. Nothing in the
 //! per-step path allocates.
 
@@ -30,8 +32,10 @@ pub use master_arm::{MasterArmData, MasterArmPlant, MasterInputs, MasterOutputs}
 pub use operator::{HandWrench, Operator, OperatorData, StickState, Task};
 
 use crate::dynamics::params::BodyData;
-use crate::dynamics::{rk4_advance, ChainDynamics, DynamicsError, JointState};
+use crate::dynamics::rk4::equal_steps;
+use crate::dynamics::{rk4_advance, ros2_advance, ChainDynamics, DynamicsError, JointState, Linearization};
 use core::fmt;
+use serde::Deserialize;
 use teleop_core::Vec3;
 
 /// Why a model could not be built from its data.
@@ -63,7 +67,8 @@ impl From<DynamicsError> for ModelError {
 /// A step that was not taken: its result was not finite (the state is unchanged).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepFailure {
-    /// 1-based joint whose position or rate became non-finite.
+    /// 1-based joint whose position or rate became non-finite (0: not known, the implicit
+    /// step's matrix did not factorise).
     pub joint: usize,
     /// The internal step used, s.
     pub h_internal: f64,
@@ -71,12 +76,17 @@ pub struct StepFailure {
 
 impl fmt::Display for StepFailure {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "the state of joint {} became non-finite during the step (internal step {} s); \
-             the step was not taken: try a smaller h_internal or smaller inputs",
-            self.joint, self.h_internal
-        )
+        match self.joint {
+            0 => {
+                write!(f, "the implicit step's matrix was not positive definite (internal step {} s)", self.h_internal)?
+            }
+            j => write!(
+                f,
+                "the state of joint {j} became non-finite during the step (internal step {} s)",
+                self.h_internal
+            )?,
+        }
+        f.write_str("; the step was not taken: try a smaller h_internal or smaller inputs")
     }
 }
 
@@ -89,20 +99,106 @@ pub(crate) fn positive(what: &str, value: f64) -> Result<f64, ModelError> {
     }
 }
 
-/// Advances `state` over `h` in equal RK4 steps of at most `h_internal` under `rate`, and
-/// commits the result only if it is finite.
+/// How a plant integrates over a communication step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// The linearly implicit ROS2 ([`ros2_advance`]): friction near rest and the end stops
+    /// implicit, second order, L-stable; 1 ms steps (the default).
+    #[default]
+    Rosenbrock2,
+    /// Classical RK4 ([`rk4_advance`]), fully explicit, fourth order: needs steps of about
+    /// 0.25 ms for the stiff joint effects; the reference the tests hold ROS2 against.
+    Rk4,
+}
+
+impl Integrator {
+    /// What the plant FMUs' `integrator` parameter says.
+    pub const DESCRIPTION: &'static str = "how the internal steps integrate: 1 linearly implicit ROS2 (friction near \
+         rest and end stops implicit; 1 ms steps, h_contact in the stops), 2 explicit RK4 (needs h_internal of about \
+         0.25 ms)";
+
+    /// The FMUs' `integrator` parameter: 1 ROS2, 2 RK4.
+    pub fn from_code(code: i32) -> Result<Integrator, String> {
+        match code {
+            1 => Ok(Integrator::Rosenbrock2),
+            2 => Ok(Integrator::Rk4),
+            _ => Err(format!("integrator must be 1 (ROS2) or 2 (RK4), got {code}")),
+        }
+    }
+
+    /// The inverse of [`from_code`](Self::from_code).
+    pub fn code(self) -> i32 {
+        match self {
+            Integrator::Rosenbrock2 => 1,
+            Integrator::Rk4 => 2,
+        }
+    }
+}
+
+/// A plant's right-hand side: `d/dt (q, qd)`, the stiff linear part that ROS2 treats
+/// implicitly, and where its end stops are.
+pub(crate) trait Dynamics {
+    /// `d/dt (q, qd)` at `x`.
+    fn rate(&self, x: &JointState<6>) -> JointState<6>;
+    /// Mass matrix, stiffness and damping over a step from `x` toward `predicted`.
+    fn linearize(&self, x: &JointState<6>, predicted: &JointState<6>) -> Linearization<6>;
+    /// Is any joint beyond a limit (in its end stop) at positions `q`?
+    fn in_stop(&self, q: &[f64; 6]) -> bool;
+}
+
+/// How a plant covers a communication step: equal steps of at most `h_internal`, and for
+/// ROS2, each step that starts in an end stop or would end in one by its start velocity split
+/// into steps of at most `h_contact` (a stop rings at up to about 500 rad/s, which a
+/// second-order method follows closely only at a fraction of a millisecond; free motion
+/// does not need that, and teleoperation spends little time in the stops).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Stepping {
+    pub(crate) integrator: Integrator,
+    pub(crate) h_internal: f64,
+    pub(crate) h_contact: f64,
+}
+
+/// Advances `state` over `h` as `stepping` says, and commits the result only if it is finite.
 pub(crate) fn advance_checked(
     state: &mut JointState<6>,
     h: f64,
-    h_internal: f64,
-    rate: impl FnMut(f64, &JointState<6>) -> JointState<6>,
+    stepping: Stepping,
+    model: &impl Dynamics,
 ) -> Result<(), StepFailure> {
-    let next = rk4_advance(rate, 0.0, state, h, h_internal);
-    if let Some(i) = (0..6).find(|&i| !(next.q[i].is_finite() && next.qd[i].is_finite())) {
-        return Err(StepFailure { joint: i + 1, h_internal });
+    let h_internal = stepping.h_internal;
+    let next = match stepping.integrator {
+        Integrator::Rk4 => Some(rk4_advance(|_t, x| model.rate(x), 0.0, state, h, h_internal)),
+        Integrator::Rosenbrock2 => ros2_with_contact(state, h, stepping, model),
+    };
+    let finite = |s: &JointState<6>| (0..6).find(|&i| !(s.q[i].is_finite() && s.qd[i].is_finite()));
+    match next {
+        Some(next) if finite(&next).is_none() => {
+            *state = next;
+            Ok(())
+        }
+        Some(next) => Err(StepFailure { joint: finite(&next).map_or(0, |i| i + 1), h_internal }),
+        // The step's matrix did not factorise: a non-finite state or rate at its start.
+        None => Err(StepFailure { joint: finite(state).map_or(0, |i| i + 1), h_internal }),
     }
-    *state = next;
-    Ok(())
+}
+
+fn ros2_with_contact(
+    state: &JointState<6>,
+    h: f64,
+    stepping: Stepping,
+    model: &impl Dynamics,
+) -> Option<JointState<6>> {
+    let Some((steps, h_step)) = equal_steps(h, stepping.h_internal) else {
+        return Some(*state);
+    };
+    let mut x = *state;
+    for _ in 0..steps {
+        let ahead: [f64; 6] = core::array::from_fn(|i| x.q[i] + h_step * x.qd[i]);
+        let max_step = if model.in_stop(&x.q) || model.in_stop(&ahead) { stepping.h_contact } else { h_step };
+        x = ros2_advance(|x| model.rate(x), |x, p| model.linearize(x, p), &x, h_step, max_step)?;
+    }
+    Some(x)
 }
 
 /// The inertial half of a chain from the bodies of a data file.

@@ -30,6 +30,8 @@ pub struct Api {
     pub do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status,
     pub get_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status,
     pub set_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status,
+    pub set_integer:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
     pub get_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
     pub set_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
     pub free_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
@@ -50,6 +52,7 @@ macro_rules! fmi_api {
             do_step: e::fmi2DoStep,
             get_real: e::fmi2GetReal,
             set_real: e::fmi2SetReal,
+            set_integer: e::fmi2SetInteger,
             get_state: e::fmi2GetFMUstate,
             set_state: e::fmi2SetFMUstate,
             free_state: e::fmi2FreeFMUstate,
@@ -158,6 +161,16 @@ impl<M: Model> Fmu<M> {
     pub fn set(&self, name: &str, value: f64) {
         let vr = self.vr(name);
         self.ok(unsafe { (self.api.set_real)(self.c, &vr, 1, &value) });
+    }
+
+    pub fn set_integer(&self, name: &str, value: i32) {
+        self.ok(self.try_set_integer(name, value));
+    }
+
+    /// The status of `fmi2SetInteger` for one variable.
+    pub fn try_set_integer(&self, name: &str, value: i32) -> fmi2Status {
+        let vr = self.vr(name);
+        unsafe { (self.api.set_integer)(self.c, &vr, 1, &value) }
     }
 
     pub fn set_array(&self, name: &str, values: &[f64]) {
