@@ -1,7 +1,8 @@
 //! One 1 ms communication step of each plant model, directly on the model structs (what a
 //! plant FMU's `fmi2DoStep` and the real-time target's virtual rig run per tick): the master
-//! arm (4 RK4 steps of ABA + counterbalance RNEA), the Chula III (4 RK4 steps of CRBA + RNEA +
-//! Cholesky in actuator space) and the operator's hand (reference and wrench).
+//! arm (one ROS2 step: two ABA evaluations, CRBA and a Cholesky factorisation; and pressed into
+//! a stop, ten 0.1 ms sub-steps), the Chula III (one ROS2 step, each rate evaluation CRBA + RNEA
+//! + Cholesky in actuator space) and the operator's hand (reference and wrench).
 //!
 //! `cargo bench -p plant-fmus --bench plants -- --warm-up-time 1 --measurement-time 3`
 
@@ -18,6 +19,17 @@ fn bench(c: &mut Criterion) {
     c.bench_function("master_arm/do_step_1ms", |b| {
         b.iter(|| {
             master.set_state(start);
+            master.advance(black_box(&inputs), 1e-3).expect("step");
+            black_box(master.outputs())
+        })
+    });
+    // The wrist pressed into its stops: the integrator takes h_contact sub-steps.
+    let mut pressed = start;
+    pressed.q[3] = master.arm().params.joint_max[3] + 0.01;
+    pressed.q[5] = master.arm().params.joint_max[5] + 0.01;
+    c.bench_function("master_arm/do_step_1ms_in_a_stop", |b| {
+        b.iter(|| {
+            master.set_state(pressed);
             master.advance(black_box(&inputs), 1e-3).expect("step");
             black_box(master.outputs())
         })

@@ -108,24 +108,33 @@ def test_simulate_ssp_runs_and_the_runner_reproduces_it_with_zero_init(tmp_path)
     }))
     csv = tmp_path / "zero.csv"
     teleop_cosim("run", scenario, "--system", ssp, "--init", "zero", "--out", csv, "--signals",
-                 "controller.master.q,controller.slave.theta,chula3.tau,master_arm.tau,operator.hand.F")
+                 "controller.master.q,controller.slave.theta,chula3.tau,master_arm.tau,operator.hand.F,"
+                 "operator.deadman,controller.mode")
     names, rows = fmpy_cosim.read_csv(csv)
     n = min(len(r), len(rows) - 1)
-    for name in names[1:]:
+    compared = [name for name in names[1:] if name in r.dtype.names]
+    assert "operator.deadman" in compared and "chula3.tau[2]" in compared, compared
+    for name in compared:
         ours = rows[1:n + 1, names.index(name)]
         theirs = r[name][:n]
         assert np.max(np.abs(ours - theirs)) <= 1e-9, name
-    # What the zero start does (reported to the FMU owners): the first step's inputs are
-    # zero, so the controller anchors at master.q = 0 / slave.theta = 0 and drives the slave
-    # away from home with saturated torques.
+    # The zero start: the first step's inputs are zero (master.q = 0, the stick's R = 0). The
+    # operator lets go of a stick that is not a pose (deadman off), so the controller stays
+    # disabled until the deadman arrives, then anchors at the master's real pose.
     assert rows[0, names.index("controller.master.q[3]")] == 0.0, "the first step sees d3 = 0"
     assert rows[1, names.index("controller.master.q[3]")] > 0.4, "the second the master's 425 mm"
-    assert np.max(np.abs(r["chula3.tau[2]"][:50])) > 100.0
-    # With the inputs propagated at initialization (the runner's default) nothing of that happens.
+    mode = rows[1:, names.index("controller.mode")]  # simulate_ssp records only connectors
+    assert list(mode[:2]) == [0, 0] and np.all(mode[2:] == 1), mode[:6]
+    assert r["operator.deadman"][0] == 0 and np.all(r["operator.deadman"][1:] == 1)
+    # No drive is thrown against its limit, as it was before the deadman (> 100 N m).
+    assert np.max(np.abs(r["chula3.tau[2]"])) < 100.0
+    # With the inputs propagated at initialization (the runner's default) the deadman is on
+    # from the start.
     ok = tmp_path / "propagate.csv"
-    teleop_cosim("run", scenario, "--system", ssp, "--out", ok, "--signals", "chula3.tau")
+    teleop_cosim("run", scenario, "--system", ssp, "--out", ok, "--signals", "chula3.tau,controller.mode")
     pn, pr = fmpy_cosim.read_csv(ok)
     assert np.max(np.abs(pr[:50, pn.index("chula3.tau[2]")])) < 100.0
+    assert np.all(pr[1:, pn.index("controller.mode")] == 1)
 
 
 def test_dask_sweep_matches_the_rust_sweep(tmp_path):

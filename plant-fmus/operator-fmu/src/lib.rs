@@ -1,7 +1,7 @@
 //! The `operator` FMU: the scripted hand of `plant_fmus::models::Operator` as an FMI 2.0
 //! co-simulation slave, with the variables of the interface contract (design.md §4) plus
 //! `K_rot`, `B_rot`, `amplitude_rot`, `ramp`, `direction`, `axis`, `x0`, `R0`,
-//! `start_at_stick` and the output `R_ref`.
+//! `start_at_stick` and the outputs `R_ref` and `deadman`.
 //!
 //! The hand force depends directly on the stick's state: `hand.F = K (x_ref - x) - B v`,
 //! `hand.M = K_rot log(R_ref R^T) - B_rot w`, evaluated at the end of each step (time
@@ -9,6 +9,13 @@
 //! given by the inputs when the first step is taken (`start_at_stick`, the default: no force
 //! step at the start, whatever the master's `q0`), or at `x0`/`R0`. Hidden state saved with the
 //! FMU state: the start time, whether the start pose is taken, and the start pose.
+//!
+//! The hand holds only a stick it can see: while the stick inputs are not a pose (non-finite,
+//! or `R` not a rotation, as when an importer such as `fmpy.ssp.simulate_ssp` starts every
+//! connection at 0), the hand lets go (`hand.F` = `hand.M` = 0, `deadman` = false) and the
+//! reference waits for the first valid pose. `deadman` is the operator's enable switch, wired
+//! to the controller's `enable`: the controller anchors its mapping when it turns true, at the
+//! stick's real pose.
 //!
 //! Data: `resources/operator.json` (script and hand; `plant-fmus/data/`) and
 //! `resources/master_arm.json` (the master's home, default start pose), or compiled-in copies.
@@ -43,6 +50,7 @@ pub struct OperatorFmu {
     start_at_stick: bool,
     hand_f: [f64; 3],
     hand_m: [f64; 3],
+    deadman: bool,
     x_ref: [f64; 3],
     r_ref: [f64; 9],
     /// The data file (its numbers are the parameters' start values; the rest is notes).
@@ -96,7 +104,42 @@ impl OperatorFmu {
     fn stick_pose(&self) -> Pose {
         Pose { p: Vec3::from(self.x), r: rot_from_row_major(&self.r) }
     }
+
+    /// Are the stick inputs a pose and a twist (finite, `R` orthonormal and proper)?
+    fn stick_valid(&self) -> bool {
+        let finite = self.x.iter().chain(&self.v).chain(&self.r).chain(&self.w).all(|x| x.is_finite());
+        let r = teleop_core::Mat3::from_row_slice(&self.r);
+        finite && (r * r.transpose() - teleop_core::Mat3::identity()).amax() < ROTATION_TOL && r.determinant() > 0.0
+    }
+
+    /// The hand off the stick: no wrench, deadman released.
+    fn let_go(&mut self) {
+        (self.hand_f, self.hand_m, self.deadman) = ([0.0; 3], [0.0; 3], false);
+    }
+
+    /// The wrench and reference at `elapsed` seconds after the start, or the hand off an
+    /// invalid stick.
+    fn hold(&mut self, elapsed: f64) -> Result<(), String> {
+        if !self.stick_valid() {
+            self.let_go();
+            return Ok(());
+        }
+        if !self.started {
+            if self.start_at_stick {
+                self.start = self.stick_pose();
+            }
+            self.started = true;
+        }
+        let hand = self.hand()?;
+        self.publish(&hand, elapsed);
+        self.deadman = true;
+        Ok(())
+    }
 }
+
+/// How far from orthonormal a stick orientation may be and still count as one (the master
+/// arm's outputs are orthonormal to rounding).
+const ROTATION_TOL: f64 = 1e-6;
 
 impl Model for OperatorFmu {
     const INFO: ModelInfo = ModelInfo {
@@ -213,6 +256,10 @@ impl Model for OperatorFmu {
             .unit("N.m")
             .depends_on(&["R", "w"])
             .describe("hand moment on the stick, K_rot log(R_ref R^T) - B_rot w");
+        t.boolean("deadman", |m| &mut m.deadman)
+            .output()
+            .depends_on(&["x", "v", "R", "w"])
+            .describe("the hand holds the stick (its inputs are a valid pose): wire to the controller's enable");
         t.real_array("x_ref", |m| &mut m.x_ref)
             .output()
             .unit("m")
@@ -247,6 +294,7 @@ impl Model for OperatorFmu {
             start_at_stick: true,
             hand_f: [0.0; 3],
             hand_m: [0.0; 3],
+            deadman: false,
             x_ref: [0.0; 3],
             r_ref: [0.0; 9],
             base,
@@ -259,6 +307,13 @@ impl Model for OperatorFmu {
     fn initialize(&mut self, experiment: &Experiment) -> Result<(), String> {
         self.t_start = experiment.start_time;
         self.started = false;
+        // The hand is on the stick from the start if it can see it; the reference's start is
+        // taken at the first step, from the inputs the importer set before it.
+        self.deadman = self.stick_valid();
+        if self.start_at_stick && !self.deadman {
+            self.let_go();
+            return Ok(());
+        }
         self.start = if self.start_at_stick {
             self.stick_pose()
         } else {
@@ -266,24 +321,26 @@ impl Model for OperatorFmu {
         };
         let hand = self.hand()?;
         self.publish(&hand, 0.0);
+        if !self.deadman {
+            self.let_go();
+        }
         Ok(())
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError> {
-        if !self.started && self.start_at_stick {
-            // The inputs at the start time, as the importer set them before the first step.
-            self.start = self.stick_pose();
-        }
-        self.started = true;
-        let hand = self.hand().map_err(StepError::Discard)?;
-        self.publish(&hand, t + h - self.t_start);
-        Ok(())
+        self.hold(t + h - self.t_start).map_err(StepError::Discard)
     }
 
     fn refresh_outputs(&mut self, t: f64) -> Result<(), String> {
-        // hand.F and hand.M depend on the stick directly: recompute them for the stick just set.
+        // hand.F, hand.M and deadman depend on the stick directly: recompute them for the
+        // stick just set. Before the first step the hand holds still at the stick: no force.
+        if !self.stick_valid() {
+            self.let_go();
+            return Ok(());
+        }
+        self.deadman = true;
         if !self.started {
-            return Ok(()); // before the first step the hand holds still at the stick: no force
+            return Ok(());
         }
         let hand = self.hand()?;
         self.publish(&hand, t - self.t_start);

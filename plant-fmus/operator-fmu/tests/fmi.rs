@@ -1,5 +1,5 @@
 //! The operator FMU through its generated fmi2* functions: no force at the start, the
-//! spring-damper formula, FMU state, reset.
+//! spring-damper formula, letting go of a stick that is not a pose, FMU state, reset.
 
 #[path = "../../tests/fmi_harness/mod.rs"]
 mod harness;
@@ -44,4 +44,33 @@ fn fmu_state_round_trip_and_reset() {
     fmu.set_array("v", &[0.01, 0.0, -0.02]);
     let outputs = ["hand.F[1]", "hand.F[3]", "hand.M[2]", "x_ref[1]", "x_ref[2]", "R_ref[4]", "time"];
     fmu.check_state_and_reset(&[], &outputs, 1e-3, 300, 300);
+}
+
+/// What `fmpy.ssp.simulate_ssp` sends in its first step: every connection at 0, so `R` is
+/// not a rotation. The hand lets go (no wrench, deadman off) and grips the first real pose.
+#[test]
+fn the_hand_lets_go_of_a_stick_that_is_not_a_pose_and_grips_the_first_real_one() {
+    let fmu = Fmu::<OperatorFmu>::ready(api(), &[]);
+    assert!(fmu.get_bool("deadman"), "on the stick at its start values (the master's home)");
+    for name in ["x", "v", "w"] {
+        fmu.set_array(name, &[0.0; 3]);
+    }
+    fmu.set_array("R", &[0.0; 9]);
+    assert!(!fmu.get_bool("deadman"), "deadman depends on the stick directly");
+    let t = fmu.run(0.0, 1e-3, 1);
+    assert!(!fmu.get_bool("deadman"));
+    assert_eq!((fmu.get_array::<3>("hand.F"), fmu.get_array::<3>("hand.M")), ([0.0; 3], [0.0; 3]));
+
+    let arm = teleop_core::params::defaults::master_arm();
+    let pose = teleop_core::kinematics::MasterArm::new(arm).forward(&[0.1, 1.3, 0.45, 0.2, -0.3, 0.1]);
+    fmu.set_array("x", pose.p.as_slice());
+    fmu.set_array("R", &teleop_core::math::rot_to_row_major(&pose.r));
+    fmu.run(t, 1e-3, 1);
+    assert!(fmu.get_bool("deadman"));
+    // The script fades in from the gripped pose: 2 ms in, the reference has hardly left it.
+    let (x_ref, f) = (fmu.get_array::<3>("x_ref"), fmu.get_array::<3>("hand.F"));
+    for i in 0..3 {
+        assert!((x_ref[i] - pose.p[i]).abs() < 1e-6, "x_ref {x_ref:?} vs {:?}", pose.p);
+        assert!(f[i].abs() < 1e-3, "hand.F {f:?}");
+    }
 }

@@ -100,10 +100,47 @@ pub fn ros2_step<const N: usize>(
 ) -> Option<JointState<N>> {
     let f1 = rate(x);
     let solver = StageSolver::new(&linearize(x, &axpy(x, h, &f1)), h)?;
-    let k1 = solver.solve(&f1);
-    let f2 = rate(&axpy(x, h, &k1));
-    let k2 = solver.solve(&axpy(&f2, -2.0, &k1));
-    Some(axpy(&axpy(x, 1.5 * h, &k1), 0.5 * h, &k2))
+    Some(solver.step(&mut rate, x, h, f1))
+}
+
+impl<const N: usize> StageSolver<N> {
+    /// The two stages from `x`, whose rate `f1` is known.
+    fn step(
+        &self,
+        rate: &mut impl FnMut(&JointState<N>) -> JointState<N>,
+        x: &JointState<N>,
+        h: f64,
+        f1: JointState<N>,
+    ) -> JointState<N> {
+        let k1 = self.solve(&f1);
+        let f2 = rate(&axpy(x, h, &k1));
+        let k2 = self.solve(&axpy(&f2, -2.0, &k1));
+        axpy(&axpy(x, 1.5 * h, &k1), 0.5 * h, &k2)
+    }
+}
+
+/// Advances `x` over `duration` in equal ROS2 steps no longer than `max_step`, all with the
+/// one linearisation `linearize(x, predicted)` taken at the start (over the first step) and
+/// factorised once: a W-method keeps its order with any matrix, and within a millisecond the
+/// stiff parts change little. `None` if the matrix could not be factorised.
+pub fn ros2_advance_frozen<const N: usize>(
+    mut rate: impl FnMut(&JointState<N>) -> JointState<N>,
+    linearize: impl FnOnce(&JointState<N>, &JointState<N>) -> Linearization<N>,
+    x: &JointState<N>,
+    duration: f64,
+    max_step: f64,
+) -> Option<JointState<N>> {
+    let Some((steps, h)) = super::rk4::equal_steps(duration, max_step) else {
+        return Some(*x);
+    };
+    let f1 = rate(x);
+    let solver = StageSolver::new(&linearize(x, &axpy(x, h, &f1)), h)?;
+    let mut state = solver.step(&mut rate, x, h, f1);
+    for _ in 1..steps {
+        let f1 = rate(&state);
+        state = solver.step(&mut rate, &state, h, f1);
+    }
+    Some(state)
 }
 
 /// Advances `x` over `duration` in equal ROS2 steps no longer than `max_step`, relinearising

@@ -33,7 +33,8 @@ pub use operator::{HandWrench, Operator, OperatorData, StickState, Task};
 
 use crate::dynamics::params::BodyData;
 use crate::dynamics::rk4::equal_steps;
-use crate::dynamics::{rk4_advance, ros2_advance, ChainDynamics, DynamicsError, JointState, Linearization};
+use crate::dynamics::rosenbrock::{ros2_advance_frozen, ros2_step};
+use crate::dynamics::{rk4_advance, ChainDynamics, DynamicsError, JointState, Linearization};
 use core::fmt;
 use serde::Deserialize;
 use teleop_core::Vec3;
@@ -195,8 +196,11 @@ fn ros2_with_contact(
     let mut x = *state;
     for _ in 0..steps {
         let ahead: [f64; 6] = core::array::from_fn(|i| x.q[i] + h_step * x.qd[i]);
-        let max_step = if model.in_stop(&x.q) || model.in_stop(&ahead) { stepping.h_contact } else { h_step };
-        x = ros2_advance(|x| model.rate(x), |x, p| model.linearize(x, p), &x, h_step, max_step)?;
+        x = if model.in_stop(&x.q) || model.in_stop(&ahead) {
+            ros2_advance_frozen(|x| model.rate(x), |x, p| model.linearize(x, p), &x, h_step, stepping.h_contact)?
+        } else {
+            ros2_step(|x| model.rate(x), |x, p| model.linearize(x, p), &x, h_step)?
+        };
     }
     Some(x)
 }

@@ -29,6 +29,8 @@ pub struct Api {
     pub reset: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
     pub do_step: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status,
     pub get_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status,
+    pub get_boolean:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> fmi2Status,
     pub set_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status,
     pub set_integer:
         unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
@@ -51,6 +53,7 @@ macro_rules! fmi_api {
             reset: e::fmi2Reset,
             do_step: e::fmi2DoStep,
             get_real: e::fmi2GetReal,
+            get_boolean: e::fmi2GetBoolean,
             set_real: e::fmi2SetReal,
             set_integer: e::fmi2SetInteger,
             get_state: e::fmi2GetFMUstate,
@@ -154,6 +157,13 @@ impl<M: Model> Fmu<M> {
     }
 
     /// `name[1..=N]`.
+    pub fn get_bool(&self, name: &str) -> bool {
+        let vr = self.vr(name);
+        let mut v: fmi2Boolean = 0;
+        self.ok(unsafe { (self.api.get_boolean)(self.c, &vr, 1, &mut v) });
+        v != 0
+    }
+
     pub fn get_array<const N: usize>(&self, name: &str) -> [f64; N] {
         core::array::from_fn(|i| self.get(&format!("{name}[{}]", i + 1)))
     }
