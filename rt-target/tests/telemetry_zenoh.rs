@@ -1,7 +1,8 @@
-//! Telemetry over zenoh, end to end: `teleop-rt --duration 5` (the default virtual rig) and a
-//! subscriber on loopback. Checks the rate of the `state` key against the configured one, the
-//! sequence numbers (gaps counted and small), and the payloads (fields present, numbers
-//! finite, the state reaching "enabled").
+//! Telemetry over zenoh, end to end: `teleop-rt --duration 5` (the default virtual rig) on a
+//! free port of its own and a subscriber on loopback. Checks the rate of the `state` key
+//! against the configured one (every decimated cycle published; the wall-clock rate within
+//! what this shared VM's stalls explain; no silence), the sequence numbers (gaps counted and
+//! small), and the payloads (fields present, numbers finite, the state reaching "enabled").
 #![cfg(feature = "telemetry")]
 
 use std::collections::BTreeMap;
@@ -11,16 +12,27 @@ use std::time::{Duration, Instant};
 use serde_json::Value;
 use zenoh::Wait;
 
-// A port of this test's own, so tests run in parallel without clashing (the default is 7447).
-const ENDPOINT: &str = "tcp/127.0.0.1:17461";
+const DURATION_S: f64 = 5.0;
 
-#[test]
-fn a_default_run_publishes_its_state_at_the_configured_rate_with_few_gaps() {
-    let cfg = rt_target::teleop::TeleopConfig::defaults();
-    // This shared 2-core VM stalls for up to ~100 ms under load: the default overrun limit
-    // (20 missed 1 ms cycles) would, rightly, stop the rig. The test is about telemetry.
+/// A TCP port free on loopback right now: bound at port 0 (the kernel picks an unused one),
+/// then released for teleop-rt to listen on. Another process may take it in between: then
+/// teleop-rt's zenoh session fails to open, and [`run_and_subscribe`] tries another port.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+/// What one run of the binary and the subscriber gave.
+struct Received {
+    stdout: String,
+    by_key: BTreeMap<String, Vec<Value>>,
+}
+
+/// `teleop-rt --duration 5` listening on `endpoint` (with the shipped settings otherwise: the
+/// virtual rig's own overrun limit rides out this shared VM's stalls), and a peer subscriber
+/// connected to it; `None` when teleop-rt could not listen there.
+fn run_and_subscribe(endpoint: &str) -> Option<Received> {
     let mut child = Command::new(env!("CARGO_BIN_EXE_teleop-rt"))
-        .args(["--duration", "5", "--listen", ENDPOINT, "--overrun-limit", "1000000", "--quiet"])
+        .args(["--duration", &DURATION_S.to_string(), "--listen", endpoint, "--quiet"])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -29,13 +41,13 @@ fn a_default_run_publishes_its_state_at_the_configured_rate_with_few_gaps() {
     std::thread::sleep(Duration::from_millis(300));
     let mut c = zenoh::Config::default();
     c.insert_json5("mode", "\"peer\"").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"{ENDPOINT}\"]")).unwrap();
+    c.insert_json5("connect/endpoints", &format!("[\"{endpoint}\"]")).unwrap();
     c.insert_json5("scouting/multicast/enabled", "false").unwrap();
     let session = zenoh::open(c).wait().expect("zenoh session");
     let sub = session.declare_subscriber("teleop/sim/**").wait().unwrap();
     let start = Instant::now();
     let mut by_key: BTreeMap<String, Vec<Value>> = BTreeMap::new();
-    while start.elapsed() < Duration::from_secs(8) {
+    while start.elapsed() < Duration::from_secs(12) {
         match sub.recv_timeout(Duration::from_millis(200)) {
             Ok(Some(s)) => {
                 let text = s.payload().try_to_string().unwrap().into_owned();
@@ -47,20 +59,46 @@ fn a_default_run_publishes_its_state_at_the_configured_rate_with_few_gaps() {
         }
     }
     let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    if stdout.contains("zenoh session:") && by_key.is_empty() {
+        return None;
+    }
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    Some(Received { stdout, by_key })
+}
+
+#[test]
+fn a_default_run_publishes_its_state_at_the_configured_rate_with_few_gaps() {
+    let cfg = rt_target::teleop::TeleopConfig::defaults();
+    let Received { stdout, by_key } = (0..3)
+        .find_map(|_| run_and_subscribe(&format!("tcp/127.0.0.1:{}", free_port())))
+        .expect("teleop-rt could listen on one of three free ports");
     assert!(stdout.contains("TELEOP-RT-DONE state=disabled furthest=enabled faults=0"), "{stdout}");
 
     for k in rt_target::telemetry::SAMPLE_KEYS.iter().chain(&["stats"]) {
         assert!(by_key.contains_key(&format!("teleop/sim/{k}")), "no {k}: {:?}", by_key.keys());
     }
     let state = &by_key["teleop/sim/state"];
-    // Rate: the configured one (loop rate / decimation), ±20 %, over the samples' own clock.
-    let want = 1000.0 / f64::from(cfg.telemetry.decimation);
-    let (t0, t1) = (state[0]["t"].as_f64().unwrap(), state[state.len() - 1]["t"].as_f64().unwrap());
-    let rate = (state.len() - 1) as f64 / (t1 - t0);
-    assert!((rate - want).abs() <= 0.2 * want, "state at {rate:.1} Hz, configured {want} Hz");
-    assert!(state.len() as f64 > 0.8 * want * 4.0, "{} state samples in ~4.5 s", state.len());
+    let decimation = u64::from(cfg.telemetry.decimation);
+    let want = 1000.0 / decimation as f64;
+    let t: Vec<f64> = state.iter().map(|m| m["t"].as_f64().unwrap()).collect();
+    let cycles: Vec<u64> = state.iter().map(|m| m["cycle"].as_u64().unwrap()).collect();
+    // Every `decimation`-th cycle of the loop is published: the samples cover the cycles the
+    // loop ran (this is what halves if telemetry drops every other sample).
+    let expected = (cycles[cycles.len() - 1] - cycles[0]) / decimation + 1;
+    assert!(
+        state.len() as f64 >= 0.97 * expected as f64,
+        "{} state samples for {expected} decimated cycles",
+        state.len()
+    );
+    // In wall time the rate is the configured one less the cycles the host's stalls cost
+    // (about 10 % on this VM under load): at least 60 % of it, never more than 110 %.
+    let rate = (state.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+    assert!(rate >= 0.6 * want && rate <= 1.1 * want, "state at {rate:.1} Hz, configured {want} Hz");
+    // It never stopped: samples from the first second to the last, no silence over 1 s.
+    assert!(t[0] < 1.0 && t[t.len() - 1] > DURATION_S - 1.0, "samples from {} s to {} s", t[0], t[t.len() - 1]);
+    let silence = t.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+    assert!(silence < 1.0, "no state sample for {silence} s");
     // Sequence continuity on every key.
     for (k, msgs) in &by_key {
         let seqs: Vec<u64> = msgs.iter().map(|m| m["seq"].as_u64().unwrap()).collect();
@@ -69,8 +107,7 @@ fn a_default_run_publishes_its_state_at_the_configured_rate_with_few_gaps() {
         assert!(gaps as f64 <= 0.01 * seqs.len() as f64, "{k}: {gaps} gaps in {}", seqs.len());
     }
     // Cycles step by the decimation (ring drops would show as larger steps).
-    let cycles: Vec<u64> = state.iter().map(|m| m["cycle"].as_u64().unwrap()).collect();
-    assert!(cycles.windows(2).all(|w| (w[1] - w[0]) % u64::from(cfg.telemetry.decimation) == 0));
+    assert!(cycles.windows(2).all(|w| (w[1] - w[0]) % decimation == 0));
     // Content.
     let names: Vec<&str> = state.iter().map(|m| m["state"].as_str().unwrap()).collect();
     let enabled_at = names.iter().position(|&n| n == "enabled").expect("reaches enabled");

@@ -14,7 +14,7 @@ use rt_target::bus::inproc::InprocEndpoint;
 use rt_target::emulator::Axis;
 use rt_target::hw::canopen::CanopenHardware;
 use rt_target::rig::{in_process_hardware, ArmLink, ArmPlant, Chula3Arm};
-use rt_target::rt::{Control, CycleTask, LoopTiming};
+use rt_target::rt::{Control, CycleTask, LoopTiming, SimClock, TimingStats};
 use rt_target::teleop::cycle::RunOptions;
 use rt_target::teleop::{Outlets, Teleop, TeleopConfig, TeleopState};
 use teleop_core::controller::Controller;
@@ -220,4 +220,65 @@ fn the_slave_hangs_on_its_brakes_while_its_drives_are_off_and_falls_without_them
             assert!(dz < -0.01 && dz > -0.45, "unbraked tool dropped {dz} m in 0.3 s");
         }
     }
+}
+
+/// Runs the inner task for `left` cycles, then stops it.
+struct Bounded {
+    inner: Rig,
+    left: u64,
+    clutched: u64,
+    presses: u32,
+}
+
+impl CycleTask for Bounded {
+    fn cycle(&mut self, t: &LoopTiming) -> Control {
+        let was = self.inner.inputs().clutch;
+        let c = self.inner.cycle(t);
+        let now = self.inner.inputs().clutch;
+        self.clutched += u64::from(now);
+        self.presses += u32::from(now && !was);
+        self.left -= 1;
+        if self.left == 0 || c == Control::Stop {
+            Control::Stop
+        } else {
+            c
+        }
+    }
+}
+
+/// Regression: a 60 s `teleop-rt bench` on this VM ended in a `velocity_limit` fault of slave
+/// joint 4 right after the first clutch release. The script's switches ran on wall time and
+/// the plants on the loop's cycles, so the host's stalls (0.1-0.2 s) shortened the clutch hold
+/// in the plants' time: the press indexed the slave's wrist, which the hand's rotations then
+/// drove toward its singularity. Through the real loop driver on a clock that stalls 170 ms
+/// every 1.7 s: the virtual rig's own overrun limit rides the stalls out (every miss counted),
+/// each hold lasts exactly its 4000 cycles, and nothing faults.
+#[test]
+fn host_stalls_neither_stop_the_virtual_rig_nor_shift_the_script_against_the_plants() {
+    let mut cfg = TeleopConfig::defaults();
+    let warning = cfg.use_virtual_rig_overrun_limit(&desc()).expect("in-process buses: the virtual rig's limit");
+    assert!(warning.contains("2000") && cfg.safety.overrun_limit == 2000, "{warning}");
+    let period_ns = (1e9 / RATE_HZ) as u64;
+    let stall = 170 * period_ns;
+    let mut clock = SimClock::new(0, move |c| if c % 1700 == 1699 { stall } else { period_ns / 20 });
+    let cycles = 17_000;
+    let mut task = Bounded { inner: rig(&cfg, true), left: cycles, clutched: 0, presses: 0 };
+    let mut stats = TimingStats::new(5000);
+    rt_target::rt::run(&mut clock, period_ns, &mut task, &mut stats);
+    assert_eq!(task.inner.fault(), None);
+    assert_eq!(task.inner.state(), TeleopState::Enabled);
+    // Ten stalls of 170 periods: each misses 170 deadlines, all counted.
+    assert_eq!(stats.misses, 10 * 170, "{}", stats.summary());
+    assert_eq!(stats.max_consecutive, 170);
+    // Two presses in 17 000 cycles (at 2 s and 12 s after enabled), each held 4000 cycles.
+    let hold = (cfg.operator.clutch_hold_s * RATE_HZ).round() as u64;
+    assert_eq!((task.presses, task.clutched), (2, 2 * hold));
+}
+
+#[test]
+fn real_drives_keep_the_safety_overrun_limit() {
+    let mut cfg = TeleopConfig::defaults();
+    let vcan = BusDescription::from_json(include_str!("../data/bus-vcan.json")).unwrap();
+    assert_eq!(cfg.use_virtual_rig_overrun_limit(&vcan), None);
+    assert_eq!(cfg.safety.overrun_limit, 20);
 }

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # teleop-rt over real SocketCAN in the qemu VM (see README.md here): the emulated drives
-# (`teleop-rt emulate`) and the master (`teleop-rt --bus ...`) as two processes on vcan0/vcan1
+# (`teleop-rt emulate`, moving the plant-fmus models of the master arm with the operator's hand
+# and of the Chula III) and the master (`teleop-rt --bus ...`) as two processes on vcan0/vcan1
 # run the closed loop to "enabled"; a silenced node gives a safe stop within the configured
 # bound; a description with four axes on one bus is refused with the numbers.
 # Builds teleop-rt static first. Prints "N passed, N failed" last; exit status 0 only when every
@@ -71,6 +72,7 @@ two_processes='teleop-rt emulate --bus data/bus-vcan.json --config data/teleop-v
 
 check closed-loop 0 '^TELEOP-RT-DONE state=disabled furthest=enabled faults=0
 drives on SocketCAN vcan0, vcan1
+^teleop-rt emulate: plants: master arm model \(plant-fmus\) held by the scripted operator .*Chula III model \(plant-fmus\) carrying 2 kg
 ^TELEOP-RT-EMULATE-DONE polls=[0-9]+ plant_steps master=[1-9][0-9]* slave=[1-9][0-9]*' \
   sh -c "$two_processes" "--quiet" || true
 

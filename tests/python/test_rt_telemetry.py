@@ -1,9 +1,11 @@
 """Telemetry of the real-time binary over zenoh, seen by a stock zenoh client (eclipse-zenoh).
 
 Starts `teleop-rt --duration 5` (the default virtual rig on in-process buses) listening on a
-port of this test's own, subscribes on loopback to `teleop/sim/**` and checks the rate of the
-`state` key against the configured one (±20 %), sequence continuity per key, and the payloads
-(fields present, finite numbers, the state reaching "enabled").
+free port (the kernel's pick for port 0; another port if teleop-rt cannot listen there),
+subscribes on loopback to `teleop/sim/**` and checks the rate of the `state` key against the
+configured one (every decimated cycle published; the wall-clock rate within what the shared
+VM's stalls explain; no silence), sequence continuity per key, and the payloads (fields
+present, finite numbers, the state reaching "enabled").
 
 The binary is `<target>/release/teleop-rt` (`<target>` is $CARGO_TARGET_DIR or `target/`), as
 `cargo test --workspace --release` leaves it; it is built when missing.
@@ -13,13 +15,14 @@ import json
 import math
 import os
 import pathlib
+import socket
 import subprocess
 import time
 
 import zenoh
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-ENDPOINT = "tcp/127.0.0.1:17462"
+DURATION_S = 5.0
 SETTINGS = json.loads((ROOT / "rt-target/data/teleop.json").read_text())
 
 
@@ -31,11 +34,18 @@ def binary() -> pathlib.Path:
     return exe
 
 
-def test_default_run_publishes_state_at_the_configured_rate():
-    # The shared 2-core VM stalls for up to ~100 ms under load; the default overrun limit (20
-    # missed cycles) would stop the rig, rightly. This test is about telemetry.
+def free_port() -> int:
+    """A port free on loopback now (bound at 0, then released for teleop-rt)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def run_and_subscribe(endpoint):
+    """teleop-rt on `endpoint` with the shipped settings (the virtual rig's own overrun limit
+    rides out the VM's stalls) and a peer subscriber; None if teleop-rt could not listen."""
     proc = subprocess.Popen(
-        [str(binary()), "--duration", "5", "--listen", ENDPOINT, "--overrun-limit", "1000000", "--quiet"],
+        [str(binary()), "--duration", str(DURATION_S), "--listen", endpoint, "--quiet"],
         stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -44,12 +54,12 @@ def test_default_run_publishes_state_at_the_configured_rate():
     time.sleep(0.3)
     conf = zenoh.Config()
     conf.insert_json5("mode", '"peer"')
-    conf.insert_json5("connect/endpoints", json.dumps([ENDPOINT]))
+    conf.insert_json5("connect/endpoints", json.dumps([endpoint]))
     conf.insert_json5("scouting/multicast/enabled", "false")
     by_key = {}
     with zenoh.open(conf) as session:
         sub = session.declare_subscriber("teleop/sim/**")
-        deadline = time.monotonic() + 8
+        deadline = time.monotonic() + 12
         while time.monotonic() < deadline:
             s = sub.try_recv()
             if s is None:
@@ -62,7 +72,19 @@ def test_default_run_publishes_state_at_the_configured_rate():
         while (s := sub.try_recv()) is not None:
             by_key.setdefault(str(s.key_expr), []).append(json.loads(s.payload.to_string()))
     out, err = proc.communicate(timeout=10)
+    if "zenoh session:" in out and not by_key:
+        return None
     assert proc.returncode == 0, out + err
+    return out, by_key
+
+
+def test_default_run_publishes_state_at_the_configured_rate():
+    for _ in range(3):
+        got = run_and_subscribe(f"tcp/127.0.0.1:{free_port()}")
+        if got is not None:
+            break
+    assert got is not None, "teleop-rt could not listen on any of three free ports"
+    out, by_key = got
     assert "TELEOP-RT-DONE state=disabled furthest=enabled faults=0" in out, out
 
     for k in ["master/joint_state", "master/pose", "master/torque", "slave/joint_state", "slave/pose",
@@ -70,9 +92,20 @@ def test_default_run_publishes_state_at_the_configured_rate():
         assert f"teleop/sim/{k}" in by_key, sorted(by_key)
 
     state = by_key["teleop/sim/state"]
-    want = 1000.0 / SETTINGS["telemetry"]["decimation"]
-    rate = (len(state) - 1) / (state[-1]["t"] - state[0]["t"])
-    assert abs(rate - want) <= 0.2 * want, f"state at {rate:.1f} Hz, configured {want} Hz"
+    decimation = SETTINGS["telemetry"]["decimation"]
+    want = 1000.0 / decimation
+    t = [m["t"] for m in state]
+    cycles = [m["cycle"] for m in state]
+    # Every decimated cycle the loop ran is published (this halves if every other one is lost).
+    expected = (cycles[-1] - cycles[0]) // decimation + 1
+    assert len(state) >= 0.97 * expected, f"{len(state)} state samples for {expected} decimated cycles"
+    assert all((b - a) % decimation == 0 for a, b in zip(cycles, cycles[1:]))
+    # Wall-clock rate: the configured one less what host stalls cost (about 10 % under load).
+    rate = (len(state) - 1) / (t[-1] - t[0])
+    assert 0.6 * want <= rate <= 1.1 * want, f"state at {rate:.1f} Hz, configured {want} Hz"
+    # It never stopped: from the first second to the last, no silence over 1 s.
+    assert t[0] < 1.0 and t[-1] > DURATION_S - 1.0, (t[0], t[-1])
+    assert max(b - a for a, b in zip(t, t[1:])) < 1.0
 
     for key, msgs in by_key.items():
         seqs = [m["seq"] for m in msgs]

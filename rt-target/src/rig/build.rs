@@ -20,6 +20,17 @@ pub fn model_plants(settings: &VirtualRigSettings) -> Result<(OperatedMaster, Ch
     Ok((master, Chula3Arm::from_defaults(settings.payload_kg)?))
 }
 
+/// One line naming the plants [`model_plants`] builds, for the start-up report.
+pub fn plants_summary(settings: &VirtualRigSettings) -> String {
+    let hand = settings.hand_script();
+    let payload = settings.payload_kg.unwrap_or_else(|| plant_fmus::models::defaults::chula3().payload);
+    format!(
+        "plants: master arm model (plant-fmus) held by the scripted operator (task {}, {} m, {} s), \
+         Chula III model (plant-fmus) carrying {payload} kg",
+        hand.task, hand.amplitude, hand.period
+    )
+}
+
 /// The drive side of the virtual rig on `buses`: emulated drives moving the plant models.
 pub fn virtual_rig<B: crate::bus::CanBus>(
     desc: &BusDescription,

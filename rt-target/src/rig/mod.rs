@@ -13,7 +13,7 @@ pub mod plant;
 pub mod slave_model;
 pub mod virtual_rig;
 
-pub use build::{in_process_hardware, model_plants, virtual_rig};
+pub use build::{in_process_hardware, model_plants, plants_summary, virtual_rig};
 pub use master_model::OperatedMaster;
 pub use plant::{ArmLink, ArmPlant, PlantAxis};
 pub use slave_model::Chula3Arm;

@@ -175,6 +175,21 @@ impl TeleopConfig {
         TeleopConfig::from_json(crate::DEFAULT_TELEOP_JSON).expect("shipped teleop.json is valid")
     }
 
+    /// On a virtual rig (every bus of `desc` in-process) with `virtual_rig.overrun_limit` set,
+    /// makes that the overrun limit and returns the warning to print; real drives keep
+    /// `safety.overrun_limit`.
+    pub fn use_virtual_rig_overrun_limit(&mut self, desc: &crate::bus::description::BusDescription) -> Option<String> {
+        let n = self.virtual_rig.overrun_limit.filter(|_| desc.all_in_process())?;
+        let warning = format!(
+            "virtual rig: a safe stop after {n} missed deadlines in a row (virtual_rig.overrun_limit), \
+             not {} (safety.overrun_limit, which real drives get): host stalls pause the plants \
+             with the loop; misses are still counted and reported",
+            self.safety.overrun_limit
+        );
+        self.safety.overrun_limit = n;
+        Some(warning)
+    }
+
     /// Checks ranges.
     pub fn validate(&self) -> Result<(), String> {
         if let Some(r) = self.cycle.rate_hz {

@@ -74,6 +74,7 @@ pub struct Teleop<H> {
     enable_timeout_cycles: u64,
     shutdown_cycles: u32,
     decimation: u64,
+    period_s: f64,
     alpha: f64,
     fb: HwFeedback,
     cmd: HwCommands,
@@ -131,6 +132,7 @@ impl<H: Hardware> Teleop<H> {
             enable_timeout_cycles: cfg.states.enable_timeout_ms * rate as u64 / 1000,
             shutdown_cycles: cfg.states.shutdown_cycles,
             decimation: u64::from(cfg.telemetry.decimation),
+            period_s: period,
             alpha: if fc > 0.0 { 1.0 - (-std::f64::consts::TAU * fc * period).exp() } else { 1.0 },
             fb: HwFeedback::default(),
             cmd: HwCommands::default(),
@@ -349,7 +351,10 @@ impl<H: Hardware> CycleTask for Teleop<H> {
         self.filter_velocities();
 
         // update
-        self.inputs = self.switches(self.t_ns as f64 * 1e-9);
+        // The script runs on the loop's cycle clock, which is the virtual rig's plants' clock
+        // (they step once per cycle): a stall of the host must not shift the clutch against
+        // the operator's hand, or each press indexes the slave by a different stick travel.
+        self.inputs = self.switches(t.cycle as f64 * self.period_s);
         let state = self.sm.state();
         let hold = state == TeleopState::Fault
             && self.slave_stop == SlaveStop::Hold

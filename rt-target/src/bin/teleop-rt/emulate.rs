@@ -66,6 +66,7 @@ pub fn emulate(a: &RunArgs) -> Result<i32, String> {
     let nodes: usize = desc.buses.iter().map(|b| b.nodes.len()).sum();
     let names: Vec<&str> = desc.buses.iter().map(|b| b.interface.as_str()).collect();
     println!("teleop-rt emulate: {nodes} emulated drives on {} ({rate} Hz SYNC expected)", names.join(", "));
+    println!("teleop-rt emulate: {}", rt_target::rig::plants_summary(&cfg.virtual_rig));
     if let Some(path) = &a.ready {
         std::fs::write(path, "ready\n").map_err(|e| format!("{path}: {e}"))?;
     }

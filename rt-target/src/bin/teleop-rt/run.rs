@@ -45,14 +45,8 @@ pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String>
     }
     if let Some(n) = a.overrun_limit {
         cfg.safety.overrun_limit = n;
-    } else if let Some(n) = cfg.virtual_rig.overrun_limit.filter(|_| desc.all_in_process()) {
-        eprintln!(
-            "teleop-rt: warning: virtual rig: a safe stop after {n} missed deadlines in a row \
-             (virtual_rig.overrun_limit), not {} (safety.overrun_limit, which real drives get): \
-             host stalls pause the plants with the loop; misses are still counted and reported",
-            cfg.safety.overrun_limit
-        );
-        cfg.safety.overrun_limit = n;
+    } else if let Some(w) = cfg.use_virtual_rig_overrun_limit(&desc) {
+        eprintln!("teleop-rt: warning: {w}");
     }
     cfg.validate()?;
     Ok((cfg, desc, rate))
@@ -70,6 +64,7 @@ pub fn run(a: &RunArgs, bench: bool) -> Result<i32, String> {
             cfg.rig,
             desc.buses.len()
         );
+        println!("teleop-rt: {}", rt_target::rig::plants_summary(&cfg.virtual_rig));
         drive(hw, controller, &cfg, &desc, rate, a, bench)
     } else if inproc == 0 {
         let mut buses = Vec::with_capacity(desc.buses.len());
