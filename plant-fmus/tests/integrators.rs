@@ -43,8 +43,7 @@ trait Plant: Clone {
 
 impl Plant for MasterArmPlant {
     fn use_integrator(&mut self, integrator: Integrator, h: f64) {
-        self.set_integrator(integrator);
-        self.set_h_internal(h).expect("valid step");
+        self.set_integration(integrator, h).expect("valid step");
     }
     fn step(&mut self, tau: &[f64; 6]) {
         self.advance(&MasterInputs { tau: *tau, ..Default::default() }, STEP).expect("step");
@@ -75,8 +74,7 @@ impl Plant for MasterArmPlant {
 
 impl Plant for Chula3Plant {
     fn use_integrator(&mut self, integrator: Integrator, h: f64) {
-        self.set_integrator(integrator);
-        self.set_h_internal(h).expect("valid step");
+        self.set_integration(integrator, h).expect("valid step");
     }
     fn step(&mut self, tau: &[f64; 6]) {
         self.advance(tau, STEP).expect("step");

@@ -46,7 +46,7 @@ fn energy_is_conserved_without_losses() {
             d.gravity = [0.0; 3];
             d.friction = lossless_friction();
             d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
-            (d.integrator, d.h_internal) = (setting.0, setting.1);
+            (d.integration.integrator, d.integration.h_internal) = (setting.0, setting.1);
         });
         let home = master.arm().params.home;
         master.set_state(JointState { q: home, qd: [0.8, -0.6, 0.05, 1.5, -1.2, 2.0] });
@@ -57,7 +57,7 @@ fn energy_is_conserved_without_losses() {
                 d.gravity = [0.0; 3];
                 d.friction = lossless_friction();
                 d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
-                (d.integrator, d.h_internal) = (setting.0, setting.1);
+                (d.integration.integrator, d.integration.h_internal) = (setting.0, setting.1);
                 d
             },
             2.0,
@@ -90,7 +90,7 @@ fn partly_counterbalanced_master_conserves_energy_with_gravity() {
             d.friction = lossless_friction();
             d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
             d.counterbalance = 0.5;
-            (d.integrator, d.h_internal) = (setting.0, setting.1);
+            (d.integration.integrator, d.integration.h_internal) = (setting.0, setting.1);
         });
         let q = [0.2, 1.4, 0.43, 0.3, 0.4, -0.2];
         master.set_state(JointState { q, qd: [0.0; 6] });

@@ -57,8 +57,8 @@ impl Chula3Fmu {
             self.plant = Chula3Plant::new(self.geometry, self.data, payload).map_err(|e| e.to_string())?;
             self.plant.set_state(state);
         }
-        self.plant.set_integrator(Integrator::from_code(self.integrator)?);
-        self.plant.set_h_internal(self.h_internal).map_err(|e| e.to_string())
+        let integrator = Integrator::from_code(self.integrator)?;
+        self.plant.set_integration(integrator, self.h_internal).map_err(|e| e.to_string())
     }
 }
 
@@ -102,14 +102,14 @@ impl Model for Chula3Fmu {
             .describe("start actuator angles, at rest; default home (tool at [357, 0, 182] mm pointing down)");
         t.real("h_internal", |m| &mut m.h_internal)
             .parameter()
-            .start(data.h_internal)
+            .start(data.integration.h_internal)
             .min(1e-6)
             .max(0.01)
             .unit("s")
             .describe("internal step; a communication step h takes ceil(h / h_internal) equal steps");
         t.integer("integrator", |m| &mut m.integrator)
             .parameter()
-            .start(data.integrator.code())
+            .start(data.integration.integrator.code())
             .min(1.0)
             .max(2.0)
             .describe(Integrator::DESCRIPTION);
@@ -157,8 +157,8 @@ impl Model for Chula3Fmu {
             tau: [0.0; 6],
             payload: data.payload,
             theta0: [0.0; 6],
-            h_internal: data.h_internal,
-            integrator: data.integrator.code(),
+            h_internal: data.integration.h_internal,
+            integrator: data.integration.integrator.code(),
             theta: [0.0; 6],
             thetad: [0.0; 6],
             x: [0.0; 3],
@@ -182,8 +182,8 @@ impl Model for Chula3Fmu {
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepError> {
         // A restored FMU state rebuilt the plant for its payload already; h_internal is kept
         // within its min/max by the layer, so this neither allocates nor fails here.
-        self.plant.set_h_internal(self.h_internal).map_err(|e| StepError::Discard(e.to_string()))?;
-        self.plant.set_integrator(Integrator::from_code(self.integrator).map_err(StepError::Discard)?);
+        let integrator = Integrator::from_code(self.integrator).map_err(StepError::Discard)?;
+        self.plant.set_integration(integrator, self.h_internal).map_err(|e| StepError::Discard(e.to_string()))?;
         self.plant.advance(&self.tau, h).map_err(|e| StepError::Discard(e.to_string()))?;
         self.publish();
         Ok(())

@@ -50,8 +50,8 @@ impl MasterArmFmu {
 
     fn apply_parameters(&mut self) -> Result<(), String> {
         self.plant.set_counterbalance(self.counterbalance).map_err(|e| e.to_string())?;
-        self.plant.set_integrator(Integrator::from_code(self.integrator)?);
-        self.plant.set_h_internal(self.h_internal).map_err(|e| e.to_string())
+        let integrator = Integrator::from_code(self.integrator)?;
+        self.plant.set_integration(integrator, self.h_internal).map_err(|e| e.to_string())
     }
 }
 
@@ -105,14 +105,14 @@ impl Model for MasterArmFmu {
             .describe("fraction of the arm's gravity torque balanced by counterweights (1: fully)");
         t.real("h_internal", |m| &mut m.h_internal)
             .parameter()
-            .start(data.h_internal)
+            .start(data.integration.h_internal)
             .min(1e-6)
             .max(0.01)
             .unit("s")
             .describe("internal step; a communication step h takes ceil(h / h_internal) equal steps");
         t.integer("integrator", |m| &mut m.integrator)
             .parameter()
-            .start(data.integrator.code())
+            .start(data.integration.integrator.code())
             .min(1.0)
             .max(2.0)
             .describe(Integrator::DESCRIPTION);

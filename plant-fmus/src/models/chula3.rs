@@ -15,7 +15,7 @@
 //! true state.
 
 use super::joint::{limit_bits, quantize, EndStop};
-use super::{advance_checked, chain_dynamics, positive, Dynamics, Integrator, ModelError, StepFailure, Stepping};
+use super::{advance_checked, chain_dynamics, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
 use crate::dynamics::params::BodyData;
 use crate::dynamics::{Chain, Energy, JointState, Linearization, Transmission};
 use nalgebra::SMatrix;
@@ -70,13 +70,8 @@ pub struct Chula3Data {
     pub encoder_counts: [f64; 6],
     /// Default payload at the tool point, kg.
     pub payload: f64,
-    /// Internal step, s.
-    pub h_internal: f64,
-    /// Internal step of ROS2 while a joint is in (or about to enter) an end stop, s.
-    pub h_contact: f64,
-    /// How the internal steps integrate (default ROS2).
-    #[serde(default)]
-    pub integrator: Integrator,
+    /// How the internal steps integrate.
+    pub integration: Integration,
 }
 
 /// What the Chula III shows.
@@ -129,8 +124,7 @@ impl Chula3Plant {
             }
             positive(&format!("encoder_counts[{}]", i + 1), data.encoder_counts[i])?;
         }
-        positive("h_internal", data.h_internal)?;
-        positive("h_contact", data.h_contact)?;
+        data.integration.checked()?;
         let transmission = Transmission {
             t: kin.five_bar().jacobian(),
             rotor: data.actuators.map(|a| a.ratio * a.ratio * a.rotor_inertia),
@@ -187,19 +181,10 @@ impl Chula3Plant {
         self.kin.five_bar().actuators_from_joints(&home.q)
     }
 
-    /// Sets the internal step, s.
-    pub fn set_h_internal(&mut self, h: f64) -> Result<(), ModelError> {
-        self.data.h_internal = positive("h_internal", h)?;
+    /// Sets how the internal steps integrate and their length, s.
+    pub fn set_integration(&mut self, integrator: Integrator, h_internal: f64) -> Result<(), ModelError> {
+        self.data.integration = self.data.integration.with(integrator, h_internal)?;
         Ok(())
-    }
-
-    /// Sets how the internal steps integrate.
-    pub fn set_integrator(&mut self, integrator: Integrator) {
-        self.data.integrator = integrator;
-    }
-
-    fn stepping(&self) -> Stepping {
-        Stepping { integrator: self.data.integrator, h_internal: self.data.h_internal, h_contact: self.data.h_contact }
     }
 
     /// DH joint state of actuator state `x`.
@@ -270,7 +255,7 @@ impl Chula3Plant {
     pub fn advance(&mut self, tau: &[f64; 6], h: f64) -> Result<(), StepFailure> {
         let mut state = self.state;
         let model = Held { plant: self, tau };
-        let result = advance_checked(&mut state, h, self.stepping(), &model);
+        let result = advance_checked(&mut state, h, self.data.integration, &model);
         self.state = state;
         result
     }

@@ -13,7 +13,7 @@
 //! pose and twist from the true state, because the operator's hand holds the real stick.
 
 use super::joint::{limit_bits, quantize, EndStop, MotorData};
-use super::{advance_checked, chain_dynamics, positive, Dynamics, Integrator, ModelError, StepFailure, Stepping};
+use super::{advance_checked, chain_dynamics, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
 use crate::dynamics::params::BodyData;
 use crate::dynamics::{Chain, Energy, JointState, Linearization, Wrench};
 use nalgebra::SMatrix;
@@ -43,13 +43,8 @@ pub struct MasterArmData {
     pub encoder_counts: [f64; 6],
     /// Fraction of the arm's gravity torque balanced by counterweights.
     pub counterbalance: f64,
-    /// Internal step, s.
-    pub h_internal: f64,
-    /// Internal step of ROS2 while a joint is in (or about to enter) an end stop, s.
-    pub h_contact: f64,
-    /// How the internal steps integrate (default ROS2).
-    #[serde(default)]
-    pub integrator: Integrator,
+    /// How the internal steps integrate.
+    pub integration: Integration,
 }
 
 /// What acts on the master arm over a step (held constant).
@@ -100,8 +95,7 @@ impl MasterArmPlant {
         for (i, c) in data.encoder_counts.iter().enumerate() {
             positive(&format!("encoder_counts[{}]", i + 1), *c)?;
         }
-        positive("h_internal", data.h_internal)?;
-        positive("h_contact", data.h_contact)?;
+        data.integration.checked()?;
         let state = JointState { q: arm.home, qd: [0.0; 6] };
         let mut plant = MasterArmPlant { arm: kin, chain, data, state };
         plant.set_counterbalance(data.counterbalance)?;
@@ -147,19 +141,10 @@ impl MasterArmPlant {
         self.chain.set_gravity(left).map_err(ModelError::Dynamics)
     }
 
-    /// Sets the internal step, s.
-    pub fn set_h_internal(&mut self, h: f64) -> Result<(), ModelError> {
-        self.data.h_internal = positive("h_internal", h)?;
+    /// Sets how the internal steps integrate and their length, s.
+    pub fn set_integration(&mut self, integrator: Integrator, h_internal: f64) -> Result<(), ModelError> {
+        self.data.integration = self.data.integration.with(integrator, h_internal)?;
         Ok(())
-    }
-
-    /// Sets how the internal steps integrate.
-    pub fn set_integrator(&mut self, integrator: Integrator) {
-        self.data.integrator = integrator;
-    }
-
-    fn stepping(&self) -> Stepping {
-        Stepping { integrator: self.data.integrator, h_internal: self.data.h_internal, h_contact: self.data.h_contact }
     }
 
     /// The joint torques other than the hand's and gravity's: clamped motor torques,
@@ -203,7 +188,7 @@ impl MasterArmPlant {
     pub fn advance(&mut self, inputs: &MasterInputs, h: f64) -> Result<(), StepFailure> {
         let mut state = self.state;
         let model = Held { plant: self, inputs };
-        let result = advance_checked(&mut state, h, self.stepping(), &model);
+        let result = advance_checked(&mut state, h, self.data.integration, &model);
         self.state = state;
         result
     }

@@ -148,23 +148,42 @@ pub(crate) trait Dynamics {
     fn in_stop(&self, q: &[f64; 6]) -> bool;
 }
 
-/// How a plant covers a communication step: equal steps of at most `h_internal`, and for
-/// ROS2, each step that starts in an end stop or would end in one by its start velocity split
-/// into steps of at most `h_contact` (a stop rings at up to about 500 rad/s, which a
-/// second-order method follows closely only at a fraction of a millisecond; free motion
-/// does not need that, and teleoperation spends little time in the stops).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Stepping {
-    pub(crate) integrator: Integrator,
-    pub(crate) h_internal: f64,
-    pub(crate) h_contact: f64,
+/// How a plant covers a communication step (the `integration` object of its data file):
+/// equal steps of at most `h_internal`, and for ROS2, each step that starts in an end stop or
+/// would end in one by its start velocity split into steps of at most `h_contact` (a stop
+/// rings at up to about 500 rad/s, which a second-order method follows closely only at a
+/// fraction of a millisecond; free motion does not need that, and teleoperation spends little
+/// time in the stops).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Integration {
+    /// How the internal steps integrate.
+    pub integrator: Integrator,
+    /// Internal step, s.
+    pub h_internal: f64,
+    /// Internal step of ROS2 while a joint is in (or about to enter) an end stop, s.
+    pub h_contact: f64,
+}
+
+impl Integration {
+    /// Checks that both steps are finite and positive.
+    pub fn checked(self) -> Result<Integration, ModelError> {
+        positive("h_internal", self.h_internal)?;
+        positive("h_contact", self.h_contact)?;
+        Ok(self)
+    }
+
+    /// This with another integrator and internal step (`h_contact` kept).
+    pub fn with(self, integrator: Integrator, h_internal: f64) -> Result<Integration, ModelError> {
+        Integration { integrator, h_internal, ..self }.checked()
+    }
 }
 
 /// Advances `state` over `h` as `stepping` says, and commits the result only if it is finite.
 pub(crate) fn advance_checked(
     state: &mut JointState<6>,
     h: f64,
-    stepping: Stepping,
+    stepping: Integration,
     model: &impl Dynamics,
 ) -> Result<(), StepFailure> {
     let h_internal = stepping.h_internal;
@@ -187,7 +206,7 @@ pub(crate) fn advance_checked(
 fn ros2_with_contact(
     state: &JointState<6>,
     h: f64,
-    stepping: Stepping,
+    stepping: Integration,
     model: &impl Dynamics,
 ) -> Option<JointState<6>> {
     let Some((steps, h_step)) = equal_steps(h, stepping.h_internal) else {
