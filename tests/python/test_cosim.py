@@ -92,6 +92,21 @@ def test_rust_runner_and_fmpy_agree_on_every_signal(tmp_path):
     assert np.ptp(pr[:, pn.index("controller.x_sd[1]")]) > 0.005
 
 
+def test_the_ssp_validates_against_the_ssp_1_0_schema_and_names_every_connection():
+    # fmpy carries the SSP 1.0 XSDs; read_ssd validates SystemStructure.ssd against them.
+    from fmpy.ssp.ssd import read_ssd
+
+    ssd = read_ssd(str(DIST / "teleop.ssp"), validate=True)
+    system = json.loads((ROOT / "cosim" / "data" / "system.json").read_text())
+    names = sorted(e.name for e in ssd.system.elements)
+    assert names == sorted(c["name"] for c in system["components"])
+    expected = sum(c.get("size", 1) for c in system["connections"])
+    assert len(ssd.system.connections) == expected
+    ends = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
+    assert ("operator", "deadman", "controller", "enable") in ends
+    assert ("master_arm", "q[6]", "controller", "master.q[6]") in ends
+
+
 def test_simulate_ssp_runs_and_the_runner_reproduces_it_with_zero_init(tmp_path):
     from fmpy.ssp.simulation import simulate_ssp
 
