@@ -12,7 +12,7 @@ const DT: f64 = 1e-3;
 fn plants(c: &mut Criterion) {
     let cfg = TeleopConfig::defaults();
     let (mut master, mut slave) = model_plants(&cfg.virtual_rig).unwrap();
-    let hold = slave.plant().holding_torques(&slave.q());
+    let hold = slave.model().holding_torques(&slave.q());
     let tau_m = [0.05, -0.05, 0.2, 0.01, 0.01, -0.01];
     // Each benched step starts from where the last left the arm: the states sweep the script.
     c.bench_function("master arm + operator's hand: one 1 ms step", |b| {

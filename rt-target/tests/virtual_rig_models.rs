@@ -197,7 +197,7 @@ fn the_slave_hangs_on_its_brakes_while_its_drives_are_off_and_falls_without_them
     // The same arm on its own, without the brakes and without torque: gravity pulls it down.
     let sim = desc().buses[2].nodes[0].sim.unwrap();
     for brakes in [true, false] {
-        let mut link = ArmLink::new(Chula3Arm::from_defaults(None).unwrap(), 1.0 / RATE_HZ);
+        let mut link = ArmLink::new(Chula3Arm::chula3(None).unwrap(), 1.0 / RATE_HZ);
         let mut axes: Vec<_> = (1..=6).map(|j| link.axis(j, &sim)).collect();
         let z0 = poses.slave.forward_actuators(&link.plant().q()).p.z;
         for _ in 0..300 {

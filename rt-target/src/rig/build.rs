@@ -1,7 +1,7 @@
 //! Wiring of the virtual rig: the plant models, and the in-process hardware (masters and
 //! emulated drives on in-process buses, stepped in one thread).
 
-use super::master_model::OperatedMaster;
+use super::master_model::{HeldArm, OperatedMaster};
 use super::slave_model::Chula3Arm;
 use super::virtual_rig::VirtualRig;
 use crate::bus::description::BusDescription;
@@ -16,8 +16,8 @@ pub fn model_plants(settings: &VirtualRigSettings) -> Result<(OperatedMaster, Ch
     if let Some(q) = settings.master_start {
         arm.set_state(plant_fmus::dynamics::JointState { q, qd: [0.0; 6] });
     }
-    let master = OperatedMaster::new(arm, settings.hand_script())?;
-    Ok((master, Chula3Arm::from_defaults(settings.payload_kg)?))
+    let master = OperatedMaster::new(HeldArm::new(arm, settings.hand_script())?);
+    Ok((master, Chula3Arm::chula3(settings.payload_kg)?))
 }
 
 /// One line naming the plants [`model_plants`] builds, for the start-up report.

@@ -1,5 +1,5 @@
 //! The master arm of `plant-fmus` (Table 1 kinematics, link dynamics, friction, end stops,
-//! counterweights) with the scripted operator's hand on its stick, as one [`ArmPlant`].
+//! counterweights) with the scripted operator's hand on its stick, behind the master's drives.
 //!
 //! Per step: the stick's pose and twist from the arm's state, the hand's wrench toward the
 //! script's reference at the plant's own time (`Operator::wrench`), then one step of the arm
@@ -10,16 +10,18 @@ use plant_fmus::dynamics::JointState;
 use plant_fmus::models::{HandWrench, MasterArmPlant, MasterInputs, Operator, OperatorData, StickState};
 use teleop_core::math::{rot_from_row_major, Pose, Vec3};
 
-use super::plant::ArmPlant;
+use super::model::{JointModel, ModelArm};
 
-/// The master arm held by the scripted operator. Axes are the arm's joints (joint 3
+/// The master arm held by the scripted operator; its axes are the arm's joints (joint 3
 /// prismatic: m and N).
-pub struct OperatedMaster {
+pub type OperatedMaster = ModelArm<HeldArm>;
+
+/// The arm model and the hand on it.
+pub struct HeldArm {
     plant: MasterArmPlant,
     hand: Operator,
     t: f64,
     wrench: HandWrench,
-    failed: u64,
 }
 
 fn stick(plant: &MasterArmPlant) -> StickState {
@@ -27,13 +29,13 @@ fn stick(plant: &MasterArmPlant) -> StickState {
     StickState { x: Vec3::from(o.x), v: Vec3::from(o.v), r: rot_from_row_major(&o.r), w: Vec3::from(o.w) }
 }
 
-impl OperatedMaster {
+impl HeldArm {
     /// `plant` where it is, held by a hand following `script` from the stick's current pose.
-    pub fn new(plant: MasterArmPlant, script: OperatorData) -> Result<OperatedMaster, String> {
+    pub fn new(plant: MasterArmPlant, script: OperatorData) -> Result<HeldArm, String> {
         let s = stick(&plant);
         let hand = Operator::new(script, Pose { p: s.x, r: s.r }).map_err(|e| format!("operator: {e}"))?;
         let wrench = HandWrench { force: Vec3::zeros(), moment: Vec3::zeros() };
-        Ok(OperatedMaster { plant, hand, t: 0.0, wrench, failed: 0 })
+        Ok(HeldArm { plant, hand, t: 0.0, wrench })
     }
 
     /// The arm model.
@@ -57,25 +59,17 @@ impl OperatedMaster {
     }
 }
 
-impl ArmPlant for OperatedMaster {
-    fn step(&mut self, drive: &[f64; 6], dt: f64) {
+impl JointModel for HeldArm {
+    fn joint_state(&self) -> JointState<6> {
+        *self.plant.state()
+    }
+    fn put_state(&mut self, state: JointState<6>) {
+        self.plant.set_state(state);
+    }
+    fn advance_by(&mut self, tau: &[f64; 6], dt: f64) -> bool {
         self.wrench = self.hand.wrench(&self.hand.reference(self.t), &stick(&self.plant));
-        let inputs = MasterInputs { tau: *drive, force: self.wrench.force.into(), moment: self.wrench.moment.into() };
-        if self.plant.advance(&inputs, dt).is_err() {
-            self.failed += 1;
-        }
+        let inputs = MasterInputs { tau: *tau, force: self.wrench.force.into(), moment: self.wrench.moment.into() };
         self.t += dt;
-    }
-    fn q(&self) -> [f64; 6] {
-        self.plant.state().q
-    }
-    fn qd(&self) -> [f64; 6] {
-        self.plant.state().qd
-    }
-    fn set_state(&mut self, q: &[f64; 6], qd: &[f64; 6]) {
-        self.plant.set_state(JointState { q: *q, qd: *qd });
-    }
-    fn failed_steps(&self) -> u64 {
-        self.failed
+        self.plant.advance(&inputs, dt).is_ok()
     }
 }

@@ -40,6 +40,11 @@ pub struct TeleopConfig {
 pub struct LoopSettings {
     /// Cycle rate, Hz; `null` takes the bus description's `cycle_hz`.
     pub rate_hz: Option<f64>,
+    /// Slow motion: the loop's wall-clock period is this many times the cycle period, while
+    /// the controller, the drives' SYNC period and the virtual plants keep the cycle period
+    /// (`null`: 1, real time). For emulated CPUs (the qemu VM test), whose plants cannot keep
+    /// up with real time; a real rig runs at 1.
+    pub time_scale: Option<f64>,
     /// Timing histograms cover 0..this many µs (1 µs buckets), the rest goes to overflow.
     pub histogram_max_us: usize,
 }
@@ -192,6 +197,9 @@ impl TeleopConfig {
 
     /// Checks ranges.
     pub fn validate(&self) -> Result<(), String> {
+        if self.cycle.time_scale.is_some_and(|k| !(k.is_finite() && k >= 1.0)) {
+            return Err("loop.time_scale must be finite and >= 1".into());
+        }
         if let Some(r) = self.cycle.rate_hz {
             if !(r > 0.0 && r <= 10_000.0) {
                 return Err(format!("loop.rate_hz {r} outside (0, 10000]"));

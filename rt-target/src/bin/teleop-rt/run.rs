@@ -163,7 +163,17 @@ fn drive<B: CanBus + Send + 'static>(
     lock_memory(&cfg.rt, &mut process);
     let settings = cfg.rt.clone();
     let hist = cfg.cycle.histogram_max_us;
-    let period_ns = (1e9 / rate).round() as u64;
+    // Slow motion stretches the wall-clock period only: the cycles (controller, SYNC, plants)
+    // keep the rate's period.
+    let time_scale = cfg.cycle.time_scale.unwrap_or(1.0);
+    if time_scale != 1.0 {
+        println!(
+            "teleop-rt: slow motion: each {:.3} ms cycle takes {:.3} ms of wall time",
+            1e3 / rate,
+            time_scale * 1e3 / rate
+        );
+    }
+    let period_ns = (time_scale * 1e9 / rate).round() as u64;
     let looped = std::thread::Builder::new()
         .name("rt-loop".into())
         .spawn(move || {
