@@ -124,12 +124,7 @@ impl Model for TeleopController {
                       G_p mapping, slave IK and PID, virtual walls rendered as J^T F, friction compensation",
         author: "teleop project",
         version: "0.1.0",
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: Some(10.0),
-            step_size: Some(0.001),
-            tolerance: None,
-        },
+        default_experiment: DefaultExperiment::fixed_step(10.0, 0.001),
     };
 
     fn declare(t: &mut Declarations<Self>) {

@@ -17,6 +17,14 @@ pub struct DefaultExperiment {
     pub tolerance: Option<f64>,
 }
 
+impl DefaultExperiment {
+    /// From time 0 to `stop_time` at communication step `step_size`, no tolerance: what a
+    /// fixed-step co-simulation model suggests.
+    pub const fn fixed_step(stop_time: f64, step_size: f64) -> DefaultExperiment {
+        DefaultExperiment { start_time: 0.0, stop_time: Some(stop_time), step_size: Some(step_size), tolerance: None }
+    }
+}
+
 /// The fixed facts about a model that go into `fmiModelDescription` and `CoSimulation`.
 #[derive(Clone, Copy, Debug)]
 pub struct ModelInfo {

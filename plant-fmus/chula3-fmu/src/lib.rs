@@ -16,6 +16,7 @@
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use plant_fmus::dynamics::JointState;
+use plant_fmus::fmu::declare_integration;
 use plant_fmus::models::defaults::{self, load_or, CHULA3_DYNAMICS_JSON};
 use plant_fmus::models::{Chula3Data, Chula3Plant, Integrator};
 use plant_fmus::state_bytes;
@@ -71,12 +72,7 @@ impl Model for Chula3Fmu {
                       at the tool, encoder quantization",
         author: "teleop project",
         version: "0.1.0",
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: Some(10.0),
-            step_size: Some(0.001),
-            tolerance: None,
-        },
+        default_experiment: DefaultExperiment::fixed_step(10.0, 0.001),
     };
 
     fn declare(t: &mut Declarations<Self>) {
@@ -100,19 +96,7 @@ impl Model for Chula3Fmu {
             .unit("rad")
             .display_unit("deg")
             .describe("start actuator angles, at rest; default home (tool at [357, 0, 182] mm pointing down)");
-        t.real("h_internal", |m| &mut m.h_internal)
-            .parameter()
-            .start(data.integration.h_internal)
-            .min(1e-6)
-            .max(0.01)
-            .unit("s")
-            .describe("internal step; a communication step h takes ceil(h / h_internal) equal steps");
-        t.integer("integrator", |m| &mut m.integrator)
-            .parameter()
-            .start(data.integration.integrator.code())
-            .min(1.0)
-            .max(2.0)
-            .describe(Integrator::DESCRIPTION);
+        declare_integration(t, &data.integration, |m| &mut m.h_internal, |m| &mut m.integrator);
         t.real_array("theta", |m| &mut m.theta)
             .output()
             .unit("rad")

@@ -15,6 +15,7 @@
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use plant_fmus::dynamics::JointState;
+use plant_fmus::fmu::declare_integration;
 use plant_fmus::models::defaults::{self, load_or, MASTER_ARM_DYNAMICS_JSON};
 use plant_fmus::models::{Integrator, MasterArmPlant, MasterInputs};
 use plant_fmus::state_bytes;
@@ -63,12 +64,7 @@ impl Model for MasterArmFmu {
                       inertia, joint friction, end stops, gravity counterbalance, encoder quantization",
         author: "teleop project",
         version: "0.1.0",
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: Some(10.0),
-            step_size: Some(0.001),
-            tolerance: None,
-        },
+        default_experiment: DefaultExperiment::fixed_step(10.0, 0.001),
     };
 
     fn declare(t: &mut Declarations<Self>) {
@@ -103,19 +99,7 @@ impl Model for MasterArmFmu {
             .min(0.0)
             .max(1.5)
             .describe("fraction of the arm's gravity torque balanced by counterweights (1: fully)");
-        t.real("h_internal", |m| &mut m.h_internal)
-            .parameter()
-            .start(data.integration.h_internal)
-            .min(1e-6)
-            .max(0.01)
-            .unit("s")
-            .describe("internal step; a communication step h takes ceil(h / h_internal) equal steps");
-        t.integer("integrator", |m| &mut m.integrator)
-            .parameter()
-            .start(data.integration.integrator.code())
-            .min(1.0)
-            .max(2.0)
-            .describe(Integrator::DESCRIPTION);
+        declare_integration(t, &data.integration, |m| &mut m.h_internal, |m| &mut m.integrator);
         t.real_array("q", |m| &mut m.q)
             .output()
             .unit_each(&JOINT_UNITS)

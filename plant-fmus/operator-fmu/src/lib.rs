@@ -149,12 +149,7 @@ impl Model for OperatorFmu {
                       spring-damper towards a scripted reference pose (hold, general motion, push, circle)",
         author: "teleop project",
         version: "0.1.0",
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: Some(10.0),
-            step_size: Some(0.001),
-            tolerance: None,
-        },
+        default_experiment: DefaultExperiment::fixed_step(10.0, 0.001),
     };
 
     fn declare(t: &mut Declarations<Self>) {
