@@ -16,6 +16,7 @@ pub mod docs;
 pub mod ffi;
 pub mod fmustate;
 pub mod guid;
+pub mod importer;
 mod instance;
 pub mod logging;
 mod macros;

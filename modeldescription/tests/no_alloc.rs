@@ -6,28 +6,11 @@ mod common;
 #[allow(dead_code)]
 mod dahlquist;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use common::{vr, Fmu};
 use modeldescription::ffi::FMI2_OK;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: test_support::CountingAllocator = test_support::CountingAllocator;
 
 #[test]
 fn a_communication_step_does_not_allocate() {
@@ -40,7 +23,7 @@ fn a_communication_step_does_not_allocate() {
     const VR_STEPS: u32 = 12;
     assert_eq!(vr("steps"), VR_STEPS);
     let c = f.c;
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = test_support::allocations();
     for n in 0..1000 {
         let t = n as f64 * 1e-3;
         unsafe {
@@ -53,10 +36,10 @@ fn a_communication_step_does_not_allocate() {
             assert_eq!(fmi::fmi2GetInteger(c, [VR_STEPS].as_ptr(), 1, ints.as_mut_ptr()), FMI2_OK);
         }
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = test_support::allocations();
     assert_eq!(ints[0], 1000);
     assert_eq!(after - before, 0, "allocations on the per-step path");
     // The counter itself works: a refused step allocates its log line.
     assert_eq!(f.step(5.0, 1e-3), modeldescription::ffi::FMI2_ERROR);
-    assert!(ALLOCATIONS.load(Ordering::Relaxed) > after);
+    assert!(test_support::allocations() > after);
 }

@@ -4,37 +4,11 @@
 mod common;
 
 use plant_fmus::dynamics::{rk4_advance, JointState, Transmission, Wrench};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use teleop_core::Vec3;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` came from `System.alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use test_support::allocations_in;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(Cell::get);
-    f();
-    ALLOCATIONS.with(Cell::get) - before
-}
+static GLOBAL: test_support::CountingAllocator = test_support::CountingAllocator;
 
 #[test]
 fn dynamics_calls_do_not_allocate() {
@@ -91,4 +65,18 @@ fn plant_model_steps_do_not_allocate() {
     });
     assert!(sink.is_finite());
     assert_eq!(n, 0, "{n} allocations in the plant models' per-step calls");
+    // The other paths: ROS2 in a stop (sub-steps sharing one factorisation), and RK4.
+    let mut pressed = *master.state();
+    pressed.q[5] = master.arm().params.joint_max[5] + 0.01;
+    master.set_state(pressed);
+    assert_ne!(master.outputs().limits, 0, "the wrist starts in its stop");
+    let mut rk4 = slave.clone();
+    rk4.set_integration(plant_fmus::models::Integrator::Rk4, 0.25e-3).expect("valid step");
+    let n = allocations_in(|| {
+        for _ in 0..10 {
+            master.advance(&inputs, 1e-3).expect("master step in a stop");
+            rk4.advance(&[5.0, -3.0, 2.0, 0.1, 0.2, -0.1], 1e-3).expect("slave RK4 step");
+        }
+    });
+    assert_eq!(n, 0, "{n} allocations in the stop and RK4 paths");
 }

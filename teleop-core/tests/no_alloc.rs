@@ -1,35 +1,12 @@
 //! The tick allocates nothing: a counting global allocator sees no allocation over ticks that
 //! cross every path (enable, motion, walls in contact, clutch, gain change, faults).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use teleop_core::guidance::WallSetSpec;
 use teleop_core::mapping::PositionGain;
 use teleop_core::{Controller, TickInputs};
 
-struct Counting;
-
-thread_local! {
-    // Per thread: the test harness's other threads may allocate meanwhile.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: test_support::CountingAllocator = test_support::CountingAllocator;
 
 #[test]
 fn the_tick_never_allocates() {
@@ -41,7 +18,7 @@ fn the_tick_never_allocates() {
     let theta = ctl.slave().five_bar().actuators_from_joints(&qs);
     let mut inp = TickInputs { master_q: qm, slave_theta: theta, enable: true, ..Default::default() };
     let mut sink = 0.0;
-    let before = allocations();
+    let before = test_support::allocations();
     for k in 0..3000 {
         let s = k as f64 * 1e-3;
         inp.master_q[0] = qm[0] + 0.06 * s.sin(); // out through the cylinder and back
@@ -55,7 +32,7 @@ fn the_tick_never_allocates() {
         let out = ctl.step(&inp);
         sink += out.master_tau[0] + out.slave_tau[1];
     }
-    let after = allocations();
+    let after = test_support::allocations();
     assert_eq!(after - before, 0, "allocations inside the tick loop");
     assert!(sink.is_finite());
 }

@@ -3,69 +3,20 @@
 
 #![allow(dead_code)]
 
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::{c_char, CStr, CString};
 use std::ptr;
-use std::sync::Mutex;
 
 use modeldescription::ffi::*;
+pub use modeldescription::importer::{callbacks, Entry, Log};
 use modeldescription::{Description, Model};
 
 use crate::dahlquist::{__fmi2_exports as fmi, Dahlquist};
-
-/// One call of the logger.
-#[derive(Clone, Debug)]
-pub struct Entry {
-    pub status: fmi2Status,
-    pub instance: String,
-    pub category: String,
-    pub format: String,
-    pub message: String,
-}
-
-/// The importer's log of one instance (the component environment points at it).
-#[derive(Default)]
-pub struct Log(pub Mutex<Vec<Entry>>);
 
 fn owned(p: *const c_char) -> String {
     if p.is_null() {
         return "<NULL>".into();
     }
     unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-}
-
-/// Receives the layer's `logger(env, name, status, category, "%s", message)`. Rust cannot
-/// define a C-variadic function; on x86-64 System V a fixed-argument function receives the
-/// same registers, so this one reads the format and its single argument as fixed arguments.
-unsafe extern "C" fn record(
-    env: *mut c_void,
-    instance: *const c_char,
-    status: fmi2Status,
-    category: *const c_char,
-    format: *const c_char,
-    message: *const c_char,
-) {
-    let log = unsafe { &*(env as *const Log) };
-    log.0.lock().unwrap().push(Entry {
-        status,
-        instance: owned(instance),
-        category: owned(category),
-        format: owned(format),
-        message: owned(message),
-    });
-}
-
-type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, fmi2Status, *const c_char, *const c_char, *const c_char);
-
-pub fn callbacks(log: &Log) -> fmi2CallbackFunctions {
-    // SAFETY: see `record`; same ABI for the fixed arguments on this platform.
-    let logger = unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(record as Fixed) };
-    fmi2CallbackFunctions {
-        logger: Some(logger),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: log as *const Log as *mut c_void,
-    }
 }
 
 pub fn guid() -> String {

@@ -3,11 +3,11 @@
 //! crate's entry points.
 #![allow(dead_code)] // each FMU's tests use a different subset
 
-use std::ffi::{c_char, c_void, CStr, CString};
+use std::ffi::CString;
 use std::ptr;
-use std::sync::Mutex;
 
 use modeldescription::ffi::*;
+use modeldescription::importer::{callbacks, Log};
 use modeldescription::{Description, Model};
 
 /// The entry points of one FMU crate.
@@ -63,33 +63,6 @@ macro_rules! fmi_api {
     }};
 }
 
-/// What the layer logged for one instance.
-#[derive(Default)]
-pub struct Log(pub Mutex<Vec<String>>);
-
-fn owned(p: *const c_char) -> String {
-    if p.is_null() {
-        return "<NULL>".into();
-    }
-    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-}
-
-/// The layer calls `logger(env, name, status, category, "%s", message)`; on x86-64 System V a
-/// fixed-argument function receives the variadic call's arguments in the same registers.
-unsafe extern "C" fn record(
-    env: *mut c_void,
-    _instance: *const c_char,
-    _status: fmi2Status,
-    _category: *const c_char,
-    _format: *const c_char,
-    message: *const c_char,
-) {
-    let log = unsafe { &*(env as *const Log) };
-    log.0.lock().unwrap().push(owned(message));
-}
-
-type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, fmi2Status, *const c_char, *const c_char, *const c_char);
-
 /// One instance of model `M` through `api`; freed on drop.
 pub struct Fmu<M: Model> {
     api: Api,
@@ -103,15 +76,7 @@ impl<M: Model> Fmu<M> {
     pub fn new(api: Api) -> Self {
         let desc = Description::<M>::of_model().expect("the table is valid");
         let log = Box::new(Log::default());
-        // SAFETY: see `record`.
-        let logger = unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(record as Fixed) };
-        let cb = fmi2CallbackFunctions {
-            logger: Some(logger),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: &*log as *const Log as *mut c_void,
-        };
+        let cb = callbacks(&log);
         let name = CString::new("test").unwrap();
         let guid = CString::new(desc.guid()).unwrap();
         let c = unsafe { (api.instantiate)(name.as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), ptr::null(), &cb, 0, 0) };
@@ -138,7 +103,7 @@ impl<M: Model> Fmu<M> {
     }
 
     pub fn messages(&self) -> Vec<String> {
-        self.log.0.lock().unwrap().clone()
+        self.log.messages()
     }
 
     fn ok(&self, status: fmi2Status) {
