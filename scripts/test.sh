@@ -20,3 +20,16 @@ if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
   echo "== pytest"
   .venv/bin/python -m pytest -q tests/python
 fi
+
+# --- VM tests (rt-target/vm) ---
+# Real SocketCAN (vcan) in a small qemu VM: the harness's self-test, then teleop-rt and its
+# drive emulators (moving the plant models) as two processes on vcan: closed loop to enabled,
+# a silenced node's safe stop within the bound, the bus-load refusal. The scripts install what
+# they need (qemu-system-x86 from backports, busybox-static, cpio, binutils, libc6-dev, a Debian
+# kernel package unpacked into target/vm-cache, the Rust target of the static builds).
+echo "== VM tests (rt-target/vm)"
+vm_start=$SECONDS
+bash rt-target/vm/setup-vm.sh
+bash rt-target/vm/selftest.sh
+bash rt-target/vm/test-rt.sh
+echo "== VM tests took $((SECONDS - vm_start)) s"

@@ -24,21 +24,10 @@ t=$(now)
 "$here/setup-vm.sh"
 echo "selftest: setup-vm.sh took $(since "$t") s"
 
-# Static, for a VM without libc. The probe has its own workspace and target dir; the caller's
-# rustflags are left out so that nothing but crt-static changes the build.
+# Static, for a VM without libc. The probe has its own workspace and target dir.
 t=$(now)
-(
-  cd "$here/probe"
-  unset CARGO_ENCODED_RUSTFLAGS
-  CARGO_TARGET_DIR="$cache/probe-target" RUSTFLAGS="-C target-feature=+crt-static" \
-    cargo build --quiet --release --locked --target x86_64-unknown-linux-gnu
-)
-probe="$cache/probe-target/x86_64-unknown-linux-gnu/release/vm-probe"
+probe=$("$here/build-static.sh" "$here/probe" "$cache/probe-target" vm-probe --locked)
 echo "selftest: probe built in $(since "$t") s"
-if readelf -l "$probe" | grep -q 'program interpreter'; then
-  echo "selftest: $probe is not static" >&2
-  exit 1
-fi
 
 passed=0
 failed=0

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Prepares everything run-in-vm.sh needs to boot a small Linux VM with SocketCAN (vcan):
 #   - Debian packages: qemu-system-x86 (from backports, so the installed qemu-utils stays),
-#     busybox-static, cpio, xz-utils, zstd;
+#     busybox-static, cpio, xz-utils, zstd, binutils, libc6-dev;
+#   - the Rust target x86_64-unknown-linux-gnu of the static test builds (rustup target add);
 #   - a Debian kernel package, downloaded (not installed) and unpacked into the cache: the
 #     kernel as an uncompressed PVH vmlinux (boots in about half the time of the bzImage under
 #     TCG) and the CAN modules, decompressed, in load order.
@@ -88,19 +89,44 @@ install_qemu() {
   say "installed $(qemu-system-x86_64 --version | head -1)"
 }
 
+# binutils for readelf (the PVH note of the kernel, the static check of test binaries);
+# libc6-dev for the static glibc (libc.a) that the crt-static test builds link.
+tools=(busybox-static cpio xz-utils zstd binutils libc6-dev)
+
 install_tools() {
   local missing=() p
-  for p in busybox-static cpio xz-utils zstd; do
+  for p in "${tools[@]}"; do
     dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
   done
   if [ ${#missing[@]} = 0 ]; then
-    say "busybox-static, cpio, xz-utils, zstd present"
+    say "${tools[*]} present"
     return
   fi
   need_root "missing Debian packages: ${missing[*]}"
   apt_update_once
   say "installing ${missing[*]}"
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+# --- Rust target of the static test builds ---------------------------------------------------
+
+# The test binaries are built with an explicit --target (so crt-static stays out of build
+# scripts and proc macros); on an x86_64 host its standard library is the host's, elsewhere
+# rustup adds it.
+rust_target=x86_64-unknown-linux-gnu
+ensure_rust_target() {
+  if ! command -v rustup >/dev/null; then
+    rustc --print sysroot >/dev/null 2>&1 || die "no Rust toolchain (rustc) on PATH"
+    [ -d "$(rustc --print sysroot)/lib/rustlib/$rust_target" ] ||
+      die "the Rust standard library for $rust_target is missing and there is no rustup to add it"
+    return
+  fi
+  if rustup target list --installed 2>/dev/null | grep -qx "$rust_target"; then
+    say "Rust target $rust_target present"
+    return
+  fi
+  say "rustup target add $rust_target"
+  rustup target add "$rust_target" >/dev/null
 }
 
 # --- kernel package --------------------------------------------------------------------------
@@ -256,6 +282,7 @@ start=$(date +%s.%N)
 elapsed() { awk -v s="$start" -v e="$(date +%s.%N)" 'BEGIN { printf "%.1f", e - s }'; }
 install_qemu
 install_tools
+ensure_rust_target
 if ! /bin/busybox --help 2>&1 | head -1 | grep -q BusyBox; then die "/bin/busybox is not usable"; fi
 setup_kernel
 say "done in $(elapsed) s (cache: $cache)"

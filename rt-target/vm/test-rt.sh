@@ -19,18 +19,10 @@ out="$cache/test-rt"
 rm -rf "$out"
 mkdir -p "$out"
 
-target=${CARGO_TARGET_DIR:-$repo/target}
-(
-  cd "$repo"
-  unset CARGO_ENCODED_RUSTFLAGS
-  RUSTFLAGS="-C target-feature=+crt-static" \
-    cargo build --quiet --release --target x86_64-unknown-linux-gnu -p rt-target --bin teleop-rt
-)
-bin="$target/x86_64-unknown-linux-gnu/release/teleop-rt"
-if readelf -l "$bin" | grep -q 'program interpreter'; then
-  echo "test-rt: $bin is not static" >&2
-  exit 1
-fi
+# Packages, kernel and the Rust target first (idempotent: 0.1 s once done).
+"$here/setup-vm.sh"
+
+bin=$("$here/build-static.sh" "$repo" "${CARGO_TARGET_DIR:-$repo/target}" teleop-rt -p rt-target --bin teleop-rt)
 
 passed=0
 failed=0
@@ -61,25 +53,28 @@ check() {
 }
 
 # The drives in the background (ready once their sockets are open), the master in front; then
-# the drives are stopped with SIGINT and print their own marker. $1: the master's extra options.
+# the drives are stopped with SIGINT and print their own marker. $0: the master's extra options.
+# Durations and injection times count the rig's cycles: teleop-vm.json runs them in slow motion
+# (time_scale 10), so 4 s of the rig take 40 s in the VM.
 two_processes='teleop-rt emulate --bus data/bus-vcan.json --config data/teleop-vm.json --ready /tmp/emu-ready &
   emu=$!
   while [ ! -e /tmp/emu-ready ] && kill -0 $emu 2>/dev/null; do sleep 0.05; done
-  teleop-rt --bus data/bus-vcan.json --config data/teleop-vm.json --duration 12 $0
+  teleop-rt --bus data/bus-vcan.json --config data/teleop-vm.json --duration 4 $0
   status=$?
   kill -INT $emu; wait $emu
   exit $status'
 
-check closed-loop 0 '^TELEOP-RT-DONE state=disabled furthest=enabled faults=0
+check closed-loop 0 '^TELEOP-RT-DONE state=disabled furthest=enabled faults=0 .*enabled_cycles=[1-9][0-9]{3}
 drives on SocketCAN vcan0, vcan1
 ^teleop-rt emulate: plants: master arm model \(plant-fmus\) held by the scripted operator .*Chula III model \(plant-fmus\) carrying 2 kg
 ^TELEOP-RT-EMULATE-DONE polls=[0-9]+ plant_steps master=[1-9][0-9]* slave=[1-9][0-9]*' \
   sh -c "$two_processes" "--quiet" || true
 
-# Node 12 (slave joint 2) cut at 8 s: a fault names it, the safe stop comes within the bound.
+# Node 12 (slave joint 2) cut at 2.5 s (enabled by then): a fault names it, the safe stop comes
+# within the bound.
 if check silenced-node 3 '^TELEOP-RT-FAULT kind=(feedback_lost|heartbeat_lost) node=12
 state enabled -> fault' \
-  sh -c "$two_processes" "--inject silence:12@8"; then
+  sh -c "$two_processes" "--inject silence:12@2.5"; then
   line=$(grep -E '^TELEOP-RT-FAULT' "$out/silenced-node.log" | head -1)
   reaction=$(sed -n 's/.*reaction_cycles=\([0-9]*\).*/\1/p' <<<"$line")
   bound=$(sed -n 's/.*bound_cycles=\([0-9]*\).*/\1/p' <<<"$line")
