@@ -19,6 +19,7 @@ use rt_target::teleop::cycle::RunOptions;
 use rt_target::teleop::{Outlets, Teleop, TeleopConfig, TeleopState};
 use teleop_core::controller::Controller;
 use teleop_core::kinematics::{Chula3, MasterArm};
+use teleop_core::mapping::PositionGain;
 use teleop_core::math::{Mat3, Vec3};
 
 type Rig = Teleop<CanopenHardware<InprocEndpoint>>;
@@ -30,11 +31,15 @@ fn desc() -> BusDescription {
 }
 
 fn rig(cfg: &TeleopConfig, script: bool) -> Rig {
+    rig_with(cfg, script, Controller::from_defaults())
+}
+
+fn rig_with(cfg: &TeleopConfig, script: bool, controller: Controller) -> Rig {
     let desc = desc();
     let hw = in_process_hardware(&desc, &cfg.virtual_rig).unwrap();
     let options = RunOptions { rate_hz: RATE_HZ, duration_s: None, injections: vec![], script };
     let stop = Arc::new(AtomicBool::new(false));
-    Teleop::new(hw, Controller::from_defaults(), cfg, &desc, &options, Outlets::default(), stop).unwrap()
+    Teleop::new(hw, controller, cfg, &desc, &options, Outlets::default(), stop).unwrap()
 }
 
 /// Runs `t` on exact simulated time for `seconds`, calling `each` after every cycle.
@@ -79,12 +84,12 @@ struct Followed {
     compared: u64,
 }
 
-/// Runs the shipped settings for `seconds` and compares the tool's motion with `G_p` times the
-/// stick's from each anchor (enable and clutch release).
-fn follow(seconds: f64) -> Followed {
+/// Runs the shipped settings with `controller` for `seconds` and compares the tool's motion
+/// with `G_p` times the stick's from each anchor (enable and clutch release).
+fn follow(seconds: f64, controller: Controller) -> Followed {
     let cfg = TeleopConfig::defaults();
-    let mut t = rig(&cfg, true);
-    let gp: Mat3 = *t.controller().mapping().gp().matrix();
+    let gp: Mat3 = *controller.mapping().gp().matrix();
+    let mut t = rig_with(&cfg, true, controller);
     let poses = Poses::new();
     let mut f = Followed { states: vec![t.state()], ..Followed::default() };
     let mut anchor: Option<(Vec3, Vec3)> = None;
@@ -110,7 +115,7 @@ fn follow(seconds: f64) -> Followed {
 
 #[test]
 fn the_default_run_reaches_enabled_and_the_tool_follows_the_stick() {
-    let f = follow(10.0);
+    let f = follow(10.0, Controller::from_defaults());
     use TeleopState::*;
     assert_eq!(f.states, vec![Disabled, Enabling, Aligned, Enabled], "{:?}", f.states);
     // Two stretches of following in 10 s (before the first clutch press and after its release).
@@ -118,6 +123,19 @@ fn the_default_run_reaches_enabled_and_the_tool_follows_the_stick() {
     assert!(f.travel > 0.015, "the operator's hand moved the stick only {} m", f.travel);
     eprintln!("G_p = 1: stick travel {:.1} mm, worst |dx_s - dx_m| {:.2} mm", f.travel * 1e3, f.worst * 1e3);
     assert!(f.worst < 3e-3, "the tool strayed {:.2} mm from the stick's motion", f.worst * 1e3);
+}
+
+#[test]
+fn with_g_p_2_the_tool_moves_twice_the_stick() {
+    // Orientation gain 1: doubling the script's rotations too would take the slave's wrist
+    // past its speed limit near its singularity, which the safety monitor rightly refuses.
+    let mut controller = Controller::from_defaults();
+    controller.set_gains(PositionGain::scalar(2.0), 1.0).unwrap();
+    assert_eq!(*controller.mapping().gp().matrix(), Mat3::identity() * 2.0);
+    let f = follow(12.0, controller);
+    assert!(f.travel > 0.015 && f.compared > 6000, "travel {} m, {} cycles", f.travel, f.compared);
+    eprintln!("G_p = 2: stick travel {:.1} mm, worst |dx_s - 2 dx_m| {:.2} mm", f.travel * 1e3, f.worst * 1e3);
+    assert!(f.worst < 5e-3, "the tool strayed {:.2} mm from twice the stick's motion", f.worst * 1e3);
 }
 
 /// Regression: the scripted clutch indexes the slave by the stick's travel during each hold.

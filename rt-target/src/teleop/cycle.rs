@@ -113,9 +113,13 @@ impl<H: Hardware> Teleop<H> {
             return Err(format!("loop rate {rate} Hz"));
         }
         let period = 1.0 / rate;
+        let (gp, gr) = (*controller.mapping().gp(), controller.mapping().gr());
         let mut params = *controller.params();
         params.ts = period;
         controller.set_params(params).map_err(|e| format!("controller: {e}"))?;
+        // `set_params` takes G_p and G_r from the parameters' scalars: keep the gains the
+        // controller came with (a matrix G_p, or gains set after its parameters).
+        controller.set_gains(gp, gr).map_err(|e| format!("controller: {e}"))?;
         let at_cycle = |t: f64| (t * rate).round() as u64;
         let mut schedule: Vec<(u64, Injection)> = options.injections.iter().map(|&(t, i)| (at_cycle(t), i)).collect();
         schedule.sort_by_key(|s| s.0);
