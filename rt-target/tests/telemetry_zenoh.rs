@@ -60,7 +60,8 @@ fn run_and_subscribe(endpoint: &str) -> Option<Received> {
     }
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    if stdout.contains("zenoh session:") && by_key.is_empty() {
+    if stdout.contains("zenoh session:") {
+        // This run could not listen there: whatever came in was another process's.
         return None;
     }
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));

@@ -72,7 +72,8 @@ def run_and_subscribe(endpoint):
         while (s := sub.try_recv()) is not None:
             by_key.setdefault(str(s.key_expr), []).append(json.loads(s.payload.to_string()))
     out, err = proc.communicate(timeout=10)
-    if "zenoh session:" in out and not by_key:
+    if "zenoh session:" in out:
+        # This run could not listen there: whatever came in was another process's.
         return None
     assert proc.returncode == 0, out + err
     return out, by_key
