@@ -331,14 +331,19 @@ impl Controller {
     }
 
     /// Replaces the settings between ticks, keeping the tick-to-tick state (PID memories,
-    /// target, mode). A change of `G_p`, `G_r` or the orientation mode re-anchors, so the
-    /// target does not jump.
+    /// target, mode). The mapping takes the settings' `G_p`, `G_r` and orientation mode only
+    /// where they differ from the settings in force, so gains given by
+    /// [`set_gains`](Self::set_gains) (a matrix `G_p`, say) or a mode given by
+    /// [`set_orientation_mode`](Self::set_orientation_mode) survive a change of, say, the PID
+    /// gains. A change of the mapping re-anchors, so the target does not jump.
     pub fn set_params(&mut self, params: ControllerParams) -> Result<(), ParamError> {
         let mode = validate(&params)?;
-        let gr = params.gr.unwrap_or(params.gp);
-        let gp = PositionGain::scalar(params.gp);
-        if gp != *self.mapping.gp() || gr != self.mapping.gr() || mode != self.mapping.mode() {
-            self.mapping.set_gains(gp, gr);
+        let gr = |p: &ControllerParams| p.gr.unwrap_or(p.gp);
+        if params.gp != self.params.gp || gr(&params) != gr(&self.params) {
+            self.mapping.set_gains(PositionGain::scalar(params.gp), gr(&params));
+            self.reanchor = true;
+        }
+        if params.orientation_mode != self.params.orientation_mode {
             self.mapping.set_mode(mode);
             self.reanchor = true;
         }

@@ -79,6 +79,28 @@ fn the_target_moves_by_gp_times_the_master_displacement() {
     }
 }
 
+/// Gains given by `set_gains` (here an anisotropic matrix) survive `set_params` with other
+/// settings changed; a new `gp` in the settings replaces them.
+#[test]
+fn set_params_keeps_the_gains_it_does_not_change() {
+    let mut rig = Rig::at_home();
+    let gp = PositionGain(teleop_core::Mat3::from_diagonal(&Vec3::new(2.0, 1.0, 0.5)));
+    rig.ctl.set_gains(gp, 1.0).unwrap();
+    let mut p = *rig.ctl.params();
+    p.slave_pid[0].kp *= 1.1;
+    rig.ctl.set_params(p).unwrap();
+    assert_eq!(*rig.ctl.mapping().gp(), gp);
+    let x_mr = rig.master_pos();
+    let x_sr = v3(&rig.tick().x_sd);
+    rig.inp.master_q[0] += 0.01;
+    rig.inp.master_q[2] += 0.01;
+    let expect = x_sr + gp.0 * (rig.master_pos() - x_mr);
+    assert!((v3(&rig.tick().x_sd) - expect).norm() < 1e-12);
+    p.gp = 3.0;
+    rig.ctl.set_params(p).unwrap();
+    assert_eq!(*rig.ctl.mapping().gp(), PositionGain::scalar(3.0));
+}
+
 #[test]
 fn clutch_holds_the_target_and_release_re_anchors_without_a_jump() {
     let mut rig = Rig::at_home();
