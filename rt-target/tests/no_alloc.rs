@@ -3,12 +3,10 @@
 
 mod common;
 
-mod alloc_counter;
-
-use alloc_counter::{assert_counter_works, counted, Counting};
+use test_support::{assert_counter_works, counted, CountingAllocator};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn read_write_and_drive_emulation_do_not_allocate() {

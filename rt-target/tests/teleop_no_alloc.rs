@@ -12,12 +12,10 @@ use rt_target::teleop::cycle::RunOptions;
 use rt_target::teleop::{Command, Injection, Teleop, TeleopConfig, TeleopState};
 use teleop_core::controller::Controller;
 
-mod alloc_counter;
-
-use alloc_counter::{assert_counter_works, counted, Counting};
+use test_support::{assert_counter_works, counted, CountingAllocator};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn a_whole_run_of_cycles_does_not_allocate() {

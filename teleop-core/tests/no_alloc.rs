@@ -35,4 +35,5 @@ fn the_tick_never_allocates() {
     let after = test_support::allocations();
     assert_eq!(after - before, 0, "allocations inside the tick loop");
     assert!(sink.is_finite());
+    test_support::assert_counter_works();
 }

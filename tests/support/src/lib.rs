@@ -53,9 +53,21 @@ pub fn allocations() -> usize {
     ALLOCATIONS.with(Cell::get)
 }
 
+/// What `f` returns, with the number of allocations it made on this thread.
+pub fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    let before = allocations();
+    let r = f();
+    (r, allocations() - before)
+}
+
 /// How many allocations `f` makes on this thread.
 pub fn allocations_in(f: impl FnOnce()) -> usize {
-    let before = allocations();
-    f();
-    allocations() - before
+    counted(f).1
+}
+
+/// Checks the counter itself (a test that sees zero must know the allocator is installed):
+/// a `Vec` counts one allocation.
+pub fn assert_counter_works() {
+    let n = allocations_in(|| drop(std::hint::black_box(vec![1u8; 3])));
+    assert_eq!(n, 1, "the counting allocator is installed and counts");
 }
