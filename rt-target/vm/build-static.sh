@@ -16,7 +16,7 @@ shift 3
     cargo build --quiet --release --target x86_64-unknown-linux-gnu "$@"
 )
 bin="$target_dir/x86_64-unknown-linux-gnu/release/$name"
-if readelf -l "$bin" | grep -q 'program interpreter'; then
+if grep -q 'program interpreter' <<<"$(readelf -l "$bin")"; then
   echo "build-static: $bin is not static" >&2
   exit 1
 fi

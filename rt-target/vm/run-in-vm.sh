@@ -84,7 +84,7 @@ printf 'VCAN_COUNT=%s\nCAN_MTU=%s\n' "$vcan" "$can_mtu" >"$root/etc/vm.conf"
 
 is_dynamic_elf() {
   [ "$(head -c 4 "$1" | od -An -c | tr -d ' ')" = '177ELF' ] &&
-    readelf -l "$1" 2>/dev/null | grep -q 'program interpreter'
+    grep -q 'program interpreter' <<<"$(readelf -l "$1" 2>/dev/null)"
 }
 
 for spec in "${files[@]}"; do

@@ -77,7 +77,7 @@ install_qemu() {
   ensure_backports_suite
   apt_update_once
   local target=()
-  if [ -n "${bpo:-}" ] && apt-cache policy qemu-system-x86 | grep -q -- "$bpo"; then
+  if [ -n "${bpo:-}" ] && grep -q -- "$bpo" <<<"$(apt-cache policy qemu-system-x86)"; then
     target=(-t "$bpo")
   fi
   # Never let this install remove anything (it would remove qemu-utils with the wrong suite).
@@ -121,7 +121,7 @@ ensure_rust_target() {
       die "the Rust standard library for $rust_target is missing and there is no rustup to add it"
     return
   fi
-  if rustup target list --installed 2>/dev/null | grep -qx "$rust_target"; then
+  if grep -qx "$rust_target" <<<"$(rustup target list --installed 2>/dev/null)"; then
     say "Rust target $rust_target present"
     return
   fi
@@ -210,7 +210,7 @@ extract_vmlinux() {
     [ -n "$off" ] && { tail -c +$((off + 1)) "$bz" | zstd -q -dc >"$out" 2>/dev/null || true; }
   fi
   # XEN_ELFNOTE_PHYS32_ENTRY (type 0x12) is the PVH entry point.
-  if [ -s "$out" ] && readelf -n "$out" 2>/dev/null | grep -q 'Unknown note type: (0x00000012)'; then
+  if [ -s "$out" ] && grep -q 'Unknown note type: (0x00000012)' <<<"$(readelf -n "$out" 2>/dev/null)"; then
     return 0
   fi
   rm -f "$out"
@@ -283,6 +283,11 @@ elapsed() { awk -v s="$start" -v e="$(date +%s.%N)" 'BEGIN { printf "%.1f", e - 
 install_qemu
 install_tools
 ensure_rust_target
-if ! /bin/busybox --help 2>&1 | head -1 | grep -q BusyBox; then die "/bin/busybox is not usable"; fi
+# Captured, not piped into `head`/`grep -q`: under pipefail a reader that stops early can
+# SIGPIPE busybox and fail the check at random.
+case "$(/bin/busybox --help 2>&1 || true)" in
+  *BusyBox*) ;;
+  *) die "/bin/busybox is not usable" ;;
+esac
 setup_kernel
 say "done in $(elapsed) s (cache: $cache)"
