@@ -4,9 +4,15 @@
 //! assert that a per-tick or per-step path allocates nothing while the test harness's other
 //! threads go on allocating. Install it in the test binary:
 //!
-//! ```ignore
+//! ```
 //! #[global_allocator]
 //! static GLOBAL: test_support::CountingAllocator = test_support::CountingAllocator;
+//!
+//! fn main() {
+//!     test_support::assert_counter_works();
+//!     let mut v = Vec::with_capacity(4);
+//!     assert_eq!(test_support::allocations_in(|| v.push(1)), 0, "within capacity");
+//! }
 //! ```
 #![deny(missing_docs)]
 
