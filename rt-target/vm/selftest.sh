@@ -7,17 +7,11 @@
 # shellcheck disable=SC2016
 set -euo pipefail
 
-here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-repo=$(cd "$here/../.." && pwd)
-cache=${VM_CACHE_DIR:-$repo/target/vm-cache}
-export VM_CACHE_DIR=$cache
-run="$here/run-in-vm.sh"
-out="$cache/selftest"
-rm -rf "$out"
-mkdir -p "$out"
+tag=selftest
+# shellcheck source=checks.sh
+. "$(dirname "${BASH_SOURCE[0]}")/checks.sh"
+fresh_out selftest
 
-now() { date +%s.%N; }
-since() { awk -v s="$1" -v e="$(now)" 'BEGIN { printf "%.1f", e - s }'; }
 t_all=$(now)
 
 t=$(now)
@@ -29,35 +23,8 @@ t=$(now)
 probe=$("$here/build-static.sh" "$here/probe" "$cache/probe-target" vm-probe --locked)
 echo "selftest: probe built in $(since "$t") s"
 
-passed=0
-failed=0
-
-# check NAME WANT_STATUS 'PATTERN...' -- RUN-IN-VM ARGS...
-# Passes when run-in-vm.sh exits with WANT_STATUS and its output (stdout and stderr) has a line
-# matching each extended regular expression in PATTERN... (separated by newlines).
-check() {
-  local name=$1 want=$2 patterns=$3 status log t pattern missing=
-  shift 4
-  log="$out/$name.log"
-  t=$(now)
-  set +e
-  "$run" "$@" >"$log" 2>&1
-  status=$?
-  set -e
-  local took
-  took=$(since "$t")
-  while IFS= read -r pattern; do
-    [ -z "$pattern" ] || grep -Eq -- "$pattern" "$log" || missing="$missing [$pattern]"
-  done <<<"$patterns"
-  if [ "$status" = "$want" ] && [ -z "$missing" ]; then
-    echo "selftest: ok   $name (exit $status, $took s)"
-    passed=$((passed + 1))
-  else
-    echo "selftest: FAIL $name: exit $status (want $want), missing lines:${missing:- none} ($took s)"
-    sed 's/^/  | /' "$log"
-    failed=$((failed + 1))
-  fi
-}
+# check NAME WANT_STATUS 'PATTERN...' -- RUN-IN-VM ARGS...: see vm_check in checks.sh.
+check() { vm_check "$@" || true; }
 
 # Boot time: a VM that runs `true`, median of three.
 boots=()
@@ -105,5 +72,4 @@ check missing-file 2 'no such file' \
   -- --file /nonexistent/vm-probe -- true
 
 echo "selftest: total $(since "$t_all") s (logs in $out)"
-echo "$passed passed, $failed failed"
-[ "$failed" = 0 ]
+summary

@@ -10,46 +10,22 @@
 # shellcheck disable=SC2016
 set -euo pipefail
 
-here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-repo=$(cd "$here/../.." && pwd)
-cache=${VM_CACHE_DIR:-$repo/target/vm-cache}
-export VM_CACHE_DIR=$cache
-run="$here/run-in-vm.sh"
-out="$cache/test-rt"
-rm -rf "$out"
-mkdir -p "$out"
+tag=test-rt
+# shellcheck source=checks.sh
+. "$(dirname "${BASH_SOURCE[0]}")/checks.sh"
+fresh_out test-rt
 
 # Packages, kernel and the Rust target first (idempotent: 0.1 s once done).
 "$here/setup-vm.sh"
 
 bin=$("$here/build-static.sh" "$repo" "${CARGO_TARGET_DIR:-$repo/target}" teleop-rt -p rt-target --bin teleop-rt)
 
-passed=0
-failed=0
-
-# check NAME WANT_STATUS 'PATTERN...' -- GUEST COMMAND...
-# Passes when the guest command exits with WANT_STATUS and the console has a line matching each
-# extended regular expression in PATTERN... (one per line).
+# check NAME WANT_STATUS 'PATTERN...' GUEST COMMAND...: vm_check (checks.sh) with teleop-rt
+# and the rig's data files in the guest.
 check() {
-  local name=$1 want=$2 patterns=$3 status log pattern missing=
+  local name=$1 want=$2 patterns=$3
   shift 3
-  log="$out/$name.log"
-  set +e
-  "$run" --timeout 400 --file "$bin" --file "$repo/rt-target/data:/root/data" -- "$@" >"$log" 2>&1
-  status=$?
-  set -e
-  while IFS= read -r pattern; do
-    [ -z "$pattern" ] || grep -Eq -- "$pattern" "$log" || missing="$missing [$pattern]"
-  done <<<"$patterns"
-  if [ "$status" = "$want" ] && [ -z "$missing" ]; then
-    echo "test-rt: ok   $name (exit $status)"
-    passed=$((passed + 1))
-    return 0
-  fi
-  echo "test-rt: FAIL $name: exit $status (want $want), missing lines:${missing:- none}"
-  sed 's/^/  | /' "$log" | tail -60
-  failed=$((failed + 1))
-  return 1
+  vm_check "$name" "$want" "$patterns" -- --timeout 400 --file "$bin" --file "$repo/rt-target/data:/root/data" -- "$@"
 }
 
 # The drives in the background (ready once their sockets are open), the master in front; then
@@ -92,5 +68,4 @@ refused: bus load above the 70 % limit' \
   teleop-rt --bus data/bus-overload.json --duration 1 || true
 
 echo "test-rt: logs in $out"
-echo "$passed passed, $failed failed"
-[ "$failed" = 0 ]
+summary
