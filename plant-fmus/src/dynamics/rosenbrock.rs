@@ -154,14 +154,10 @@ pub fn ros2_advance<const N: usize>(
     duration: f64,
     max_step: f64,
 ) -> Option<JointState<N>> {
-    let Some((steps, h)) = super::rk4::equal_steps(duration, max_step) else {
-        return Some(*x);
-    };
-    let mut state = *x;
-    for _ in 0..steps {
-        state = ros2_step(&mut rate, &mut linearize, &state, h)?;
+    match super::rk4::equal_steps(duration, max_step) {
+        Some((steps, h)) => (0..steps).try_fold(*x, |state, _| ros2_step(&mut rate, &mut linearize, &state, h)),
+        None => Some(*x),
     }
-    Some(state)
 }
 
 #[cfg(test)]
