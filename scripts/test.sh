@@ -15,7 +15,10 @@ cargo build -p teleop-core --no-default-features
 echo "== cargo xtask dist --examples (every FMU into dist/, the layer's example FMU)"
 cargo xtask dist --examples
 echo "== cargo test"
+rm -f target/fuzz-report.txt
 cargo test --workspace --release
+echo "== fuzzing: cases run (tests/fuzz, seed ${FUZZ_SEED:-0})"
+cat target/fuzz-report.txt
 if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
   echo "== pytest"
   .venv/bin/python -m pytest -q tests/python
