@@ -7,8 +7,6 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use proptest::prelude::*;
-
 use fuzz_tests::calls::{Call, Case, Guid, Resources, F};
 use fuzz_tests::fmu::{unpacked, ModelInfo, MODELS};
 use fuzz_tests::json::{mutants, render};
@@ -47,35 +45,42 @@ fn fuzz(id: &str, share_s: f64) {
     let dir = std::env::temp_dir().join(format!("fuzz-resources-{id}-{}", std::process::id()));
     copy_resources(&files, &dir);
     let uri = format!("file://{}", dir.display());
-    run(&format!("fmu_resources {id}"), share_s, REGRESSIONS, (0..files.len(), mutants(), 1u16..200), |(k, m, steps)| {
-        let (path, text) = &files[k];
-        let target = dir.join(path.file_name().unwrap());
-        let mutated = render(std::slice::from_ref(text), &m);
-        std::fs::write(&target, &mutated).map_err(|e| e.to_string())?;
-        let case = Case {
-            fmu: id.to_owned(),
-            calls: vec![
-                Call::Instantiate {
-                    guid: Guid::Right,
-                    resources: Resources::Text(uri.clone()),
-                    fmu_type: 1,
-                    logging: false,
-                    empty_name: false,
-                },
-                Call::Setup { tolerance: None, start: F(0.0), stop: None },
-                Call::EnterInit,
-                Call::ExitInit,
-                Call::Run { n: steps },
-            ],
-        };
-        let outcome = run_case(Path::new(DRIVER), &info.dir, &case, Duration::from_secs(12), Duration::from_secs(5));
-        std::fs::write(&target, text).map_err(|e| e.to_string())?;
-        match outcome {
-            Ok(v) if v.violations.is_empty() => Ok(()),
-            Ok(v) => Err(format!("{}\n{} mutated:\n{mutated}", v.violations.join("\n"), path.display())),
-            Err(e) => Err(format!("{e}\n{} mutated:\n{mutated}", path.display())),
-        }
-    });
+    run(
+        &format!("fmu_resources {id}"),
+        share_s,
+        REGRESSIONS,
+        (0..files.len(), mutants(), 1u16..200),
+        |(k, m, steps)| {
+            let (path, text) = &files[k];
+            let target = dir.join(path.file_name().unwrap());
+            let mutated = render(std::slice::from_ref(text), &m);
+            std::fs::write(&target, &mutated).map_err(|e| e.to_string())?;
+            let case = Case {
+                fmu: id.to_owned(),
+                calls: vec![
+                    Call::Instantiate {
+                        guid: Guid::Right,
+                        resources: Resources::Text(uri.clone()),
+                        fmu_type: 1,
+                        logging: false,
+                        empty_name: false,
+                    },
+                    Call::Setup { tolerance: None, start: F(0.0), stop: None },
+                    Call::EnterInit,
+                    Call::ExitInit,
+                    Call::Run { n: steps },
+                ],
+            };
+            let outcome =
+                run_case(Path::new(DRIVER), &info.dir, &case, Duration::from_secs(12), Duration::from_secs(5));
+            std::fs::write(&target, text).map_err(|e| e.to_string())?;
+            match outcome {
+                Ok(v) if v.violations.is_empty() => Ok(()),
+                Ok(v) => Err(format!("{}\n{} mutated:\n{mutated}", v.violations.join("\n"), path.display())),
+                Err(e) => Err(format!("{e}\n{} mutated:\n{mutated}", path.display())),
+            }
+        },
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
