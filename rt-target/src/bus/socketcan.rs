@@ -116,51 +116,53 @@ impl SocketCanBus {
     pub fn receive_buffer_forced(&self) -> bool {
         self.receive_buffer_forced
     }
+}
 
-    fn on_error_frame(&mut self, id: u32, data: &[u8]) {
-        self.status.error_frames += 1;
-        if id & ERR_BUSOFF != 0 {
-            self.status.bus_off = true;
+/// Applies an error frame (class bits `id`, as `linux/can/error.h` defines them) to `status`.
+fn on_error_frame(status: &mut BusStatus, id: u32, data: &[u8]) {
+    status.error_frames += 1;
+    if id & ERR_BUSOFF != 0 {
+        status.bus_off = true;
+    }
+    if id & ERR_RESTARTED != 0 {
+        status.bus_off = false;
+    }
+    if id & ERR_CRTL != 0 {
+        let c = data.get(1).copied().unwrap_or(0);
+        if c & (CRTL_RX_PASSIVE | CRTL_TX_PASSIVE) != 0 {
+            status.error_passive = true;
         }
-        if id & ERR_RESTARTED != 0 {
-            self.status.bus_off = false;
+        if c & CRTL_ACTIVE != 0 {
+            status.error_passive = false;
         }
-        if id & ERR_CRTL != 0 {
-            let c = data.get(1).copied().unwrap_or(0);
-            if c & (CRTL_RX_PASSIVE | CRTL_TX_PASSIVE) != 0 {
-                self.status.error_passive = true;
-            }
-            if c & CRTL_ACTIVE != 0 {
-                self.status.error_passive = false;
-            }
-            if c & CRTL_RX_OVERFLOW != 0 {
-                self.status.rx_lost += 1;
-            }
-        }
-        if id & ERR_CNT != 0 && data.len() >= 8 {
-            self.status.tx_error_counter = data[6];
-            self.status.rx_error_counter = data[7];
+        if c & CRTL_RX_OVERFLOW != 0 {
+            status.rx_lost += 1;
         }
     }
-
-    /// Turns a raw received frame into ours; `None` for error and remote frames (error frames
-    /// update the status).
-    fn accept(&mut self, can_id: u32, fd: bool, brs: bool, data: &[u8]) -> Option<Frame> {
-        if can_id & libc::CAN_ERR_FLAG != 0 {
-            self.on_error_frame(can_id & libc::CAN_ERR_MASK, data);
-            return None;
-        }
-        if can_id & libc::CAN_RTR_FLAG != 0 {
-            return None;
-        }
-        let extended = can_id & libc::CAN_EFF_FLAG != 0;
-        let id = if extended { can_id & libc::CAN_EFF_MASK } else { can_id & libc::CAN_SFF_MASK };
-        let f = Frame::from_parts(id, extended, fd, brs, data);
-        if f.is_none() {
-            self.status.error_frames += 1;
-        }
-        f
+    if id & ERR_CNT != 0 && data.len() >= 8 {
+        status.tx_error_counter = data[6];
+        status.rx_error_counter = data[7];
     }
+}
+
+/// Turns a frame as the kernel hands it over (flags in the bits of `can_id`) into ours; `None`
+/// for error frames (which update `status`), remote frames and frames no CAN bus carries
+/// (counted as errors). Public so that it can be tested and fuzzed without an interface.
+pub fn decode_raw(status: &mut BusStatus, can_id: u32, fd: bool, brs: bool, data: &[u8]) -> Option<Frame> {
+    if can_id & libc::CAN_ERR_FLAG != 0 {
+        on_error_frame(status, can_id & libc::CAN_ERR_MASK, data);
+        return None;
+    }
+    if can_id & libc::CAN_RTR_FLAG != 0 {
+        return None;
+    }
+    let extended = can_id & libc::CAN_EFF_FLAG != 0;
+    let id = if extended { can_id & libc::CAN_EFF_MASK } else { can_id & libc::CAN_SFF_MASK };
+    let f = Frame::from_parts(id, extended, fd, brs, data);
+    if f.is_none() {
+        status.error_frames += 1;
+    }
+    f
 }
 
 fn force_rcvbuf<S: SocketOptions>(s: &S) -> bool {
@@ -230,11 +232,11 @@ impl CanBus for SocketCanBus {
             let accepted = match read {
                 Ok(CanRawFrame::Classic(f)) => {
                     let n = usize::from(f.can_dlc).min(8);
-                    self.accept(f.can_id, false, false, &f.data[..n])
+                    decode_raw(&mut self.status, f.can_id, false, false, &f.data[..n])
                 }
                 Ok(CanRawFrame::Fd(f)) => {
                     let n = usize::from(f.len).min(64);
-                    self.accept(f.can_id, true, f.flags & libc::CANFD_BRS as u8 != 0, &f.data[..n])
+                    decode_raw(&mut self.status, f.can_id, true, f.flags & libc::CANFD_BRS as u8 != 0, &f.data[..n])
                 }
                 Err(e) if would_block(&e) => return Ok(None),
                 Err(e) => return Err(os_error(&e)),

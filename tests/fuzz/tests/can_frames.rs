@@ -185,3 +185,69 @@ fn the_master_and_the_drives_take_any_frames_while_booting_and_running() {
         Ok(())
     });
 }
+
+/// `linux/can.h` flags in the identifier of a raw frame.
+const CAN_EFF_FLAG: u32 = 0x8000_0000;
+const CAN_RTR_FLAG: u32 = 0x4000_0000;
+const CAN_ERR_FLAG: u32 = 0x2000_0000;
+
+#[test]
+fn raw_frames_from_the_kernel_decode_or_count_as_errors() {
+    use rt_target::bus::socketcan::decode_raw;
+    use rt_target::bus::BusStatus;
+    let flags = prop_oneof![
+        Just(0u32),
+        Just(CAN_EFF_FLAG),
+        Just(CAN_RTR_FLAG),
+        Just(CAN_ERR_FLAG),
+        any::<u32>().prop_map(|f| f & 0xE000_0000)
+    ];
+    let raw = (flags, any::<u32>(), any::<bool>(), any::<bool>(), vec(any::<u8>(), 0..=64));
+    run("can_frames raw", 4.0, REGRESSIONS, vec(raw, 1..20), |frames| {
+        let mut status = BusStatus::default();
+        for (flags, bits, fd, brs, data) in frames {
+            let can_id = flags | (bits & 0x1FFF_FFFF);
+            let errors = status.error_frames;
+            match decode_raw(&mut status, can_id, fd, brs, &data) {
+                Some(f) => {
+                    let want = if can_id & CAN_EFF_FLAG != 0 { can_id & 0x1FFF_FFFF } else { can_id & 0x7FF };
+                    if can_id & (CAN_ERR_FLAG | CAN_RTR_FLAG) != 0 || f.id() != want || f.data() != &data[..] {
+                        return Err(format!("raw {can_id:#x} {data:?} decoded as {f:?}"));
+                    }
+                }
+                None if can_id & CAN_ERR_FLAG != 0 && status.error_frames != errors + 1 => {
+                    return Err(format!("error frame {can_id:#x} not counted"));
+                }
+                None => {}
+            }
+        }
+        Ok(())
+    });
+}
+
+#[test]
+fn error_frames_set_the_bus_state_as_linux_can_error_h_defines_it() {
+    use rt_target::bus::socketcan::decode_raw;
+    use rt_target::bus::BusStatus;
+    // CAN_ERR_BUSOFF 0x40, CAN_ERR_RESTARTED 0x100, CAN_ERR_CRTL 0x04 with data[1]
+    // CAN_ERR_CRTL_RX_PASSIVE 0x10 / CAN_ERR_CRTL_ACTIVE 0x40 / CAN_ERR_CRTL_RX_OVERFLOW 0x01,
+    // CAN_ERR_CNT 0x200 with the counters in data[6] (tx) and data[7] (rx).
+    let mut s = BusStatus::default();
+    assert!(decode_raw(&mut s, CAN_ERR_FLAG | 0x40, false, false, &[0; 8]).is_none());
+    assert!(s.bus_off);
+    decode_raw(&mut s, CAN_ERR_FLAG | 0x100, false, false, &[0; 8]);
+    assert!(!s.bus_off);
+    decode_raw(&mut s, CAN_ERR_FLAG | 0x04, false, false, &[0, 0x10, 0, 0, 0, 0, 0, 0]);
+    assert!(s.error_passive);
+    decode_raw(&mut s, CAN_ERR_FLAG | 0x04 | 0x200, false, false, &[0, 0x41, 0, 0, 0, 0, 97, 128]);
+    assert!(!s.error_passive);
+    assert_eq!((s.rx_lost, s.tx_error_counter, s.rx_error_counter, s.error_frames), (1, 97, 128, 4));
+    // A remote frame is no data; a 9-byte classic frame is carried by no bus.
+    assert!(decode_raw(&mut s, CAN_RTR_FLAG | 0x181, false, false, &[]).is_none());
+    assert!(decode_raw(&mut s, 0x181, false, false, &[0; 9]).is_none());
+    assert_eq!(s.error_frames, 5);
+    assert_eq!(
+        decode_raw(&mut s, CAN_EFF_FLAG | 0x1234_5678, false, false, &[1, 2]).map(|f| f.id()),
+        Some(0x1234_5678)
+    );
+}
