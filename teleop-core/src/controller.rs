@@ -10,7 +10,9 @@
 //! `clutch = true` the slave holds its last target while the master moves freely, and releasing
 //! the clutch re-anchors at the held target. A gain or mode change re-anchors too, so `X_sd`
 //! never jumps. Non-finite inputs give zero torques, [`Status::NON_FINITE_INPUT`] and a
-//! re-anchor once the inputs are good again.
+//! re-anchor once the inputs are good again; so do measurements no arm can produce (outside
+//! its joint range plus margin, or faster than its largest rate), with
+//! [`Status::IMPLAUSIBLE_INPUT`].
 //!
 //! The tick allocates nothing, locks nothing and logs nothing.
 
@@ -58,6 +60,36 @@ pub struct ControllerParams {
     pub reference_rate_damping: f64,
 }
 
+#[cfg(feature = "std")]
+impl crate::params::DataFile for ControllerParams {
+    const RANGES: &'static [crate::params::FieldRange] = {
+        use crate::params::range;
+        &[
+            range("ts", 1e-5, 1.0),
+            range("gp", 0.01, 100.0),
+            range("gr", -100.0, 100.0),
+            range("orientation_mode", 1.0, 2.0),
+            range("kp", 0.0, 1e6),
+            range("ki", 0.0, 1e7),
+            range("kd", 0.0, 1e5),
+            range("tf", 0.0, 1.0),
+            range("setpoint_rate_weight", 0.0, 1.0),
+            range("integral_limit", 0.0, 1e4),
+            range("output_limit", 0.0, 1e4),
+            range("fraction", 0.0, 1.5),
+            range("coulomb", 0.0, 100.0),
+            range("viscous", 0.0, 100.0),
+            range("smoothing_velocity", 0.0, 10.0),
+            range("translational", 0.0, 1e4),
+            range("rotational", 0.0, 1e3),
+            range("device_damping", 0.0, 1e4),
+            // A damping of the least-squares solve well above the Jacobian's singular values
+            // (about 1 m, 1 rad) only slows the reference rates; a huge one overflows.
+            range("reference_rate_damping", 0.0, 10.0),
+        ]
+    };
+}
+
 /// Bits of [`TickOutputs::status`]; 0 means all is well.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Status(pub u32);
@@ -79,6 +111,10 @@ impl Status {
     pub const SLAVE_SATURATED: u32 = 64;
     /// The Z-Y-Z mapping met `sin(beta) = 0` (orientation mode 1 only).
     pub const EULER_DEGENERATE: u32 = 128;
+    /// A measurement outside the arms' plausible envelope (joint range plus margin, largest
+    /// rate: the `plausible` objects of their data): torques are zero this tick, as for
+    /// [`NON_FINITE_INPUT`](Self::NON_FINITE_INPUT).
+    pub const IMPLAUSIBLE_INPUT: u32 = 256;
 
     /// True when `bit` is set.
     pub fn has(&self, bit: u32) -> bool {
@@ -433,9 +469,12 @@ impl Controller {
         if !finite {
             return self.fault_outputs(Status::NON_FINITE_INPUT);
         }
+        let q_s = self.slave.five_bar().joints_from_actuators(&inp.slave_theta);
+        if !(self.master.plausible(&inp.master_q, &inp.master_qd) && self.slave.plausible(&q_s, &inp.slave_thetad)) {
+            return self.fault_outputs(Status::IMPLAUSIBLE_INPUT);
+        }
 
         let ms = self.master.state(&inp.master_q, &inp.master_qd);
-        let q_s = self.slave.five_bar().joints_from_actuators(&inp.slave_theta);
         let slave_frames = self.slave.chain().frames(&q_s);
         let slave_pose = slave_frames.tool;
 
@@ -585,31 +624,57 @@ impl Controller {
     }
 
     /// Restores a [`Controller::snapshot`] (of a controller with the same arms and settings);
-    /// refuses numbers that cannot be one, changing nothing.
+    /// refuses numbers that cannot be one, changing nothing: codes that are not exact, a
+    /// target beyond the slave's plausible envelope, PID memories beyond their limits or the
+    /// plausible rates, a mapping with other gains, anchors out of reach, a wall proxy
+    /// farther than the mapping can reach.
     pub fn restore(&mut self, snap: &Snapshot) -> Result<(), ParamError> {
         let s = &snap.0;
-        let bad = ParamError::Invalid("not a controller snapshot");
+        let bad = |why| Err(ParamError::Invalid(why));
         if !s.iter().all(|v| v.is_finite()) {
-            return Err(bad);
+            return bad("controller snapshot: a value is not finite");
         }
-        let mode = match s[0] as i32 {
-            0 => Mode::Disabled,
-            1 => Mode::Enabled,
-            2 => Mode::Clutched,
-            _ => return Err(bad),
+        let flag = |x: f64| x == 0.0 || x == 1.0;
+        let mode = match s[0] {
+            0.0 => Mode::Disabled,
+            1.0 => Mode::Enabled,
+            2.0 => Mode::Clutched,
+            _ => return bad("controller snapshot: the mode is not 0, 1 or 2"),
         };
         let m = 20 + MAPPING_STATE_LEN;
+        if !flag(s[1]) || !flag(s[m + 3]) {
+            return bad("controller snapshot: a flag is not 0 or 1");
+        }
+        let mut q_des = [0.0; 6];
+        q_des.copy_from_slice(&s[2..8]);
+        if !self.slave.plausible(&q_des, &[0.0; 6]) {
+            return bad("controller snapshot: the slave target is outside the slave's plausible joint range");
+        }
+        let rates: [f64; 6] = core::array::from_fn(|i| s[14 + i]);
+        let integrals_ok = (0..6).all(|i| s[8 + i].abs() <= self.pids[i].gains.integral_limit);
+        if !integrals_ok || !self.slave.params.plausible.rates_within(&rates) {
+            return bad("controller snapshot: a PID memory is beyond its integral limit or the plausible rates");
+        }
         let mut mapping_state = [0.0; MAPPING_STATE_LEN];
         mapping_state.copy_from_slice(&s[20..m]);
-        let mapping = Mapping::from_array(&mapping_state).ok_or(bad)?;
+        let (master_reach, slave_reach) = (self.master.reach(), self.slave.reach());
+        let mapping = match Mapping::from_array(&mapping_state) {
+            Some(mp) if mp.consistent_with(&self.mapping, master_reach, slave_reach) => mp,
+            _ => return bad("controller snapshot: the mapping is not one of these gains and arms"),
+        };
+        // The proxy follows the mapped stick: within the slave's reach plus the gain times
+        // the master's whole workspace.
+        let proxy = ProxyState { position: Vec3::new(s[m], s[m + 1], s[m + 2]), valid: s[m + 3] != 0.0 };
+        if proxy.position.norm() > slave_reach + 2.0 * mapping.gp().0.norm() * master_reach {
+            return bad("controller snapshot: the wall proxy is out of reach");
+        }
         self.mode = mode;
         self.reanchor = s[1] != 0.0;
-        self.q_des.copy_from_slice(&s[2..8]);
+        self.q_des = q_des;
         for (i, pid) in self.pids.iter_mut().enumerate() {
             pid.set_memory(s[8 + i], s[14 + i]);
         }
         self.mapping = mapping;
-        let proxy = ProxyState { position: Vec3::new(s[m], s[m + 1], s[m + 2]), valid: s[m + 3] != 0.0 };
         self.walls.set_proxy_state(proxy);
         Ok(())
     }

@@ -247,6 +247,27 @@ impl Mapping {
         out
     }
 
+    /// Whether this mapping can be one a controller with these gains and mode reached: the
+    /// same gains and mode, anchors within the arms' reach (`master_reach`, `slave_reach`, m)
+    /// with orthonormal orientations, anchor angles within a turn. For restored states.
+    pub fn consistent_with(&self, other: &Mapping, master_reach: f64, slave_reach: f64) -> bool {
+        let rotation = |r: &Rot3| {
+            let m = r.matrix();
+            (m * m.transpose() - Mat3::identity()).amax() < 1e-6 && m.determinant() > 0.0
+        };
+        let turn = 2.0 * crate::math::PI;
+        let mut angles =
+            [self.euler_mr, self.euler_sr].into_iter().flat_map(|e| e.to_array()).chain([self.last_alpha_m]);
+        self.gp == other.gp
+            && self.gr == other.gr
+            && self.mode == other.mode
+            && self.master_ref.p.norm() <= master_reach
+            && self.slave_ref.p.norm() <= slave_reach
+            && rotation(&self.master_ref.r)
+            && rotation(&self.slave_ref.r)
+            && angles.all(|a| a.abs() <= turn)
+    }
+
     /// The mapping [`Mapping::to_array`] wrote; `None` if the numbers are not one.
     pub fn from_array(a: &[f64; MAPPING_STATE_LEN]) -> Option<Mapping> {
         if !a.iter().all(|v| v.is_finite()) {

@@ -294,3 +294,96 @@ fn snapshot_and_restore_continue_identically() {
     bad.0[0] = f64::NAN;
     assert!(twin.ctl.restore(&bad).is_err());
 }
+
+#[test]
+fn impossible_measurements_give_zero_torques_and_a_status_bit_then_a_clean_restart() {
+    let mut rig = Rig::at_home();
+    rig.tick();
+    rig.inp.master_q[0] += 0.02;
+    let good = rig.tick();
+    assert_eq!(good.status.0 & Status::IMPLAUSIBLE_INPUT, 0);
+    let p = rig.master.params;
+    let margin = p.plausible.position_margin;
+    // Each measurement just beyond its envelope (joint range plus margin, largest rate), and
+    // far beyond (+10 rad on joint 2, whose range is 90 degrees; 1e300).
+    let mut cases: Vec<TickInputs> = Vec::new();
+    for i in 0..6 {
+        for q in [p.joint_max[i] + margin[i] + 1e-6, p.joint_min[i] - margin[i] - 1e-6, 1e300] {
+            cases.push(TickInputs {
+                master_q: {
+                    let mut m = rig.inp.master_q;
+                    m[i] = q;
+                    m
+                },
+                ..rig.inp
+            });
+        }
+        let fast = p.plausible.max_rate[i] * 1.001;
+        cases.push(TickInputs {
+            master_qd: {
+                let mut m = rig.inp.master_qd;
+                m[i] = -fast;
+                m
+            },
+            ..rig.inp
+        });
+        let slave_fast = rig.slave.params.plausible.max_rate[i] * 1.001;
+        cases.push(TickInputs {
+            slave_thetad: {
+                let mut m = rig.inp.slave_thetad;
+                m[i] = slave_fast;
+                m
+            },
+            ..rig.inp
+        });
+        let mut far = rig.inp;
+        far.slave_theta[i] = 1e300;
+        cases.push(far);
+    }
+    let mut ten = rig.inp;
+    ten.master_q[1] += 10.0;
+    cases.push(ten);
+    for inp in &cases {
+        let out = rig.ctl.step(inp);
+        assert!(out.status.has(Status::IMPLAUSIBLE_INPUT), "{inp:?}: {:?}", out.status);
+        assert!(!out.status.has(Status::NON_FINITE_INPUT));
+        assert!(out.master_tau.iter().chain(out.slave_tau.iter()).all(|t| *t == 0.0), "{inp:?}");
+        assert_eq!(out.mode, Mode::Disabled);
+    }
+    // Back to plausible: a bumpless restart where the slave is, then following the master.
+    let out = rig.tick();
+    assert_eq!(out.status.0 & (Status::IMPLAUSIBLE_INPUT | Status::NON_FINITE_INPUT), 0);
+    assert!((v3(&out.x_sd) - v3(&out.x_s)).norm() < 1e-12);
+    assert!(out.slave_tau.iter().all(|t| t.abs() < 1e-6));
+    let x_mr = rig.master_pos();
+    rig.inp.master_q[2] += 0.01;
+    let out = rig.tick();
+    assert!((v3(&out.x_sd) - (v3(&out.x_s) + (rig.master_pos() - x_mr))).norm() < 1e-12);
+    // Within the envelope (the margin's edge) is a measurement like any other.
+    let mut edge = rig.inp;
+    edge.master_q[4] = p.joint_max[4] + margin[4] * 0.5;
+    assert!(!rig.ctl.step(&edge).status.has(Status::IMPLAUSIBLE_INPUT));
+}
+
+#[test]
+fn restore_refuses_snapshots_no_controller_of_these_settings_reaches() {
+    let mut rig = Rig::at_home();
+    for k in 0..50 {
+        rig.inp.master_q[0] = rig.master.params.home[0] + 0.01 * k as f64 / 50.0;
+        rig.tick();
+    }
+    let snap = rig.ctl.snapshot();
+    let mut twin = Rig::at_home();
+    twin.ctl.restore(&snap).expect("a real snapshot");
+    let m = 20 + teleop_core::mapping::MAPPING_STATE_LEN;
+    // mode, reanchor, q_des, PID integral and rate, gain, anchor position, proxy.
+    for (i, x) in
+        [(0, 1.5), (1, 0.5), (3, 1e300), (3, 10.0), (9, 1e6), (15, 1e300), (20, 1e300), (31, 1e300), (m, 1e300)]
+    {
+        let mut bad = snap;
+        bad.0[i] = x;
+        let before = twin.ctl.snapshot();
+        assert!(twin.ctl.restore(&bad).is_err(), "value {i} = {x} accepted");
+        assert_eq!(twin.ctl.snapshot(), before, "a refused snapshot changed nothing");
+    }
+}

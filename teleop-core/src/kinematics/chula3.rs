@@ -9,6 +9,7 @@
 
 use super::dh::{ChainFrames, DhChain, DhLink, JointKind};
 use super::five_bar::FiveBar;
+use super::Plausible;
 use crate::math::real::{asin, atan2, sin, sqrt};
 use crate::math::{rot_from_row_major, wrap_angle, EulerZyz, Mat3, Pose, Rot3, Vec3, PI};
 use nalgebra::Matrix6;
@@ -55,6 +56,44 @@ pub struct Chula3Params {
     pub ik_weights: [f64; 6],
     /// Singularity flags.
     pub singularity: SingularityThresholds,
+    /// The envelope of measurements the arm can produce: DH joints (from the actuator angles)
+    /// against the joint limits, actuator rates against `max_rate`.
+    pub plausible: Plausible,
+}
+
+#[cfg(feature = "std")]
+impl crate::params::DataFile for Chula3Params {
+    const RANGES: &'static [crate::params::FieldRange] = {
+        use crate::params::range;
+        const TURN: f64 = 2.0 * PI;
+        &[
+            range("shoulder_height", 0.0, 2.0),
+            range("upper_arm", 1e-3, 2.0),
+            range("forearm", 1e-3, 2.0),
+            range("tool", 0.0, 1.0),
+            range("phi3_offset", -PI, PI),
+            range("home_position", -5.0, 5.0),
+            range("home_rotation", -1.0, 1.0),
+            range("joint_min", -TURN, TURN),
+            range("joint_max", -TURN, TURN),
+            range("ik_weights", 0.0, 1e3),
+            range("shoulder_radius", 0.0, 1.0),
+            range("elbow_cos", 0.0, 1.0),
+            range("wrist_sin", 0.0, 1.0),
+            range("position_margin", 0.0, 1.0),
+            range("max_rate", 1e-3, 1e3),
+        ]
+    };
+    fn check(&self) -> Result<(), String> {
+        crate::params::check_limits(&self.joint_min, &self.joint_max, None)?;
+        let r = Mat3::from_row_slice(&self.home_rotation);
+        if (r * r.transpose() - Mat3::identity()).amax() > 1e-6 || r.determinant() <= 0.0 {
+            return Err(format!("home_rotation {:?} is not a rotation matrix", self.home_rotation));
+        }
+        Chula3::new(*self).home_joints().map(|_| ()).map_err(|e| {
+            format!("home_position / home_rotation: the home pose is not reachable within the joint limits ({e:?})")
+        })
+    }
 }
 
 /// Which singularities a configuration is near (bit set).
@@ -175,6 +214,18 @@ impl Chula3 {
     /// Geometric Jacobian (base frame; rows v, w) with respect to the DH joint rates.
     pub fn jacobian(&self, q: &[f64; 6]) -> Matrix6<f64> {
         self.chain.jacobian(q)
+    }
+
+    /// Whether measured actuator angles `theta` (as DH joints `q`) and actuator rates `thetad`
+    /// are within the arm's plausible envelope.
+    pub fn plausible(&self, q: &[f64; 6], thetad: &[f64; 6]) -> bool {
+        self.params.plausible.contains(&self.params.joint_min, &self.params.joint_max, q, thetad)
+    }
+
+    /// An upper bound of the tool point's distance from the base origin.
+    pub fn reach(&self) -> f64 {
+        let p = &self.params;
+        p.shoulder_height + p.upper_arm + p.forearm + p.tool
     }
 
     /// True when every joint is within its limits.

@@ -6,6 +6,7 @@
 //! orientation does not move its position).
 
 use super::dh::{DhChain, DhLink};
+use super::Plausible;
 use crate::math::{Pose, Vec3};
 use nalgebra::{Matrix6, Vector6};
 use serde::Deserialize;
@@ -44,6 +45,36 @@ pub struct MasterArmParams {
     pub joint_max: [f64; 6],
     /// Motor torque limits at the joints, N·m (N for joint 3).
     pub torque_limit: [f64; 6],
+    /// The envelope of joint measurements the arm can produce.
+    pub plausible: Plausible,
+}
+
+/// Angles of a DH table and joint limits: within a turn either way, rad.
+#[cfg(feature = "std")]
+const TURN: f64 = 2.0 * core::f64::consts::PI;
+
+#[cfg(feature = "std")]
+impl crate::params::DataFile for MasterArmParams {
+    const RANGES: &'static [crate::params::FieldRange] = {
+        use crate::params::range;
+        &[
+            range("alpha", -TURN, TURN),
+            range("a", -2.0, 2.0),
+            range("d", -2.0, 2.0),
+            range("theta", -TURN, TURN),
+            // Joint values: rad, and m for the slider (well within a turn's number).
+            range("home", -TURN, TURN),
+            range("joint_min", -TURN, TURN),
+            range("joint_max", -TURN, TURN),
+            // Strictly positive: a clamp to [-limit, limit] needs limit > 0.
+            range("torque_limit", 1e-6, 1e4),
+            range("position_margin", 0.0, 1.0),
+            range("max_rate", 1e-3, 1e3),
+        ]
+    };
+    fn check(&self) -> Result<(), String> {
+        crate::params::check_limits(&self.joint_min, &self.joint_max, Some(&self.home))
+    }
 }
 
 /// The master arm's kinematics.
@@ -72,6 +103,18 @@ impl MasterArm {
     pub fn new(params: MasterArmParams) -> Self {
         let chain = DhChain { links: params.links, tool: Pose::identity() };
         MasterArm { params, chain }
+    }
+
+    /// Whether measured joints `q` and rates `qd` are within the arm's plausible envelope.
+    pub fn plausible(&self, q: &[f64; 6], qd: &[f64; 6]) -> bool {
+        self.params.plausible.contains(&self.params.joint_min, &self.params.joint_max, q, qd)
+    }
+
+    /// An upper bound of the stick's distance from the base origin: the DH offsets and the
+    /// slider's largest travel, summed (for checks of restored states).
+    pub fn reach(&self) -> f64 {
+        let travel = self.params.joint_min.iter().chain(&self.params.joint_max).fold(0.0_f64, |m, v| m.max(v.abs()));
+        self.params.links.iter().map(|l| l.a.abs() + l.d.abs()).sum::<f64>() + travel
     }
 
     /// The serial chain (Table 1).
