@@ -57,6 +57,7 @@ impl Model for Dahlquist {
             step_size: Some(0.1),
             tolerance: None,
         },
+        max_internal_steps: None,
     };
 
     fn declare(t: &mut Declarations<Self>) {

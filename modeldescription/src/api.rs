@@ -145,19 +145,27 @@ pub unsafe fn instantiate<M: Model>(
                 desc.guid()
             ));
         }
-        let resources = match unsafe { text(resource_location, "fmuResourceLocation") } {
-            Err(_) => None,
-            Ok(loc) => match uri::file_uri_to_path(loc) {
+        // A resource location that is given must be usable: a user who replaced a data file
+        // gets it or an error, never the compiled-in copy in silence.
+        let location = if resource_location.is_null() {
+            Ok("")
+        } else {
+            unsafe { text(resource_location, "fmuResourceLocation") }
+        };
+        let resources = match location {
+            Err(e) => return fail(format!("fmuResourceLocation unusable: {e}")),
+            Ok(loc) if !loc.is_empty() => match uri::resource_folder(loc) {
                 Ok(p) => Some(p),
-                Err(e) => {
-                    logger.log(
-                        crate::logging::LOG_WARNING,
-                        FMI2_WARNING,
-                        &format!("fmi2Instantiate: resources unavailable: {e}"),
-                    );
-                    None
-                }
+                Err(e) => return fail(format!("fmuResourceLocation unusable: {e}")),
             },
+            Ok(_) => {
+                logger.log(
+                    crate::logging::LOG_WARNING,
+                    FMI2_WARNING,
+                    "fmi2Instantiate: no fmuResourceLocation given (NULL or empty): the model uses its compiled-in data",
+                );
+                None
+            }
         };
         logger.event(&format!("fmi2Instantiate: {} instantiated, resources {resources:?}", M::INFO.model_identifier));
         match Instance::<M>::new(desc, logger, name, resources) {

@@ -35,6 +35,14 @@ pub fn html<M: 'static>(d: &Description<M>) -> String {
         guid = escape(d.guid()),
         ver = escape(info.version),
     );
+    if let Some(max) = info.max_internal_steps {
+        let _ = writeln!(
+            h,
+            "<p>Cost bound: one <code>fmi2DoStep</code> takes at most {max} internal steps (see the \
+             model's internal step below); a longer communication step is refused with fmi2Error and a log \
+             line, and changes nothing.</p>"
+        );
+    }
     h.push_str("<h2>Variables</h2>\n<p>Values are SI; the display unit is what tools may show.</p>\n<table>\n");
     h.push_str(
         "<tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th>\

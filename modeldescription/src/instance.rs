@@ -12,7 +12,7 @@ use crate::logging::{Logger, LOG_DISCARD};
 use crate::model::{Experiment, Model, Setup, StepError};
 use crate::rules::{causality_name, type_name, variability_name};
 use crate::state::{Call, State};
-use crate::variable::{Causality, Initial, Value, Variability};
+use crate::variable::{Causality, Initial, Value, VarType, Variability};
 
 /// Relative part of the communication-point tolerance.
 pub const TIME_REL_TOL: f64 = 1e-9;
@@ -52,6 +52,44 @@ pub struct Instance<M: Model> {
 
 fn describe(v: &ScalarVariable) -> String {
     format!("`{}` (vr {})", v.name, v.value_reference)
+}
+
+/// Why `fmi2SetupExperiment` (or a restored FMU state) may not record `e`.
+fn check_experiment(e: &Experiment) -> Result<(), String> {
+    let start = e.start_time;
+    if !start.is_finite() {
+        return Err(format!("startTime = {start} is not finite"));
+    }
+    if let Some(s) = e.stop_time.filter(|s| !s.is_finite() || *s < start) {
+        return Err(format!("stopTime = {s} must be finite and >= startTime = {start}"));
+    }
+    if let Some(t) = e.tolerance.filter(|t| !t.is_finite() || *t <= 0.0) {
+        return Err(format!("tolerance = {t} must be finite and > 0"));
+    }
+    Ok(())
+}
+
+/// Why a restored layer state cannot be one this layer reached: the experiment as
+/// `fmi2SetupExperiment` checks it, and the times as `fmi2DoStep` keeps them (finite, from
+/// startTime on, not past stopTime), in a state the layer can be in.
+fn check_layer(l: &LayerState) -> Result<(), String> {
+    check_experiment(&l.experiment)?;
+    if matches!(l.state, State::StepInProgress | State::StepCanceled | State::Fatal) {
+        return Err(format!("state {:?} is never reached by this FMU", l.state));
+    }
+    let start = l.experiment.start_time;
+    for (what, t) in [("time", l.time), ("lastSuccessfulTime", l.last_successful_time)] {
+        if !t.is_finite() || t < start - time_tolerance(start) {
+            return Err(format!("{what} = {t} must be finite and >= startTime = {start}"));
+        }
+        if let Some(stop) = l.experiment.stop_time.filter(|&stop| t > stop + time_tolerance(stop)) {
+            return Err(format!("{what} = {t} is after stopTime = {stop}"));
+        }
+    }
+    if l.last_successful_time > l.time + time_tolerance(l.time) {
+        return Err(format!("lastSuccessfulTime = {} is after time = {}", l.last_successful_time, l.time));
+    }
+    Ok(())
 }
 
 impl<M: Model> Instance<M> {
@@ -137,16 +175,9 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2SetupExperiment`.
     pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Answer {
-        if !start.is_finite() {
-            return Err(format!("startTime = {start} is not finite"));
-        }
-        if let Some(s) = stop.filter(|s| !s.is_finite() || *s < start) {
-            return Err(format!("stopTime = {s} must be finite and >= startTime = {start}"));
-        }
-        if let Some(t) = tolerance.filter(|t| !t.is_finite() || *t <= 0.0) {
-            return Err(format!("tolerance = {t} must be finite and > 0"));
-        }
-        self.layer.experiment = Experiment { start_time: start, stop_time: stop, tolerance };
+        let experiment = Experiment { start_time: start, stop_time: stop, tolerance };
+        check_experiment(&experiment)?;
+        self.layer.experiment = experiment;
         self.set_time(start);
         self.layer.last_successful_time = start;
         Ok(FMI2_OK)
@@ -166,7 +197,7 @@ impl<M: Model> Instance<M> {
     /// `fmi2ExitInitializationMode`.
     pub fn exit_initialization(&mut self) -> Answer {
         let exp = self.layer.experiment;
-        if let Err(e) = self.model.initialize(&exp) {
+        if let Err(e) = self.model.initialize(&exp).and_then(|()| self.outputs_finite()) {
             return Ok(self.model_failed(Call::ExitInitializationMode, &e));
         }
         self.dirty = false;
@@ -190,13 +221,36 @@ impl<M: Model> Instance<M> {
             }
             State::StepComplete => self.model.refresh_outputs(self.layer.time),
             _ => return None,
-        };
+        }
+        .and_then(|()| self.outputs_finite());
         match result {
             Ok(()) => {
                 self.dirty = false;
                 None
             }
             Err(e) => Some(self.model_failed(call, &e)),
+        }
+    }
+
+    /// `Err` naming every Real output, local or calculated parameter that is not finite: the
+    /// last guard that no call answers fmi2OK with a NaN or an infinity, whatever the model
+    /// did. Allocates only to say what failed.
+    fn outputs_finite(&mut self) -> Result<(), String> {
+        let mut bad = String::new();
+        for v in &self.desc.variables {
+            let computed = matches!(v.causality, Causality::Output | Causality::Local | Causality::CalculatedParameter);
+            if v.var_type == VarType::Real && computed {
+                let x: f64 = access::read(self.desc.access(v.value_reference), &mut self.model);
+                if !x.is_finite() {
+                    let sep = if bad.is_empty() { "" } else { ", " };
+                    bad.push_str(&format!("{sep}`{}` = {x}", v.name));
+                }
+            }
+        }
+        if bad.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("non-finite values computed from finite inputs: {bad}"))
         }
     }
 
@@ -356,7 +410,21 @@ impl<M: Model> Instance<M> {
                 return Err(format!("a step from {t} by {h} to {end} would pass stopTime = {stop}"));
             }
         }
-        match self.model.do_step(t, h) {
+        if let Some(max) = M::INFO.max_internal_steps {
+            let n = self.model.internal_steps(h);
+            if !(n <= max as f64) {
+                return Err(format!(
+                    "communicationStepSize = {h} s would take {n:e} internal steps of {:e} s, more than the {max} \
+                     one fmi2DoStep of this model may take (the bound keeps the cost of one call bounded): \
+                     take steps of at most {:e} s",
+                    h / n,
+                    h / n * max as f64
+                ));
+            }
+        }
+        // A step the model took but whose outputs are not finite is an error, never fmi2OK.
+        let result = self.model.do_step(t, h).and_then(|()| self.outputs_finite().map_err(StepError::Error));
+        match result {
             Ok(()) => {
                 self.dirty = false;
                 self.set_time(end);
@@ -403,9 +471,35 @@ impl<M: Model> Instance<M> {
         fmustate::encode(self.desc.guid(), &self.layer, &values, &own)
     }
 
-    /// Checks a serialized state against this build without applying it.
+    /// Checks a serialized state against this build and the checks of `fmi2Set*` and
+    /// `fmi2SetupExperiment`, without applying it (the model's own checks run when it is).
     pub fn check_state(&self, bytes: &[u8]) -> Result<(), String> {
-        self.decode(bytes).map(|_| ())
+        self.checked_decode(bytes).map(|_| ())
+    }
+
+    /// A decoded state whose layer part and every variable pass the checks of
+    /// `fmi2SetupExperiment`, `fmi2DoStep` and `fmi2Set*` (finite, min/max).
+    fn checked_decode<'a>(&self, bytes: &'a [u8]) -> Result<fmustate::Decoded<'a>, String> {
+        let d = self.decode(bytes)?;
+        check_layer(&d.layer)?;
+        for (vr, value) in d.values.iter().enumerate() {
+            let var = &self.desc.variables[vr];
+            let checked = match value {
+                Value::Real(x) => <f64 as Slot<M>>::check(x, var),
+                Value::Integer(i) => <i32 as Slot<M>>::check(i, var),
+                Value::Boolean(_) | Value::String(_) => Ok(()),
+            };
+            checked.map_err(|why| format!("value {value:?} of {} {why}", describe(var)))?;
+        }
+        if let Some(vr) = self.independent {
+            if d.values[vr as usize] != Value::Real(d.layer.time) {
+                return Err(format!(
+                    "the independent variable is {:?}, the time {}",
+                    d.values[vr as usize], d.layer.time
+                ));
+            }
+        }
+        Ok(d)
     }
 
     fn decode<'a>(&self, bytes: &'a [u8]) -> Result<fmustate::Decoded<'a>, String> {
@@ -413,18 +507,38 @@ impl<M: Model> Instance<M> {
         fmustate::decode(self.desc.guid(), &types, bytes)
     }
 
-    /// Restores a serialized state; changes nothing if it is refused.
+    /// Restores a serialized state. Every value passes the checks `fmi2Set*`,
+    /// `fmi2SetupExperiment` and initialization make (finite, min/max, the model's
+    /// [`Model::check_parameters`] and its own [`Model::load_state`] checks, finite outputs);
+    /// a refused state changes nothing.
     pub fn restore_state(&mut self, bytes: &[u8]) -> Answer {
-        let d = self.decode(bytes)?;
-        self.model.load_state(d.model).map_err(|e| format!("the model refused its saved bytes: {e}"))?;
-        for (vr, v) in d.values.iter().enumerate() {
-            let ok = access::write_value(self.desc.access(vr as u32), &mut self.model, v);
-            debug_assert!(ok, "decode checked every type");
+        let d = self.checked_decode(bytes).map_err(|e| format!("{e}; the instance keeps its state"))?;
+        let backup = self.save_state();
+        let applied =
+            self.apply_state(&d).and_then(|()| self.model.check_parameters()).and_then(|()| self.outputs_finite());
+        if let Err(e) = applied {
+            let old = self.decode(&backup).expect("a state this instance just saved decodes");
+            if let Err(again) = self.apply_state(&old) {
+                return Ok(
+                    self.model_failed(Call::SetFMUstate, &format!("{e}; restoring the previous state failed: {again}"))
+                );
+            }
+            return Err(format!("{e}; the instance keeps its state"));
         }
         self.layer = d.layer;
         self.dirty = true;
         self.logger.event(&format!("fmi2SetFMUstate: state {:?} at t = {}", self.layer.state, self.layer.time));
         Ok(FMI2_OK)
+    }
+
+    /// Writes the variables of a decoded state, then lets the model load its own bytes (which
+    /// it may check against the restored variables).
+    fn apply_state(&mut self, d: &fmustate::Decoded<'_>) -> Result<(), String> {
+        for (vr, v) in d.values.iter().enumerate() {
+            let ok = access::write_value(self.desc.access(vr as u32), &mut self.model, v);
+            debug_assert!(ok, "decode checked every type");
+        }
+        self.model.load_state(d.model).map_err(|e| format!("the model refused its saved bytes: {e}"))
     }
 
     /// Every variable's current value, in value-reference order (for tests and tools).

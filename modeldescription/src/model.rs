@@ -41,6 +41,11 @@ pub struct ModelInfo {
     pub version: &'static str,
     /// `DefaultExperiment`.
     pub default_experiment: DefaultExperiment,
+    /// The most internal steps (controller ticks, integrator steps: see
+    /// [`Model::internal_steps`]) one `fmi2DoStep` may take, so that no call costs more than a
+    /// bounded time: a longer step is refused with `fmi2Error` and changes nothing. `None`:
+    /// the model's cost does not grow with the step size.
+    pub max_internal_steps: Option<u64>,
 }
 
 /// What `fmi2Instantiate` tells the model.
@@ -48,7 +53,10 @@ pub struct ModelInfo {
 pub struct Setup<'a> {
     /// The importer's `instanceName`.
     pub instance_name: &'a str,
-    /// The unpacked FMU's `resources/` folder, when the importer gave a file URI.
+    /// The unpacked FMU's `resources/` folder; `None` when the importer gave no resource
+    /// location (NULL or empty: the model may fall back to compiled-in data, the layer has
+    /// logged a warning). A location that is given but is not an existing folder never gets
+    /// here: `fmi2Instantiate` refuses it.
     pub resource_dir: Option<&'a Path>,
 }
 
@@ -124,6 +132,13 @@ pub trait Model: Sized + Send + 'static {
         Ok(())
     }
 
+    /// How many internal steps a communication step of `h` takes with the current
+    /// parameters (checked against [`ModelInfo::max_internal_steps`] before the step).
+    /// Default: one.
+    fn internal_steps(&self, _h: f64) -> f64 {
+        1.0
+    }
+
     /// Advances from `t` to `t + h`, reading inputs and writing outputs in the fields (the
     /// layer itself sets the independent variable, if declared, to `t + h` afterwards).
     /// Called once per communication step: must not allocate, lock or log.
@@ -133,6 +148,9 @@ pub trait Model: Sized + Send + 'static {
     /// memories, ...) to `out`, for `fmi2GetFMUstate`. Table variables are saved by the layer.
     fn save_state(&self, out: &mut Vec<u8>);
 
-    /// Restores what [`Model::save_state`] wrote. Must change nothing when it fails.
+    /// Restores what [`Model::save_state`] wrote, for `fmi2SetFMUstate`: called after the
+    /// layer wrote the state's variables (each checked as `fmi2Set*` checks it), so it can
+    /// check its own values against them; then [`Model::check_parameters`] runs. Any `Err`
+    /// makes the layer put the previous state back, so a refused state changes nothing.
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String>;
 }

@@ -45,6 +45,16 @@ pub fn file_uri_to_path(uri: &str) -> Result<PathBuf, String> {
     Ok(PathBuf::from(decoded))
 }
 
+/// The existing folder a `fmuResourceLocation` names, or why it is not one (naming the path).
+pub fn resource_folder(uri: &str) -> Result<PathBuf, String> {
+    let path = file_uri_to_path(uri)?;
+    match std::fs::metadata(&path) {
+        Ok(m) if m.is_dir() => Ok(path),
+        Ok(_) => Err(format!("{} (from `{uri}`) is not a folder", path.display())),
+        Err(e) => Err(format!("{} (from `{uri}`): {e}", path.display())),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -119,3 +119,74 @@ fn a_state_saved_before_a_failed_step_recovers_the_instance() {
     assert_eq!(f.step(0.5, 0.05), FMI2_OK);
     f.free_state(s);
 }
+
+/// `bytes` with its layer part and variables changed by `edit`, re-encoded with a correct
+/// checksum: what a state edited by hand (or by a fuzzer) looks like.
+fn edited(bytes: &[u8], edit: impl FnOnce(&mut LayerState, &mut Vec<Value>)) -> Vec<u8> {
+    let desc = modeldescription::Description::<dahlquist::Dahlquist>::of_model().unwrap();
+    let types: Vec<_> = desc.variables.iter().map(|v| v.var_type).collect();
+    let d = fmustate::decode(desc.guid(), &types, bytes).unwrap();
+    let (mut layer, mut values) = (d.layer, d.values);
+    edit(&mut layer, &mut values);
+    fmustate::encode(desc.guid(), &layer, &values, d.model)
+}
+
+#[test]
+fn a_well_formed_state_with_values_set_would_refuse_is_refused_and_changes_nothing() {
+    let f = ready_at_half("a");
+    let bytes = f.serialize(f.get_state());
+    let before = f.outputs();
+    fn at(name: &str) -> usize {
+        vr(name) as usize
+    }
+    type Edit = Box<dyn Fn(&mut LayerState, &mut Vec<Value>)>;
+    let cases: Vec<(Edit, &str)> = vec![
+        (Box::new(|_, v| v[at("k")] = Value::Real(-1.0)), "value Real(-1.0) of `k` (vr 1) is below min = 0"),
+        (Box::new(|_, v| v[at("k")] = Value::Real(f64::NAN)), "of `k` (vr 1) is not finite"),
+        (Box::new(|_, v| v[at("x0")] = Value::Real(f64::INFINITY)), "of `x0` (vr 2) is not finite"),
+        (Box::new(|_, v| v[at("x")] = Value::Real(f64::NAN)), "of `x`"),
+        (Box::new(|_, v| v[at("fault")] = Value::Integer(9)), "value Integer(9) of `fault`"),
+        (Box::new(|l, _| l.time = f64::NAN), "time = NaN must be finite"),
+        (Box::new(|l, _| l.last_successful_time = -1e300), "must be finite and >= startTime = 0"),
+        (Box::new(|l, _| l.experiment.start_time = f64::NEG_INFINITY), "startTime = -inf is not finite"),
+        (Box::new(|l, _| l.experiment.stop_time = Some(0.25)), "stopTime"),
+        (Box::new(|l, _| l.experiment.tolerance = Some(-1.0)), "tolerance = -1 must be finite and > 0"),
+        (Box::new(|l, _| l.state = State::StepInProgress), "state StepInProgress is never reached"),
+        (Box::new(|_, v| v[at("time")] = Value::Real(7.0)), "the independent variable is Real(7.0), the time 0.5"),
+    ];
+    for (edit, why) in cases {
+        let bad = edited(&bytes, edit);
+        assert_eq!(f.deserialize(&bad).0, FMI2_ERROR, "{why}");
+        assert!(f.last().contains(why), "{why}: {}", f.last());
+        assert_eq!(f.outputs(), before, "{why}: a refused state changed nothing");
+    }
+    // The untouched state still restores, and the instance goes on.
+    let (st, s) = f.deserialize(&bytes);
+    assert_eq!(st, FMI2_OK);
+    assert_eq!(f.set_state(s), FMI2_OK);
+    assert_eq!(f.step(0.5, 0.05), FMI2_OK);
+    f.free_state(s);
+}
+
+#[test]
+fn non_finite_outputs_from_finite_values_answer_error_never_ok() {
+    // At initialization: x0 = 1e308 and u = -1e308 overflow x' = -k x + u to -inf.
+    let f = Fmu::new("init");
+    assert_eq!(f.set_real(&[vr("x0"), vr("u")], &[1e308, -1e308]), FMI2_OK);
+    assert_eq!(f.setup(None, 0.0, None), FMI2_OK);
+    assert_eq!(f.enter(), FMI2_OK);
+    assert_eq!(f.exit(), FMI2_ERROR);
+    assert!(f.last().contains("non-finite values computed from finite inputs: `der_x` = -inf"), "{}", f.last());
+    assert_eq!(f.step(0.0, 0.1), FMI2_ERROR);
+    assert!(f.last().contains("not allowed in state Error"), "{}", f.last());
+    // In a step: the exact solution overflows.
+    let g = Fmu::new("step");
+    assert_eq!(g.set_real(&[vr("x0")], &[1e308]), FMI2_OK);
+    assert_eq!(g.setup(None, 0.0, None), FMI2_OK);
+    assert_eq!(g.enter(), FMI2_OK);
+    assert_eq!(g.exit(), FMI2_OK);
+    assert_eq!(g.set_real(&[vr("u")], &[-1e308]), FMI2_OK);
+    assert_eq!(g.step(0.0, 0.1), FMI2_ERROR);
+    assert!(g.last().starts_with("fmi2DoStep: step from 0 by 0.1 failed: non-finite values"), "{}", g.last());
+    assert!(g.last().contains("`x` = "), "{}", g.last());
+}

@@ -84,6 +84,7 @@ impl Model for Panicky {
         author: "",
         version: "1",
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: None, step_size: None, tolerance: None },
+        max_internal_steps: None,
     };
     fn declare(t: &mut Declarations<Self>) {
         t.integer("when", |m| &mut m.when).input().start(0);

@@ -342,12 +342,31 @@ fn instantiate_checks_guid_type_name_and_parses_the_resource_uri() {
     assert_eq!(f.exit(), FMI2_OK);
     assert_eq!(f.get_string(&[vr("status")]).1, vec!["dahlquist ok (from a file)"]);
     std::fs::remove_dir_all(&dir).unwrap();
-    let web = instantiate("w", FMI2_CO_SIMULATION, &guid(), Some("http://example.invalid/r"), true);
-    assert!(!web.c.is_null());
-    assert!(web
-        .messages()
-        .iter()
-        .any(|m| m.contains("resources unavailable: `http://example.invalid/r` is not a file: URI")));
+}
+
+#[test]
+fn a_resource_location_given_but_unusable_fails_instantiate_and_none_warns() {
+    let refused = |uri: &str, why: &str| {
+        let f = instantiate("r", FMI2_CO_SIMULATION, &guid(), Some(uri), false);
+        assert!(f.c.is_null(), "{uri} accepted");
+        assert!(f.last().starts_with("fmi2Instantiate: fmuResourceLocation unusable: "), "{:?}", f.messages());
+        assert!(f.last().contains(why), "{uri}: {:?}", f.messages());
+    };
+    refused("http://example.invalid/r", "`http://example.invalid/r` is not a file: URI");
+    let missing = std::env::temp_dir().join(format!("md no such folder {}", std::process::id()));
+    let missing_uri = format!("file://{}", missing.display()).replace(' ', "%20");
+    refused(&missing_uri, &format!("{} (from `{missing_uri}`): No such file", missing.display()));
+    let file = std::env::temp_dir().join(format!("md-res-file-{}", std::process::id()));
+    std::fs::write(&file, "not a folder").unwrap();
+    refused(&format!("file://{}", file.display()), "is not a folder");
+    std::fs::remove_file(&file).unwrap();
+
+    for none in [None, Some("")] {
+        let f = instantiate("n", FMI2_CO_SIMULATION, &guid(), none, true);
+        assert!(!f.c.is_null(), "{none:?}: {:?}", f.messages());
+        let warning = f.entries().into_iter().find(|e| e.status == FMI2_WARNING).expect("a warning");
+        assert!(warning.message.contains("no fmuResourceLocation given"), "{}", warning.message);
+    }
 }
 
 #[test]

@@ -27,6 +27,7 @@ const INFO: ModelInfo = ModelInfo {
         step_size: Some(0.01),
         tolerance: None,
     },
+    max_internal_steps: None,
 };
 
 fn build(f: impl FnOnce(&mut Declarations<T>)) -> Result<Description<T>, String> {
