@@ -14,9 +14,9 @@
 //! `resources/chula3_dynamics.json` (`plant-fmus/data/`), or the compiled-in copies.
 
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
-use modeldescription::{Model, ModelInfo, Setup, StepError};
+use modeldescription::{Description, Model, ModelInfo, Setup, StepError, Value};
 use plant_fmus::dynamics::JointState;
-use plant_fmus::fmu::declare_integration;
+use plant_fmus::fmu::{check_plausible, declare_integration, internal_steps, MAX_INTERNAL_STEPS};
 use plant_fmus::models::defaults::{self, load_or, CHULA3_DYNAMICS_JSON};
 use plant_fmus::models::{Chula3Data, Chula3Plant, Integrator};
 use plant_fmus::state_bytes;
@@ -51,6 +51,13 @@ impl Chula3Fmu {
         self.saturated = i32::from(self.plant.saturation_bits(&self.tau));
     }
 
+    /// `Err` if actuator angles `theta` and rates `thetad` are outside the arm's plausible
+    /// envelope (its DH joint range plus margin, largest rate).
+    fn plausible(&self, what: &str, theta: &[f64; 6], thetad: &[f64; 6]) -> Result<(), String> {
+        let arm = self.plant.kinematics();
+        check_plausible(what, arm.plausible(&arm.five_bar().joints_from_actuators(theta), thetad), theta, thetad)
+    }
+
     /// The plant for `payload`, rebuilt only when it changes (a new chain allocates).
     fn with_payload(&mut self, payload: f64) -> Result<(), String> {
         if payload != self.plant.payload() {
@@ -73,6 +80,7 @@ impl Model for Chula3Fmu {
         author: "teleop project",
         version: "0.1.0",
         default_experiment: DefaultExperiment::fixed_step(10.0, 0.001),
+        max_internal_steps: Some(MAX_INTERNAL_STEPS),
     };
 
     fn declare(t: &mut Declarations<Self>) {
@@ -157,10 +165,19 @@ impl Model for Chula3Fmu {
     }
 
     fn initialize(&mut self, _: &Experiment) -> Result<(), String> {
+        self.check_parameters()?;
         self.with_payload(self.payload)?;
         self.plant.set_state(JointState { q: self.theta0, qd: [0.0; 6] });
         self.publish();
         Ok(())
+    }
+
+    fn check_parameters(&self) -> Result<(), String> {
+        self.plausible("theta0", &self.theta0, &[0.0; 6])
+    }
+
+    fn internal_steps(&self, h: f64) -> f64 {
+        internal_steps(h, self.h_internal)
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepError> {
@@ -183,6 +200,10 @@ impl Model for Chula3Fmu {
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let v = state_bytes::take::<13>("Chula III state", bytes)?;
         let state = JointState { q: core::array::from_fn(|i| v[1 + i]), qd: core::array::from_fn(|i| v[7 + i]) };
+        // The payload in force is a copy of the parameter: checked as fmi2Set* checks it.
+        let desc = Description::<Self>::of_model().map_err(|e| e.to_string())?;
+        desc.check_value("payload", &Value::Real(v[0])).map_err(|e| format!("payload in force: {e}"))?;
+        self.plausible("Chula III state", &state.q, &state.qd)?;
         if v[0] != self.plant.payload() {
             self.plant = Chula3Plant::new(self.geometry, self.data, v[0]).map_err(|e| e.to_string())?;
         }

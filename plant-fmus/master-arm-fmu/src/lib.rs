@@ -15,7 +15,7 @@
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use plant_fmus::dynamics::JointState;
-use plant_fmus::fmu::declare_integration;
+use plant_fmus::fmu::{check_plausible, declare_integration, internal_steps, MAX_INTERNAL_STEPS};
 use plant_fmus::models::defaults::{self, load_or, MASTER_ARM_DYNAMICS_JSON};
 use plant_fmus::models::{Integrator, MasterArmPlant, MasterInputs};
 use plant_fmus::state_bytes;
@@ -65,6 +65,7 @@ impl Model for MasterArmFmu {
         author: "teleop project",
         version: "0.1.0",
         default_experiment: DefaultExperiment::fixed_step(10.0, 0.001),
+        max_internal_steps: Some(MAX_INTERNAL_STEPS),
     };
 
     fn declare(t: &mut Declarations<Self>) {
@@ -155,10 +156,19 @@ impl Model for MasterArmFmu {
     }
 
     fn initialize(&mut self, _: &Experiment) -> Result<(), String> {
+        self.check_parameters()?;
         self.apply_parameters()?;
         self.plant.set_state(JointState { q: self.q0, qd: [0.0; 6] });
         self.publish();
         Ok(())
+    }
+
+    fn check_parameters(&self) -> Result<(), String> {
+        check_plausible("q0", self.plant.arm().plausible(&self.q0, &[0.0; 6]), &self.q0, &[0.0; 6])
+    }
+
+    fn internal_steps(&self, h: f64) -> f64 {
+        internal_steps(h, self.h_internal)
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepError> {
@@ -181,6 +191,7 @@ impl Model for MasterArmFmu {
         let v = state_bytes::take::<12>("master arm state", bytes)?;
         let q = core::array::from_fn(|i| v[i]);
         let qd = core::array::from_fn(|i| v[6 + i]);
+        check_plausible("master arm state", self.plant.arm().plausible(&q, &qd), &q, &qd)?;
         self.plant.set_state(JointState { q, qd });
         Ok(())
     }

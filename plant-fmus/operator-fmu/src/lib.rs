@@ -17,8 +17,14 @@
 //! to the controller's `enable`: the controller anchors its mapping when it turns true, at the
 //! stick's real pose.
 //!
+//! The hand also lets go of stick inputs no master arm can produce: farther from the base than
+//! the arm's reach, or faster than its joint rate limits allow (`master_arm.json`'s `plausible`).
+//!
 //! Data: `resources/operator.json` (script and hand; `plant-fmus/data/`) and
-//! `resources/master_arm.json` (the master's home, default start pose), or compiled-in copies.
+//! `resources/master_arm.json` (the master's reach and rate limits, bounding the stick inputs),
+//! each read and checked at `fmi2Instantiate` (a missing or invalid file fails it); the
+//! compiled-in copies only when the importer gives no resource location. The start values of
+//! `x`, `R`, `x0` and `R0` are the compiled-in master's home (a model description is fixed).
 
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
@@ -55,17 +61,41 @@ pub struct OperatorFmu {
     r_ref: [f64; 9],
     /// The data file (its numbers are the parameters' start values; the rest is notes).
     base: OperatorData,
+    /// The stick inputs a master arm can produce (from `master_arm.json`).
+    stick_limits: StickLimits,
     /// Not variables: saved through `save_state`.
     t_start: f64,
     started: bool,
     start: Pose,
 }
 
-/// The master's home stick pose of the compiled-in `master_arm.json`.
+/// The master's home stick pose of the compiled-in `master_arm.json` (the start values of
+/// `x`, `R`, `x0`, `R0`: the model description is fixed at build time).
 fn master_home() -> Pose {
     let arm = teleop_core::params::defaults::master_arm();
     MasterArm::new(arm).forward(&arm.home)
 }
+
+/// Bounds of the stick inputs a master arm can produce, from its data: positions within its
+/// reach, speeds within its reach times its joint rate limits (the sum over the joints: an
+/// upper bound of any stick twist). Inputs beyond them are not a stick: the hand lets go.
+#[derive(Clone, Copy, Debug)]
+struct StickLimits {
+    reach: f64,
+    speed: f64,
+    rate: f64,
+}
+
+impl StickLimits {
+    fn of(arm: &MasterArm) -> StickLimits {
+        let rate: f64 = arm.params.plausible.max_rate.iter().sum();
+        let reach = arm.reach();
+        StickLimits { reach, speed: rate * (1.0 + reach), rate }
+    }
+}
+
+/// Largest `x0` coordinate, m: far beyond the master's workspace.
+const X0_EXTENT: f64 = 10.0;
 
 impl OperatorFmu {
     fn stick(&self) -> StickState {
@@ -108,8 +138,10 @@ impl OperatorFmu {
     /// Are the stick inputs a pose and a twist (finite, `R` orthonormal and proper)?
     fn stick_valid(&self) -> bool {
         let finite = self.x.iter().chain(&self.v).chain(&self.r).chain(&self.w).all(|x| x.is_finite());
-        let r = teleop_core::Mat3::from_row_slice(&self.r);
-        finite && (r * r.transpose() - teleop_core::Mat3::identity()).amax() < ROTATION_TOL && r.determinant() > 0.0
+        let l = &self.stick_limits;
+        let norm = |a: &[f64; 3]| Vec3::from(*a).norm();
+        let plausible = norm(&self.x) <= l.reach && norm(&self.v) <= l.speed && norm(&self.w) <= l.rate;
+        finite && plausible && is_rotation(&self.r)
     }
 
     /// The hand off the stick: no wrench, deadman released.
@@ -141,6 +173,12 @@ impl OperatorFmu {
 /// arm's outputs are orthonormal to rounding).
 const ROTATION_TOL: f64 = 1e-6;
 
+/// Is the row-major `r` a rotation (orthonormal within [`ROTATION_TOL`], proper)?
+fn is_rotation(r: &[f64; 9]) -> bool {
+    let m = teleop_core::Mat3::from_row_slice(r);
+    (m * m.transpose() - teleop_core::Mat3::identity()).amax() < ROTATION_TOL && m.determinant() > 0.0
+}
+
 impl Model for OperatorFmu {
     const INFO: ModelInfo = ModelInfo {
         model_name: "operator",
@@ -150,11 +188,15 @@ impl Model for OperatorFmu {
         author: "teleop project",
         version: "0.1.0",
         default_experiment: DefaultExperiment::fixed_step(10.0, 0.001),
+        // One evaluation of the script per step, whatever h.
+        max_internal_steps: None,
     };
 
     fn declare(t: &mut Declarations<Self>) {
         let d = defaults::operator();
         let home = master_home();
+        // The ranges of the parameters are those of operator.json's fields.
+        let file = teleop_core::params::range_of::<OperatorData>;
         let (home_x, home_r): ([f64; 3], [f64; 9]) = (home.p.into(), rot_to_row_major(&home.r));
         let none: &[&str] = &[];
         t.real("time", |m| &mut m.time).independent().unit("s").describe("simulation time");
@@ -180,62 +222,90 @@ impl Model for OperatorFmu {
         t.real("amplitude", |m| &mut m.amplitude)
             .parameter()
             .start(d.amplitude)
-            .min(0.0)
+            .min(file("amplitude").min)
+            .max(file("amplitude").max)
             .unit("m")
             .display_unit("mm")
             .describe("motion amplitude (1), distance pushed per period (2), circle radius (3)");
         t.real("amplitude_rot", |m| &mut m.amplitude_rot)
             .parameter()
             .start(d.amplitude_rot)
-            .min(0.0)
+            .min(file("amplitude_rot").min)
+            .max(file("amplitude_rot").max)
             .unit("rad")
             .display_unit("deg")
             .describe("rotation amplitude about each axis (task 1)");
         t.real("period", |m| &mut m.period)
             .parameter()
             .start(d.period)
-            .min(1e-3)
+            .min(file("period").min)
+            .max(file("period").max)
             .unit("s")
             .describe("period of the script");
         t.real("ramp", |m| &mut m.ramp)
             .parameter()
             .start(d.ramp)
-            .min(0.0)
+            .min(file("ramp").min)
+            .max(file("ramp").max)
             .unit("s")
             .describe("fade-in time of the motion (smooth start)");
-        t.real("K", |m| &mut m.k).parameter().tunable().start(d.k).min(0.0).unit("N/m").describe("hand stiffness");
-        t.real("B", |m| &mut m.b).parameter().tunable().start(d.b).min(0.0).unit("N.s/m").describe("hand damping");
+        t.real("K", |m| &mut m.k)
+            .parameter()
+            .tunable()
+            .start(d.k)
+            .min(file("k").min)
+            .max(file("k").max)
+            .unit("N/m")
+            .describe("hand stiffness");
+        t.real("B", |m| &mut m.b)
+            .parameter()
+            .tunable()
+            .start(d.b)
+            .min(file("b").min)
+            .max(file("b").max)
+            .unit("N.s/m")
+            .describe("hand damping");
         t.real("K_rot", |m| &mut m.k_rot)
             .parameter()
             .tunable()
             .start(d.k_rot)
-            .min(0.0)
+            .min(file("k_rot").min)
+            .max(file("k_rot").max)
             .unit("N.m/rad")
             .describe("hand rotational stiffness");
         t.real("B_rot", |m| &mut m.b_rot)
             .parameter()
             .tunable()
             .start(d.b_rot)
-            .min(0.0)
+            .min(file("b_rot").min)
+            .max(file("b_rot").max)
             .unit("N.m.s/rad")
             .describe("hand rotational damping");
         t.real_array("direction", |m| &mut m.direction)
             .parameter()
             .start_each(&d.direction)
+            .min(file("direction").min)
+            .max(file("direction").max)
             .describe("push direction (task 2), base frame");
         t.real_array("axis", |m| &mut m.axis)
             .parameter()
             .start_each(&d.axis)
+            .min(file("axis").min)
+            .max(file("axis").max)
             .describe("circle axis (task 3), base frame");
         t.real_array("x0", |m| &mut m.x0)
             .parameter()
             .start_each(&home_x)
+            .min(-X0_EXTENT)
+            .max(X0_EXTENT)
             .unit("m")
             .display_unit("mm")
             .describe("start position of the reference when start_at_stick is false (default: master home)");
         t.real_array("R0", |m| &mut m.r0)
             .parameter()
             .start_each(&home_r)
+            .min(-1.0)
+            .max(1.0)
             .describe("start orientation of the reference when start_at_stick is false, row-major");
         t.boolean("start_at_stick", |m| &mut m.start_at_stick)
             .parameter()
@@ -267,6 +337,9 @@ impl Model for OperatorFmu {
     fn new(setup: &Setup<'_>) -> Result<Self, String> {
         let base: OperatorData = defaults::load_or(setup.resource_dir, "operator.json", defaults::OPERATOR_JSON)
             .map_err(|e| e.to_string())?;
+        let arm = defaults::load_or(setup.resource_dir, "master_arm.json", teleop_core::params::MASTER_ARM_JSON)
+            .map_err(|e| e.to_string())?;
+        let arm = MasterArm::new(arm);
         Ok(OperatorFmu {
             time: 0.0,
             x: [0.0; 3],
@@ -293,13 +366,22 @@ impl Model for OperatorFmu {
             x_ref: [0.0; 3],
             r_ref: [0.0; 9],
             base,
+            stick_limits: StickLimits::of(&arm),
             t_start: 0.0,
             started: false,
-            start: master_home(),
+            start: arm.forward(&arm.params.home),
         })
     }
 
+    fn check_parameters(&self) -> Result<(), String> {
+        if !is_rotation(&self.r0) {
+            return Err(format!("R0 = {:?} is not a rotation matrix", self.r0));
+        }
+        self.hand().map(|_| ())
+    }
+
     fn initialize(&mut self, experiment: &Experiment) -> Result<(), String> {
+        self.check_parameters()?;
         self.t_start = experiment.start_time;
         self.started = false;
         // The hand is on the stick from the start if it can see it; the reference's start is
@@ -350,10 +432,22 @@ impl Model for OperatorFmu {
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let v = state_bytes::take::<14>("operator state", bytes)?;
+        let r: [f64; 9] = core::array::from_fn(|i| v[5 + i]);
+        let p = Vec3::new(v[2], v[3], v[4]);
+        // The start is the experiment's, before the restored time (written already); the
+        // start pose was the stick's or x0/R0.
+        if v[0] > self.time + modeldescription::time_tolerance(self.time) {
+            return Err(format!("operator state: start time {} is after the time {}", v[0], self.time));
+        }
+        if !(v[1] == 0.0 || v[1] == 1.0) {
+            return Err(format!("operator state: the started flag is {}, not 0 or 1", v[1]));
+        }
+        if !(p.norm() <= X0_EXTENT * 3f64.sqrt() && is_rotation(&r)) {
+            return Err(format!("operator state: the start pose {p:?}, {r:?} is not a stick pose"));
+        }
         self.t_start = v[0];
         self.started = v[1] != 0.0;
-        self.start =
-            Pose { p: Vec3::new(v[2], v[3], v[4]), r: rot_from_row_major(&core::array::from_fn(|i| v[5 + i])) };
+        self.start = Pose { p, r: rot_from_row_major(&r) };
         Ok(())
     }
 }

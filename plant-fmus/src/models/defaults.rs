@@ -1,8 +1,8 @@
 //! The shipped data files, compiled in, and loading them (or a user's copies) from disk.
 
 use super::{Chula3Data, MasterArmData, ModelError, OperatorData};
-use serde::de::DeserializeOwned;
 use std::path::Path;
+use teleop_core::params::{self, range, DataFile, FieldRange};
 
 /// `plant-fmus/data/master_arm_dynamics.json`.
 pub const MASTER_ARM_DYNAMICS_JSON: &str = include_str!("../../data/master_arm_dynamics.json");
@@ -11,20 +11,80 @@ pub const CHULA3_DYNAMICS_JSON: &str = include_str!("../../data/chula3_dynamics.
 /// `plant-fmus/data/operator.json`.
 pub const OPERATOR_JSON: &str = include_str!("../../data/operator.json");
 
-/// Parses JSON text; `what` names the source in the error.
-pub fn parse<T: DeserializeOwned>(what: &str, text: &str) -> Result<T, ModelError> {
-    serde_json::from_str(text).map_err(|e| ModelError::Data(format!("{what}: {e}")))
+/// Ranges shared by the dynamics files: gravity, bodies, motors, friction, stops, encoders
+/// and the integration (a number outside is refused when the file is read).
+const DYNAMICS_RANGES: [FieldRange; 15] = [
+    range("gravity", -100.0, 100.0),
+    range("mass", 1e-6, 1e3),
+    range("com", -2.0, 2.0),
+    range("inertia", -1e2, 1e2),
+    range("rotor_inertia", 0.0, 1.0),
+    range("ratio", 1e-3, 1e4),
+    range("coulomb", 0.0, 1e3),
+    range("viscous", 0.0, 1e3),
+    range("smoothing_velocity", 0.0, 10.0),
+    range("stiffness", 0.0, 1e7),
+    range("damping", 0.0, 1e5),
+    range("encoder_counts", 1.0, 1e9),
+    // The FMUs' parameter h_internal takes this range too.
+    range("h_internal", 1e-6, 0.01),
+    range("h_contact", 1e-7, 0.01),
+    range("torque_limit", 1e-6, 1e4),
+];
+
+impl DataFile for MasterArmData {
+    const RANGES: &'static [FieldRange] = &{
+        let mut r = [range("counterbalance", 0.0, 1.5); 16];
+        let mut i = 0;
+        while i < DYNAMICS_RANGES.len() {
+            r[i + 1] = DYNAMICS_RANGES[i];
+            i += 1;
+        }
+        r
+    };
 }
 
-/// `dir/name` parsed when `dir` is given and holds that file, else `compiled_in` parsed: how
-/// an FMU reads its `resources/` folder, falling back to the shipped data.
-pub fn load_or<T: DeserializeOwned>(dir: Option<&Path>, name: &str, compiled_in: &str) -> Result<T, ModelError> {
-    match dir.map(|d| d.join(name)).filter(|p| p.is_file()) {
-        Some(path) => {
-            let text =
-                std::fs::read_to_string(&path).map_err(|e| ModelError::Data(format!("{}: {e}", path.display())))?;
-            parse(&path.display().to_string(), &text)
+impl DataFile for Chula3Data {
+    const RANGES: &'static [FieldRange] = &{
+        let mut r = [range("payload", 0.0, 20.0); 16];
+        let mut i = 0;
+        while i < DYNAMICS_RANGES.len() {
+            r[i + 1] = DYNAMICS_RANGES[i];
+            i += 1;
         }
+        r
+    };
+}
+
+impl DataFile for OperatorData {
+    const RANGES: &'static [FieldRange] = &[
+        range("task", 0.0, 3.0),
+        range("amplitude", 0.0, 1.0),
+        // Within a half turn about each axis: the SO(3) exponential is unique there.
+        range("amplitude_rot", 0.0, core::f64::consts::PI),
+        range("period", 1e-3, 1e4),
+        range("ramp", 0.0, 1e4),
+        range("direction", -1e3, 1e3),
+        range("axis", -1e3, 1e3),
+        range("k", 0.0, 1e5),
+        range("b", 0.0, 1e4),
+        range("k_rot", 0.0, 1e3),
+        range("b_rot", 0.0, 1e2),
+    ];
+}
+
+/// Parses JSON text and checks it (every number within its field's range); `what` names the
+/// source in the error.
+pub fn parse<T: DataFile>(what: &str, text: &str) -> Result<T, ModelError> {
+    params::parse(what, text).map_err(|e| ModelError::Data(e.to_string()))
+}
+
+/// `dir/name` read and checked when the importer gave a resources folder `dir` (a missing or
+/// invalid file is an error naming it: a user who replaced a file gets it or an error), else
+/// `compiled_in` parsed (no resources at all; the export layer has logged that).
+pub fn load_or<T: DataFile>(dir: Option<&Path>, name: &str, compiled_in: &str) -> Result<T, ModelError> {
+    match dir {
+        Some(dir) => params::load(dir.join(name)).map_err(|e| ModelError::Data(e.to_string())),
         None => parse(name, compiled_in),
     }
 }
