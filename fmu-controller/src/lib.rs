@@ -33,6 +33,10 @@ use teleop_core::controller::{Snapshot, SNAPSHOT_LEN};
 use teleop_core::kinematics::master::{JOINT_EFFORT_UNITS, JOINT_RATE_UNITS, JOINT_UNITS};
 use teleop_core::{Controller, TickInputs, TickOutputs};
 
+/// The most controller ticks one `fmi2DoStep` runs: 100 s of controller time at the default
+/// `Ts` = 1 ms, about 0.2 s of computing. A longer step is refused (fmi2Error, nothing changes).
+pub const MAX_TICKS_PER_STEP: u64 = 100_000;
+
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
 pub struct TeleopController {
     time: f64,
@@ -125,6 +129,7 @@ impl Model for TeleopController {
         author: "teleop project",
         version: "0.1.0",
         default_experiment: DefaultExperiment::fixed_step(10.0, 0.001),
+        max_internal_steps: Some(MAX_TICKS_PER_STEP),
     };
 
     fn declare(t: &mut Declarations<Self>) {
@@ -255,7 +260,8 @@ impl Model for TeleopController {
         t.integer("status", |m| &mut m.status).output().depends_on(none).describe(
             "0 ok; bits: 1 non-finite input, 2 target unreachable (held), 4 beyond joint limits (held), \
              8 near a singularity, 16 walls not passive, 32 master torque saturated, 64 slave torque saturated, \
-             128 Z-Y-Z mapping degenerate",
+             128 Z-Y-Z mapping degenerate, 256 implausible measurement (outside the arms' joint range plus margin, \
+             or faster than their largest rate: torques zero)",
         );
         t.integer("ticks", |m| &mut m.ticks).output().depends_on(none).describe("controller ticks run since start");
     }
@@ -323,6 +329,12 @@ impl Model for TeleopController {
         }
     }
 
+    fn internal_steps(&self, h: f64) -> f64 {
+        // Ts is fixed after initialization, so this is the tick count the loop below runs
+        // (at most one more, where a tick falls on the step's end within tolerance).
+        (h / self.applied.ts).ceil()
+    }
+
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError> {
         let Some(mut ctl) = self.ctl.take() else {
             return Err(StepError::Error("internal: no controller (initialization did not run)".into()));
@@ -360,6 +372,24 @@ impl Model for TeleopController {
         let next_tick = u64::from_le_bytes(bytes[1..9].try_into().expect("8 bytes"));
         let start_time = f(9);
         let applied = Applied::load(&bytes[17..head])?;
+        applied.check()?;
+        if has_controller && applied.ts != self.p.ts {
+            return Err(format!(
+                "controller state: Ts in force {} is not the parameter Ts = {}",
+                applied.ts, self.p.ts
+            ));
+        }
+        // The next tick falls within one period after the restored time (the layer wrote
+        // `time` already): else a step would run ticks from a far time, or none for ages.
+        let t_next = start_time + next_tick as f64 * applied.ts;
+        let tol = modeldescription::time_tolerance(self.time);
+        if has_controller && !(t_next >= self.time - tol && t_next <= self.time + applied.ts + tol) {
+            return Err(format!(
+                "controller state: the next tick at {t_next} s (start {start_time} s, tick {next_tick}) is not within \
+                 one period Ts = {} s of the time {} s",
+                applied.ts, self.time
+            ));
+        }
         let ctl = if has_controller {
             let mut snap = [0.0; SNAPSHOT_LEN];
             for (k, v) in snap.iter_mut().enumerate() {
@@ -387,7 +417,9 @@ impl TeleopController {
         let end = t + h - modeldescription::time_tolerance(t + h);
         let inputs = self.inputs();
         let mut last = None;
-        loop {
+        // Bounded by the tick count the layer checked (plus one for rounding), whatever the
+        // tick grid says.
+        for _ in 0..=self.internal_steps(h) as u64 {
             let t_k = self.start_time + self.next_tick as f64 * ts;
             if t_k >= end {
                 break;

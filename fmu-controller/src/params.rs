@@ -2,7 +2,7 @@
 //! between steps reach the controller.
 
 use crate::TeleopController;
-use modeldescription::Declarations;
+use modeldescription::{Declarations, Description, Value, VarType};
 use std::path::Path;
 use teleop_core::controller::ControllerParams;
 use teleop_core::guidance::WallSpec;
@@ -23,6 +23,13 @@ pub fn slave_home_actuators() -> [f64; 6] {
     let home = slave.home_joints().expect("the shipped home pose is reachable (teleop-core tests it)");
     slave.five_bar().actuators_from_joints(&home.q)
 }
+
+/// Largest wall centre coordinate and radius, m: far beyond any workspace of the arms.
+const WALL_EXTENT: f64 = 10.0;
+/// Largest wall stiffness, N/m: a hundred times the paper's, far past passivity at 1 ms.
+const WALL_K1_MAX: f64 = 1e5;
+/// Largest wall damping, N·s/m.
+const WALL_K2_MAX: f64 = 1e4;
 
 /// The FMU parameters (fields of the model).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,19 +80,21 @@ impl Default for Parameters {
 pub fn declare(t: &mut Declarations<TeleopController>) {
     let d = Parameters::default();
     let c = defaults::controller();
+    // The ranges of the parameters that override controller.json are that file's.
+    let file = params::range_of::<ControllerParams>;
     t.real("Gp", |m| &mut m.p.gp)
         .parameter()
         .tunable()
         .start(d.gp)
-        .min(0.01)
-        .max(100.0)
+        .min(file("gp").min)
+        .max(file("gp").max)
         .describe("position gain G_p: X_sd = X_sr + G_p (X_m - X_mr); a change re-anchors");
     t.real("Gr", |m| &mut m.p.gr)
         .parameter()
         .tunable()
         .start(d.gr)
-        .min(-100.0)
-        .max(100.0)
+        .min(file("gr").min)
+        .max(file("gr").max)
         .describe("orientation gain G_r (used when Gr_follows_Gp is false)");
     t.boolean("Gr_follows_Gp", |m| &mut m.p.gr_follows_gp)
         .parameter()
@@ -102,8 +111,8 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
     t.real("Ts", |m| &mut m.p.ts)
         .parameter()
         .start(d.ts)
-        .min(1e-5)
-        .max(1.0)
+        .min(file("ts").min)
+        .max(file("ts").max)
         .unit("s")
         .describe("controller sample period; ticks at startTime + k Ts");
     t.integer("wall.shape", |m| &mut m.p.wall_shape)
@@ -117,6 +126,8 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
         .parameter()
         .tunable()
         .start_each(&d.wall_center)
+        .min(-WALL_EXTENT)
+        .max(WALL_EXTENT)
         .unit("m")
         .display_unit("mm")
         .describe("wall centre (a point of the axis / plane), slave base frame");
@@ -124,12 +135,15 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
         .parameter()
         .tunable()
         .start_each(&d.wall_axis)
+        .min(-1.0)
+        .max(1.0)
         .describe("cylinder axis / plane normal, slave base frame");
     t.real("wall.radius", |m| &mut m.p.wall_radius)
         .parameter()
         .tunable()
         .start(d.wall_radius)
         .min(0.0)
+        .max(WALL_EXTENT)
         .unit("m")
         .display_unit("mm")
         .describe("wall radius (cylinder, circle, sphere; box half-size)");
@@ -138,6 +152,7 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
         .tunable()
         .start(d.wall_k1)
         .min(0.0)
+        .max(WALL_K1_MAX)
         .unit("N/m")
         .describe("wall stiffness, per metre of master-side penetration");
     t.real("wall.K2", |m| &mut m.p.wall_k2)
@@ -145,6 +160,7 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
         .tunable()
         .start(d.wall_k2)
         .min(0.0)
+        .max(WALL_K2_MAX)
         .unit("N.s/m")
         .describe("wall damping on the normal velocity into the wall");
     let kp = c.slave_pid.map(|g| g.kp);
@@ -154,38 +170,43 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
         .parameter()
         .tunable()
         .start_each(&kp)
-        .min(0.0)
+        .min(file("kp").min)
+        .max(file("kp").max)
         .unit("N.m/rad")
         .describe("slave PID proportional gains");
     t.real_array("pid.ki", |m| &mut m.p.ki)
         .parameter()
         .tunable()
         .start_each(&ki)
-        .min(0.0)
+        .min(file("ki").min)
+        .max(file("ki").max)
         .describe("slave PID integral gains, N.m/(rad.s)");
     t.real_array("pid.kd", |m| &mut m.p.kd)
         .parameter()
         .tunable()
         .start_each(&kd)
-        .min(0.0)
+        .min(file("kd").min)
+        .max(file("kd").max)
         .describe("slave PID derivative gains, N.m.s/rad");
     t.real("master.friction_fraction", |m| &mut m.p.friction_fraction)
         .parameter()
         .tunable()
         .start(c.master_friction.fraction)
-        .min(0.0)
-        .max(1.5)
+        .min(file("fraction").min)
+        .max(file("fraction").max)
         .describe("share of the master's modelled joint friction to compensate");
     t.real("master.damping", |m| &mut m.p.damping)
         .parameter()
         .tunable()
         .start(c.master_damping.translational)
-        .min(0.0)
+        .min(file("translational").min)
+        .max(file("translational").max)
         .unit("N.s/m")
         .describe("free-space viscous damping at the stick");
 }
 
-/// The data files: from the FMU's resources when present, else the compiled-in copies.
+/// The data files: from the FMU's resources, or the compiled-in copies when the importer gives
+/// no resource location.
 #[derive(Clone, Copy, Debug)]
 pub struct Data {
     master: MasterArmParams,
@@ -194,21 +215,22 @@ pub struct Data {
 }
 
 impl Data {
+    /// The files of `resource_dir`, each checked (a file given but missing or invalid is an
+    /// error naming it, never the compiled-in copy); the compiled-in copies without one.
     pub fn load(resource_dir: Option<&Path>) -> Result<Data, String> {
-        let file = |name: &str| resource_dir.map(|d| d.join(name)).filter(|p| p.exists());
-        let master = match file("master_arm.json") {
-            Some(p) => params::load(&p).map_err(|e| e.to_string())?,
-            None => defaults::master_arm(),
+        let Some(dir) = resource_dir else {
+            return Ok(Data {
+                master: defaults::master_arm(),
+                slave: defaults::chula3(),
+                controller: defaults::controller(),
+            });
         };
-        let slave = match file("chula3.json") {
-            Some(p) => params::load(&p).map_err(|e| e.to_string())?,
-            None => defaults::chula3(),
-        };
-        let controller = match file("controller.json") {
-            Some(p) => params::load(&p).map_err(|e| e.to_string())?,
-            None => defaults::controller(),
-        };
-        Ok(Data { master, slave, controller })
+        let e = |e: params::ParamError| e.to_string();
+        Ok(Data {
+            master: params::load(dir.join("master_arm.json")).map_err(e)?,
+            slave: params::load(dir.join("chula3.json")).map_err(e)?,
+            controller: params::load(dir.join("controller.json")).map_err(e)?,
+        })
     }
 }
 
@@ -220,6 +242,44 @@ pub struct Applied {
 }
 
 const APPLIED_LEN: usize = 4 + 1 + 3 + 3 + 3 + 18 + 2;
+
+/// The FMU variable behind each value of [`Applied::p`], in order (see [`Applied::of`]).
+const APPLIED_NAMES: [&str; APPLIED_LEN] = [
+    "Gp",
+    "Gr",
+    "Gr_follows_Gp",
+    "orientation_mode",
+    "wall.shape",
+    "wall.center[1]",
+    "wall.center[2]",
+    "wall.center[3]",
+    "wall.axis[1]",
+    "wall.axis[2]",
+    "wall.axis[3]",
+    "wall.radius",
+    "wall.K1",
+    "wall.K2",
+    "pid.kp[1]",
+    "pid.kp[2]",
+    "pid.kp[3]",
+    "pid.kp[4]",
+    "pid.kp[5]",
+    "pid.kp[6]",
+    "pid.ki[1]",
+    "pid.ki[2]",
+    "pid.ki[3]",
+    "pid.ki[4]",
+    "pid.ki[5]",
+    "pid.ki[6]",
+    "pid.kd[1]",
+    "pid.kd[2]",
+    "pid.kd[3]",
+    "pid.kd[4]",
+    "pid.kd[5]",
+    "pid.kd[6]",
+    "master.friction_fraction",
+    "master.damping",
+];
 
 impl Default for Applied {
     fn default() -> Self {
@@ -274,6 +334,27 @@ impl Applied {
         for v in self.p {
             out.extend_from_slice(&v.to_le_bytes());
         }
+    }
+
+    /// Checks every value as `fmi2Set*` checks its variable (type, finite, min/max), for a
+    /// block restored from an FMU state: the parameters in force pass the table like the
+    /// parameters themselves.
+    pub fn check(&self) -> Result<(), String> {
+        let desc = Description::<TeleopController>::of_model().map_err(|e| e.to_string())?;
+        let as_value = |name: &str, x: f64| match desc.variable(desc.value_reference(name)?).map(|v| v.var_type) {
+            Some(VarType::Boolean) => (x == 0.0 || x == 1.0).then_some(Value::Boolean(x == 1.0)),
+            Some(VarType::Integer) => {
+                (x.fract() == 0.0 && x.abs() <= f64::from(i32::MAX)).then_some(Value::Integer(x as i32))
+            }
+            _ => Some(Value::Real(x)),
+        };
+        let named = std::iter::once(("Ts", self.ts)).chain(APPLIED_NAMES.iter().copied().zip(self.p));
+        for (name, x) in named {
+            let value =
+                as_value(name, x).ok_or_else(|| format!("parameter in force `{name}` = {x} is not of its type"))?;
+            desc.check_value(name, &value).map_err(|e| format!("parameter in force: {e}"))?;
+        }
+        Ok(())
     }
 
     pub fn load(bytes: &[u8]) -> Result<Applied, String> {

@@ -122,6 +122,21 @@ impl<M: 'static> Description<M> {
         self.variables.iter().find(|v| v.name == name).map(|v| v.value_reference)
     }
 
+    /// Whether `value` passes the check `fmi2Set*` makes for the variable `name` (type, finite,
+    /// min/max): for a model's own copies of its variables (e.g. the parameters in force,
+    /// saved in its FMU-state bytes), so a restored copy is checked like the variable itself.
+    pub fn check_value(&self, name: &str, value: &Value) -> Result<(), String> {
+        use crate::access::Slot;
+        let var = self.variables.iter().find(|v| v.name == name).ok_or_else(|| format!("no variable `{name}`"))?;
+        let checked = match (value, var.var_type) {
+            (Value::Real(x), VarType::Real) => <f64 as Slot<M>>::check(x, var),
+            (Value::Integer(i), VarType::Integer) => <i32 as Slot<M>>::check(i, var),
+            (Value::Boolean(_), VarType::Boolean) | (Value::String(_), VarType::String) => Ok(()),
+            _ => Err(format!("is not of type {:?}", var.var_type)),
+        };
+        checked.map_err(|why| format!("value {value:?} for `{name}` {why}"))
+    }
+
     /// The variable a value reference names.
     pub fn variable(&self, vr: u32) -> Option<&ScalarVariable> {
         self.variables.get(vr as usize)
