@@ -13,6 +13,9 @@
 //! - `h < Ts`, or `h` not a multiple of `Ts`: ticks fall on their own grid, and steps that
 //!   contain no `t_k` leave the outputs unchanged.
 //!
+//! One step runs at most [`MAX_TICKS_PER_STEP`] ticks (100 s at `Ts` = 1 ms): a longer `h`
+//! is refused with fmi2Error and changes nothing, so no call costs more than a bounded time.
+//!
 //! No output changes without a step, so no output depends directly on an input at the same
 //! communication point: every output declares `dependencies=""`, and loops through this FMU
 //! have no algebraic loop.
@@ -21,8 +24,9 @@
 //!
 //! The arms and gains come from `resources/master_arm.json`, `chula3.json` and
 //! `controller.json` (the files of `teleop-core/data/`; edit them inside the FMU to match a
-//! real rig), or from the compiled-in copies when the importer gives no resource location.
-//! FMU parameters (`Gp`, `Ts`, walls, PID gains...) override the files.
+//! real rig), each checked when read (a missing or invalid file fails `fmi2Instantiate`), or
+//! from the compiled-in copies when the importer gives no resource location at all. FMU
+//! parameters (`Gp`, `Ts`, walls, PID gains...) override the files, within the same ranges.
 
 mod params;
 

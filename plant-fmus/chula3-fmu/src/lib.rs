@@ -10,8 +10,14 @@
 //! point) is fixed at initialization; the hidden state saved with the FMU state is the
 //! payload in force and the true actuator state.
 //!
+//! One step takes at most [`MAX_INTERNAL_STEPS`] internal steps (10 s at the default 1 ms): a
+//! longer `h` is refused with fmi2Error and changes nothing. Start values and restored states
+//! must lie in the arm's plausible envelope (`plausible` in its geometry file).
+//!
 //! Data: `resources/chula3.json` (geometry, limits; `teleop-core/data/`) and
-//! `resources/chula3_dynamics.json` (`plant-fmus/data/`), or the compiled-in copies.
+//! `resources/chula3_dynamics.json` (`plant-fmus/data/`), each checked when read
+//! (a missing or invalid file fails `fmi2Instantiate`), or the compiled-in copies when the
+//! importer gives no resource location.
 
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Description, Model, ModelInfo, Setup, StepError, Value};

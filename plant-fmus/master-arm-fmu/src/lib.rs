@@ -8,9 +8,14 @@
 //! from the true state (the operator's hand holds the real stick). The true joint state is
 //! the hidden state saved with the FMU state.
 //!
+//! One step takes at most [`MAX_INTERNAL_STEPS`] internal steps (10 s at the default 1 ms): a
+//! longer `h` is refused with fmi2Error and changes nothing. Start values and restored states
+//! must lie in the arm's plausible envelope (`plausible` in its geometry file).
+//!
 //! Data: `resources/master_arm.json` (Table 1, limits; `teleop-core/data/`) and
-//! `resources/master_arm_dynamics.json` (`plant-fmus/data/`), or the compiled-in copies when
-//! the importer gives no resource location.
+//! `resources/master_arm_dynamics.json` (`plant-fmus/data/`), each checked when read (a missing
+//! or invalid file fails `fmi2Instantiate`), or the compiled-in copies when the importer gives
+//! no resource location.
 
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
