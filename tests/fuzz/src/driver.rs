@@ -252,13 +252,16 @@ impl<'a> Driver<'a> {
         (s == FMI2_OK || s == FMI2_WARNING).then_some(out)
     }
 
-    fn check_finite(&mut self, after: &str) {
+    /// Reads every Real and flags the non-finite ones; `must_read`: the state allows
+    /// `fmi2GetReal` for certain (after a step), so a refusal is a finding too.
+    fn check_finite(&mut self, after: &str, must_read: bool) {
         if self.c.is_null() {
             return;
         }
         let names: Vec<(u32, String)> = self.info.of_type(Type::Real).map(|v| (v.vr, v.name.clone())).collect();
         match self.all_reals() {
-            None => self.violation(format!("fmi2GetReal of every Real refused after an accepted {after}")),
+            None if must_read => self.violation(format!("fmi2GetReal of every Real refused after an accepted {after}")),
+            None => {}
             Some(values) => {
                 let bad: Vec<String> = values
                     .iter()
@@ -302,7 +305,7 @@ impl<'a> Driver<'a> {
         let s = self.checked("fmi2DoStep", |a| unsafe { (a.do_step)(c, t, h, 1) });
         if s == FMI2_OK || s == FMI2_WARNING {
             self.time = t + h;
-            self.check_finite(&format!("fmi2DoStep(t = {t:e}, h = {h:e})"));
+            self.check_finite(&format!("fmi2DoStep(t = {t:e}, h = {h:e})"), true);
         }
         s
     }
@@ -377,7 +380,7 @@ impl<'a> Driver<'a> {
             }
             Call::ExitInit => {
                 if self.checked("fmi2ExitInitializationMode", |a| unsafe { (a.exit)(c) }) == FMI2_OK {
-                    self.check_finite("fmi2ExitInitializationMode");
+                    self.check_finite("fmi2ExitInitializationMode", true);
                 }
             }
             Call::Terminate => {
@@ -517,7 +520,7 @@ impl<'a> Driver<'a> {
                             self.violation(format!("a restored state's last successful time is {t}"));
                         }
                     }
-                    self.check_finite("fmi2SetFMUstate");
+                    self.check_finite("fmi2SetFMUstate", false);
                 }
             }
             Call::FreeState { slot } => {
