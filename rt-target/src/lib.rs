@@ -16,6 +16,7 @@
 
 pub mod bus;
 pub mod canopen;
+pub mod console;
 pub mod emulator;
 pub mod hw;
 pub mod rig;

@@ -4,6 +4,8 @@
 pub const MAX_DATA: usize = 64;
 /// Largest payload of a classic CAN 2.0 frame.
 pub const MAX_CLASSIC_DATA: usize = 8;
+/// The largest (29-bit) extended identifier.
+pub const MAX_EXTENDED_ID: u32 = 0x1FFF_FFFF;
 
 /// A CAN data frame. Fixed size (no heap), so queues of frames never allocate.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -47,7 +49,7 @@ impl Frame {
     /// A frame from raw parts as a driver reports them; `None` when the length is not valid for
     /// the frame kind or the id does not fit its format.
     pub fn from_parts(id: u32, extended: bool, fd: bool, brs: bool, data: &[u8]) -> Option<Frame> {
-        let id_ok = if extended { id <= 0x1FFF_FFFF } else { id <= 0x7FF };
+        let id_ok = if extended { id <= MAX_EXTENDED_ID } else { id <= 0x7FF };
         let len_ok = if fd { FD_LENGTHS.contains(&data.len()) } else { data.len() <= MAX_CLASSIC_DATA };
         if !id_ok || !len_ok {
             return None;

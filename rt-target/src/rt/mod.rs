@@ -9,6 +9,6 @@ pub mod sched;
 pub mod timing;
 
 pub use clock::{Clock, MonotonicClock, SimClock};
-pub use looper::{run, Control, CycleTask, LoopTiming};
+pub use looper::{run, run_until, Control, CycleTask, LoopTiming};
 pub use ring::{ring, Consumer, Producer};
 pub use timing::{Histogram, TimingStats};

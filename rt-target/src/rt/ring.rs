@@ -43,8 +43,16 @@ pub struct Consumer<T> {
     tail: usize,
 }
 
+/// The largest capacity [`ring`] takes: 2^20 slots (a sample ring of them is ~1 GB: more is
+/// a mistake in the settings, which refuse it before a ring is made).
+pub const MAX_CAPACITY: usize = 1 << 20;
+
 /// A ring holding at least `capacity` values (rounded up to a power of two, at least 2).
+///
+/// # Panics
+/// When `capacity` exceeds [`MAX_CAPACITY`] (a caller's bug: settings are checked against it).
 pub fn ring<T: Copy + Send>(capacity: usize) -> (Producer<T>, Consumer<T>) {
+    assert!(capacity <= MAX_CAPACITY, "ring capacity {capacity} above {MAX_CAPACITY}");
     let cap = capacity.max(2).next_power_of_two();
     let slots = (0..cap).map(|_| UnsafeCell::new(MaybeUninit::uninit())).collect();
     let shared = Arc::new(Shared {

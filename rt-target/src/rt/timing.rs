@@ -11,9 +11,17 @@ pub struct Histogram {
     sum_ns: u128,
 }
 
+/// The most buckets a [`Histogram`] takes: 1 s in 1 µs buckets (8 MB); settings are checked
+/// against it.
+pub const MAX_BUCKETS: usize = 1_000_000;
+
 impl Histogram {
     /// A histogram of `buckets` 1-µs buckets.
+    ///
+    /// # Panics
+    /// When `buckets` exceeds [`MAX_BUCKETS`] (a caller's bug: settings are checked against it).
     pub fn new(buckets: usize) -> Histogram {
+        assert!(buckets <= MAX_BUCKETS, "histogram of {buckets} buckets above {MAX_BUCKETS}");
         Histogram { counts: vec![0; buckets.max(1)].into_boxed_slice(), overflow: 0, total: 0, max_ns: 0, sum_ns: 0 }
     }
 

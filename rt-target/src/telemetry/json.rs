@@ -118,6 +118,10 @@ pub fn event(e: &Event, seq: u64) -> Value {
         EventKind::Gain(g) => json!({ "event": "gain", "gp": g }),
         EventKind::Refused(why) => json!({ "event": "refused", "why": why }),
         EventKind::Stopping => json!({ "event": "stopping" }),
+        EventKind::Reaction { injection, cycles, bound } => {
+            json!({ "event": "reaction", "fault": injection.to_string(), "cycles": cycles, "bound": bound })
+        }
+        EventKind::HoldLost { joint } => json!({ "event": "hold_lost", "joint": joint }),
     };
     if let (Value::Object(m), Value::Object(b)) = (&mut v, body) {
         m.extend(b);
@@ -136,5 +140,11 @@ pub fn event_line(e: &Event) -> String {
         EventKind::Gain(g) => format!("{when} G_p = {g}"),
         EventKind::Refused(why) => format!("{when} refused: {why}"),
         EventKind::Stopping => format!("{when} stopping: drives disabled"),
+        EventKind::Reaction { injection, cycles, bound } => {
+            format!("{when} safe stop {cycles} cycles after `{injection}` (bound {bound})")
+        }
+        EventKind::HoldLost { joint } => {
+            format!("{when} slave hold lost: no trusted feedback of joint {joint}; quick stop")
+        }
     }
 }

@@ -60,6 +60,9 @@ pub struct Sinks {
     pub stats_period_s: f64,
     /// Log events to stderr.
     pub log_events: bool,
+    /// Publishing was asked for explicitly: when zenoh cannot start, the thread ends at once
+    /// (with the reason in its report) instead of running on without it.
+    pub required: bool,
 }
 
 /// What the thread did, returned when it ends.
@@ -200,7 +203,7 @@ impl Window {
 
 /// Starts the telemetry thread; it runs until `stop` is set and the rings are empty. `ready`
 /// is set once zenoh is open (or has failed), so the loop can start after the session's start-up
-/// work is done.
+/// work is done; when zenoh fails and [`Sinks::required`], the thread ends without setting it.
 pub fn spawn(
     sinks: Sinks,
     mut rings: Rings,
@@ -222,7 +225,10 @@ pub fn spawn(
                 report.zenoh_error = Some("built without the `telemetry` feature: publishing nothing".into());
             }
             if let Some(e) = &report.zenoh_error {
-                eprintln!("teleop-rt: telemetry: {e}");
+                if sinks.required {
+                    return report;
+                }
+                crate::errln!("teleop-rt: telemetry: {e}; running without it");
             }
         }
         ready.store(true, Ordering::Release);
@@ -259,7 +265,7 @@ pub fn spawn(
             }
             while let Some(e) = rings.events.pop() {
                 if sinks.log_events {
-                    eprintln!("teleop-rt: {}", json::event_line(&e));
+                    crate::errln!("teleop-rt: {}", json::event_line(&e));
                 }
                 if matches!(e.kind, EventKind::Fault(_)) {
                     put(&mut sink, &mut report, 9, json::event(&e, seq[9]).to_string());

@@ -103,8 +103,23 @@ pub enum EventKind {
     Gain(f64),
     /// A command was refused (`'static` reason).
     Refused(&'static str),
-    /// The run ends (Ctrl-C, `--duration`, `quit`).
+    /// The run ends (Ctrl-C, `--duration`, a stop signal, `quit`).
     Stopping,
+    /// The first safe stop after an injection, `cycles` after it (its own reaction time).
+    Reaction {
+        /// What was injected.
+        injection: Injection,
+        /// Cycles from the injection to the safe stop.
+        cycles: u64,
+        /// The bound those cycles must stay within.
+        bound: u32,
+    },
+    /// The slave's hold gave way to a quick stop: no trusted feedback of slave joint `joint`
+    /// (1..=6) to hold at (never received, stale or invalid).
+    HoldLost {
+        /// The slave joint.
+        joint: u8,
+    },
 }
 
 /// An event with when it happened.

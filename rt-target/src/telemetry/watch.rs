@@ -55,7 +55,7 @@ pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, Str
     let mut keys: BTreeMap<String, KeyStats> = BTreeMap::new();
     let mut summary = WatchSummary::default();
     let mut last_stats: Option<Value> = None;
-    println!("watching teleop/{}/** on {}", opts.rig, opts.connect.join(", "));
+    crate::outln!("watching teleop/{}/** on {}", opts.rig, opts.connect.join(", "));
     while !stop.load(Ordering::Relaxed) && opts.duration_s.is_none_or(|d| start.elapsed().as_secs_f64() < d) {
         if let Ok(Some(sample)) = sub.recv_timeout(Duration::from_millis(100)) {
             let key = sample.key_expr().as_str().to_string();
@@ -78,7 +78,7 @@ pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, Str
             } else if key.ends_with("/stats") {
                 last_stats = Some(v);
             } else if key.ends_with("/fault") {
-                println!("FAULT {}", v["detail"].as_str().unwrap_or("?"));
+                crate::outln!("FAULT {}", v["detail"].as_str().unwrap_or("?"));
             }
         }
         let dt = last_print.elapsed().as_secs_f64();
@@ -114,7 +114,7 @@ fn print_status(summary: &WatchSummary, stats: Option<&Value>, keys: &mut BTreeM
             v["ring"]["samples_dropped"]
         )
     });
-    println!(
+    crate::outln!(
         "state {} mode {} | fault {fault} | status {errors} | {timing} | gaps {} | {}",
         field("state"),
         field("mode"),

@@ -195,41 +195,12 @@ impl TeleopConfig {
         Some(warning)
     }
 
-    /// Checks ranges.
+    /// Checks every numeric setting against its range (`ranges::SETTINGS`) and the rules
+    /// that tie settings together.
     pub fn validate(&self) -> Result<(), String> {
-        if self.cycle.time_scale.is_some_and(|k| !(k.is_finite() && k >= 1.0)) {
-            return Err("loop.time_scale must be finite and >= 1".into());
-        }
-        if let Some(r) = self.cycle.rate_hz {
-            if !(r > 0.0 && r <= 10_000.0) {
-                return Err(format!("loop.rate_hz {r} outside (0, 10000]"));
-            }
-        }
-        let s = &self.safety;
-        if s.feedback_timeout_cycles == 0
-            || s.overrun_limit == 0
-            || s.torque_saturation_cycles == 0
-            || self.virtual_rig.overrun_limit == Some(0)
-        {
-            return Err("safety cycle counts must be positive".into());
-        }
-        let positive = |v: &[f64; 6]| v.iter().all(|x| x.is_finite() && *x > 0.0);
-        if !positive(&s.master_velocity_max) || !positive(&s.slave_velocity_max) || !positive(&s.following_error_max) {
-            return Err("safety limits must be finite and positive".into());
-        }
-        if self.telemetry.decimation == 0
-            || self.telemetry.ring_capacity == 0
-            || self.telemetry.stats_period_s.is_nan()
-            || self.telemetry.stats_period_s <= 0.0
-        {
-            return Err("telemetry decimation, ring capacity and stats period must be positive".into());
-        }
-        if self.velocity_filter_hz.is_nan()
-            || self.velocity_filter_hz < 0.0
-            || self.rig.is_empty()
-            || self.rig.contains(['/', '*', '$', '?', '#'])
-        {
-            return Err("velocity_filter_hz must be >= 0 and rig a plain key chunk".into());
+        super::ranges::check(self)?;
+        if self.rig.is_empty() || self.rig.contains(['/', '*', '$', '?', '#']) {
+            return Err(format!("rig `{}` must be a plain key chunk (no / * $ ? #)", self.rig));
         }
         let (hold, period) = (self.operator.clutch_hold_s, self.virtual_rig.hand_script().period);
         let turns = hold / period;
@@ -240,9 +211,6 @@ impl TeleopConfig {
             return Err(format!(
                 "operator.clutch_hold_s {hold} s must be a whole number of the hand's script periods ({period} s)"
             ));
-        }
-        if self.virtual_rig.payload_kg.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
-            return Err("virtual_rig.payload_kg must be finite and >= 0".into());
         }
         Ok(())
     }

@@ -8,10 +8,12 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
+use teleop_core::control::PidGains;
 use teleop_core::controller::{Controller, Status, TickInputs, TickOutputs};
 use teleop_core::mapping::PositionGain;
 
 use super::config::{SlaveStop, TeleopConfig};
+use super::hold::{Hold, TrustedFeedback};
 use super::input::{Command, Injection, OperatorInputs, OperatorScript};
 use super::safety::{Fault, SafetyMonitor};
 use super::state::{StateInputs, StateMachine, TeleopState};
@@ -46,6 +48,23 @@ pub struct RunOptions {
     pub script: bool,
 }
 
+/// Injections the exit report lists one by one (later ones are counted, and each one's
+/// reaction is an event either way).
+pub const RECORDED_INJECTIONS: usize = 16;
+
+/// One injection and the safe stop after it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InjectionRecord {
+    /// What was injected.
+    pub injection: Injection,
+    /// The cycle it was injected in.
+    pub cycle: u64,
+    /// Whether the rig was running (aligned or enabled) then: only then is a safe stop owed.
+    pub supervised: bool,
+    /// Cycles from it to the first safe stop after it, for an injection that owes one.
+    pub reaction_cycles: Option<u64>,
+}
+
 /// Counters for the exit report.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RunRecord {
@@ -53,10 +72,13 @@ pub struct RunRecord {
     pub first_fault: Option<Fault>,
     /// Faults latched.
     pub faults: u32,
-    /// Cycle of the last injection.
-    pub last_injection_cycle: Option<u64>,
-    /// Cycles from the last injection to the fault after it (the reaction time).
+    /// Cycles from the injections before the first fault to it (the first fault's reaction
+    /// time, from the latest of them).
     pub reaction_cycles: Option<u64>,
+    /// The first [`RECORDED_INJECTIONS`] injections, each with its own reaction.
+    pub injections: [Option<InjectionRecord>; RECORDED_INJECTIONS],
+    /// Injections made.
+    pub injections_total: u64,
     /// Cycles spent in "enabled".
     pub enabled_cycles: u64,
     /// Highest state reached (by code).
@@ -70,6 +92,14 @@ pub struct Teleop<H> {
     sm: StateMachine,
     safety: SafetyMonitor,
     slave_stop: SlaveStop,
+    hold_gains: [PidGains; 6],
+    trusted: TrustedFeedback,
+    hold: Option<Hold>,
+    feedback_timeout: u32,
+    safety_settings: super::config::SafetySettings,
+    reaction_bound: u32,
+    /// Injections owing a safe stop: (index in the run, injection, cycle).
+    pending: [Option<(u64, Injection, u64)>; RECORDED_INJECTIONS],
     align_cycles: u32,
     enable_timeout_cycles: u64,
     shutdown_cycles: u32,
@@ -109,8 +139,11 @@ impl<H: Hardware> Teleop<H> {
         stop: Arc<AtomicBool>,
     ) -> Result<Teleop<H>, String> {
         let rate = options.rate_hz;
-        if !(rate > 0.0 && rate.is_finite()) {
-            return Err(format!("loop rate {rate} Hz"));
+        cfg.validate()?;
+        super::ranges::check_timing(cfg, rate)?;
+        for (t, i) in &options.injections {
+            super::ranges::RUN_TIME_S.check(&format!("the time of `{i}`"), *t)?;
+            i.check(desc)?;
         }
         let period = 1.0 / rate;
         let (gp, gr) = (*controller.mapping().gp(), controller.mapping().gr());
@@ -126,14 +159,23 @@ impl<H: Hardware> Teleop<H> {
         let fc = cfg.velocity_filter_hz;
         // The outputs of a disabled tick: what holds before the first cycle.
         let idle = controller.clone().step(&TickInputs::default());
+        let hold_gains = controller.params().slave_pid;
         Ok(Teleop {
             hw,
             controller,
             sm: StateMachine::new(),
             safety: SafetyMonitor::new(cfg.safety, desc),
             slave_stop: cfg.safety.slave_stop,
+            hold_gains,
+            trusted: TrustedFeedback::default(),
+            hold: None,
+            feedback_timeout: cfg.safety.feedback_timeout_cycles,
+            safety_settings: cfg.safety,
+            reaction_bound: Injection::reaction_bound_cycles(&cfg.safety),
+            pending: [None; RECORDED_INJECTIONS],
             align_cycles: cfg.states.align_cycles,
-            enable_timeout_cycles: cfg.states.enable_timeout_ms * rate as u64 / 1000,
+            // Bounded by the ranges: at most 600 s at 10 kHz.
+            enable_timeout_cycles: (cfg.states.enable_timeout_ms as f64 * rate / 1000.0).round() as u64,
             shutdown_cycles: cfg.states.shutdown_cycles,
             decimation: u64::from(cfg.telemetry.decimation),
             period_s: period,
@@ -218,14 +260,82 @@ impl<H: Hardware> Teleop<H> {
             }
             Command::Inject(i) => {
                 if self.hw.inject(i) {
-                    self.record.last_injection_cycle = Some(self.cycle);
-                    self.record.reaction_cycles = None;
+                    self.note_injection(i);
                     self.event(EventKind::Injected(i));
                 } else {
                     self.event(EventKind::Refused("this hardware cannot inject that fault"));
                 }
             }
             Command::Quit => self.stop.store(true, Ordering::Relaxed),
+        }
+    }
+
+    /// Records injection `i`, made this cycle; one that cuts feedback while the rig runs owes a
+    /// safe stop within the bound.
+    fn note_injection(&mut self, i: Injection) {
+        let n = self.record.injections_total;
+        self.record.injections_total += 1;
+        let supervised = matches!(self.sm.state(), TeleopState::Aligned | TeleopState::Enabled);
+        let rec = InjectionRecord { injection: i, cycle: self.cycle, supervised, reaction_cycles: None };
+        if let Some(slot) = self.record.injections.get_mut(n as usize) {
+            *slot = Some(rec);
+        }
+        if supervised && i.owes_safe_stop(&self.safety_settings) {
+            // A full list (16 injections and no stop) forgets the oldest.
+            let slot = self.pending.iter().position(Option::is_none).unwrap_or(0);
+            self.pending[slot] = Some((n, i, self.cycle));
+        }
+    }
+
+    /// A safe stop now: the reaction of every injection that owed one.
+    fn settle_injections(&mut self) {
+        for k in 0..self.pending.len() {
+            let Some((n, injection, at)) = self.pending[k].take() else { continue };
+            let cycles = self.cycle - at;
+            if let Some(Some(r)) = self.record.injections.get_mut(n as usize) {
+                r.reaction_cycles = Some(cycles);
+            }
+            if self.record.faults == 1 {
+                self.record.reaction_cycles = Some(self.record.reaction_cycles.map_or(cycles, |c| c.min(cycles)));
+            }
+            self.event(EventKind::Reaction { injection, cycles, bound: self.reaction_bound });
+        }
+    }
+
+    /// The slave's safe stop for `fault`: a hold at trusted positions when asked for and
+    /// possible, else the quick stop.
+    fn stop_slave(&mut self, fault: Option<Fault>) {
+        self.hold = None;
+        if self.slave_stop == SlaveStop::Hold && fault.is_some_and(|f| f.kind.feedback_trusted()) {
+            match self.trusted.target(self.feedback_timeout) {
+                Ok(target) => self.hold = Some(Hold::new(target, &self.hold_gains, &self.qd[1])),
+                Err(joint) => self.event(EventKind::HoldLost { joint }),
+            }
+        }
+        if self.hold.is_none() {
+            self.hw.quick_stop(Arm::Slave);
+        }
+    }
+
+    /// The slave's commands in a safe stop: the hold's, while every joint's feedback stays
+    /// trusted; otherwise torque off (the drives are in quick stop).
+    fn safe_stop_slave(&mut self) {
+        if self.hold.is_some() {
+            if let Err(joint) = self.trusted.target(self.feedback_timeout) {
+                self.hold = None;
+                self.hw.quick_stop(Arm::Slave);
+                self.event(EventKind::HoldLost { joint });
+            }
+        }
+        match &mut self.hold {
+            Some(h) => {
+                self.cmd.slave_tau = h.torques(&self.fb.slave.q, &self.qd[1], self.period_s);
+                self.cmd.slave_position = *h.target();
+            }
+            None => {
+                self.cmd.slave_tau = [0.0; 6];
+                self.cmd.slave_position = self.fb.slave.q;
+            }
         }
     }
 
@@ -240,6 +350,7 @@ impl<H: Hardware> Teleop<H> {
         match to {
             TeleopState::Enabling => self.hw.enable(),
             TeleopState::Disabled => {
+                self.hold = None;
                 if from == TeleopState::Fault {
                     self.hw.fault_reset();
                     self.safety.clear();
@@ -248,17 +359,13 @@ impl<H: Hardware> Teleop<H> {
             }
             TeleopState::Fault => {
                 let fault = self.sm.fault();
-                if self.slave_stop == SlaveStop::QuickStop || !fault.is_some_and(|f| f.kind.feedback_trusted()) {
-                    self.hw.quick_stop(Arm::Slave);
-                }
+                self.stop_slave(fault);
                 self.record.faults += 1;
                 self.record.first_fault = self.record.first_fault.or(fault);
-                if let Some(at) = self.record.last_injection_cycle {
-                    self.record.reaction_cycles.get_or_insert(self.cycle - at);
-                }
                 if let Some(f) = fault {
                     self.event(EventKind::Fault(f));
                 }
+                self.settle_injections();
             }
             TeleopState::Aligned | TeleopState::Enabled => {}
         }
@@ -353,6 +460,7 @@ impl<H: Hardware> CycleTask for Teleop<H> {
         // read
         self.hw.read(now_us, &mut self.fb);
         self.filter_velocities();
+        self.trusted.update(&self.fb.slave.q, &self.fb.slave.fresh);
 
         // update
         // The script runs on the loop's cycle clock, which is the virtual rig's plants' clock
@@ -360,13 +468,10 @@ impl<H: Hardware> CycleTask for Teleop<H> {
         // the operator's hand, or each press indexes the slave by a different stick travel.
         self.inputs = self.switches(t.cycle as f64 * self.period_s);
         let state = self.sm.state();
-        let hold = state == TeleopState::Fault
-            && self.slave_stop == SlaveStop::Hold
-            && self.sm.fault().is_some_and(|f| f.kind.feedback_trusted());
+        // In a safe stop the controller is off: a hold is the cycle's own (`safe_stop_slave`).
         let (enable, clutch) = match state {
             TeleopState::Aligned => (true, true),
             TeleopState::Enabled => (true, self.inputs.clutch),
-            TeleopState::Fault if hold => (true, true),
             _ => (false, false),
         };
         let tick = TickInputs {
@@ -406,10 +511,7 @@ impl<H: Hardware> CycleTask for Teleop<H> {
             TeleopState::Fault => {
                 // Safe stop: no torque on the master; the slave holds only when allowed.
                 self.cmd.master_tau = [0.0; 6];
-                if !hold {
-                    self.cmd.slave_tau = [0.0; 6];
-                    self.cmd.slave_position = self.fb.slave.q;
-                }
+                self.safe_stop_slave();
             }
             TeleopState::Disabled | TeleopState::Enabling => {
                 self.cmd.master_tau = [0.0; 6];

@@ -2,8 +2,12 @@
 //! commands), commands typed on stdin, and scheduled fault injections. Parsing happens off the
 //! loop (at start-up or on the stdin thread); the loop only sees small `Copy` values.
 
-use super::config::OperatorSettings;
+use super::config::{OperatorSettings, SafetySettings};
 use super::state::TeleopState;
+use crate::bus::description::BusDescription;
+
+/// The longest stdin command line, bytes; a longer one is refused (whole) and skipped.
+pub const MAX_LINE_BYTES: usize = 4096;
 
 /// The operator's switches.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -87,10 +91,67 @@ impl Injection {
     pub fn parse_scheduled(s: &str) -> Result<(f64, Injection), String> {
         let (what, at) = s.rsplit_once('@').ok_or_else(|| format!("`{s}`: expected FAULT@SECONDS"))?;
         let t: f64 = number(at, "time")?;
-        if !(t >= 0.0 && t.is_finite()) {
-            return Err(format!("`{s}`: the time must be >= 0"));
-        }
+        super::ranges::RUN_TIME_S.check(&format!("`{s}`: the time"), t)?;
         Ok((t, Injection::parse(what)?))
+    }
+}
+
+impl Injection {
+    /// Refuses an injection naming a node or a bus that `desc` does not have (or an identifier
+    /// that is no CAN identifier), with a message saying what there is.
+    pub fn check(&self, desc: &BusDescription) -> Result<(), String> {
+        let nodes: Vec<u8> = desc.buses.iter().flat_map(|b| b.nodes.iter().map(|n| n.node_id)).collect();
+        let node_ok = |n: u8| {
+            if nodes.contains(&n) {
+                Ok(())
+            } else {
+                Err(format!("`{self}`: no node {n} in the bus description (nodes: {nodes:?})"))
+            }
+        };
+        match *self {
+            Injection::Silence(n) | Injection::Restore(n) => node_ok(n),
+            Injection::Corrupt { id, count } => {
+                if id > crate::bus::frame::MAX_EXTENDED_ID {
+                    return Err(format!("`{self}`: {id:#x} is not a CAN identifier"));
+                }
+                if count == 0 {
+                    return Err(format!("`{self}`: corrupts no frame (count 0)"));
+                }
+                // A CANopen identifier of a node service carries the node id in its low 7 bits.
+                let node = (id & 0x7F) as u8;
+                if id <= 0x7FF && id & 0x780 != 0 && node != 0 {
+                    node_ok(node)?;
+                }
+                Ok(())
+            }
+            Injection::BusOff(b) | Injection::BusOn(b) => {
+                if usize::from(b) < desc.buses.len() {
+                    Ok(())
+                } else {
+                    Err(format!("`{self}`: no bus {b} (the description has {}: 0..{})", desc.buses.len(), desc.buses.len()))
+                }
+            }
+        }
+    }
+
+    /// True for a fault that, made while the rig runs, owes a safe stop within
+    /// [`Injection::reaction_bound_cycles`]: a silence, a bus-off, and a corruption of more
+    /// feedback frames (TPDOs) in a row than the feedback timeout tolerates. A restore, a bus-on
+    /// or a shorter corruption owes none.
+    pub fn owes_safe_stop(&self, s: &SafetySettings) -> bool {
+        match *self {
+            Injection::Silence(_) | Injection::BusOff(_) => true,
+            Injection::Corrupt { id, count } => {
+                count > s.feedback_timeout_cycles && matches!(crate::canopen::cob::Cob::classify(id), crate::canopen::cob::Cob::Tpdo(..))
+            }
+            Injection::Restore(_) | Injection::BusOn(_) => false,
+        }
+    }
+
+    /// The bound of the reaction to a fault that cuts a drive's feedback: the safety monitor
+    /// counts `feedback_timeout_cycles` cycles without it, and stops in the next.
+    pub fn reaction_bound_cycles(s: &SafetySettings) -> u32 {
+        s.feedback_timeout_cycles + 1
     }
 }
 
@@ -107,6 +168,22 @@ impl core::fmt::Display for Injection {
 }
 
 impl Command {
+    /// Parses one line of stdin as it came (bytes, without or with its `\n`): refuses a line
+    /// that is not UTF-8 or longer than [`MAX_LINE_BYTES`], with a message showing it; `Ok(None)`
+    /// for a blank line.
+    pub fn parse_line(bytes: &[u8]) -> Result<Option<Command>, String> {
+        if bytes.len() > MAX_LINE_BYTES {
+            return Err(format!("a line of {} bytes refused (at most {MAX_LINE_BYTES})", bytes.len()));
+        }
+        let line = std::str::from_utf8(bytes).map_err(|e| {
+            format!("a line that is not UTF-8 refused ({e}): `{}`", String::from_utf8_lossy(bytes).trim_end())
+        })?;
+        if line.trim().is_empty() {
+            return Ok(None);
+        }
+        Command::parse(line).map(Some)
+    }
+
     /// Parses a stdin line: `enable`, `disable`, `deadman on|off`, `clutch on|off`, `reset`,
     /// `gain G`, `inject FAULT`, `quit`.
     pub fn parse(line: &str) -> Result<Command, String> {

@@ -4,7 +4,9 @@
 
 pub mod config;
 pub mod cycle;
+pub mod hold;
 pub mod input;
+pub mod ranges;
 pub mod safety;
 pub mod state;
 

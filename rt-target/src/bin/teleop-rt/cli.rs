@@ -1,5 +1,6 @@
 //! Command-line parsing (no dependencies: a few flags).
 
+use rt_target::teleop::ranges::{OVERRUN_LIMIT, RATE_HZ, RUN_TIME_S};
 use rt_target::teleop::Injection;
 
 pub const USAGE: &str = "\
@@ -10,6 +11,9 @@ usage:
                                    print a rig's live telemetry
   teleop-rt bench [--seconds S] [run options]
                                    the default run for S s (60), then its loop timing
+  teleop-rt soak [--minutes M | --seconds S] [--seed N] [--bus FILE] [--config FILE]
+                                   the virtual rig for M min (1) under random faults, bad stdin
+                                   lines, toggles and resets; reactions vs bounds, RSS
 
 run options:
   --duration S          end after S seconds (default: until Ctrl-C or `quit` on stdin)
@@ -28,7 +32,10 @@ run options:
   --quiet               do not log events
   --overrun-limit N     missed deadlines in a row that stop the rig (default: the settings')
 stdin commands (run): enable, disable, deadman on|off, clutch on|off, reset, gain G,
-  inject FAULT, quit
+  inject FAULT, quit. A bad line is reported and skipped; the end of stdin changes nothing.
+signals: SIGINT, SIGTERM, SIGHUP, SIGQUIT stop safely (exit report); SIGPIPE is ignored.
+exit status: 0 no fault, 3 after a fault, 2 refused (arguments, settings, description,
+  explicit telemetry unavailable); a closed stdout loses the output, not the run
 emulate options: --duration S, --inject silence:NODE@T (restore:NODE@T), --ready FILE (written
   once the sockets are open)";
 
@@ -49,6 +56,7 @@ pub struct RunArgs {
     pub quiet: bool,
     pub ready: Option<String>,
     pub overrun_limit: Option<u32>,
+    pub seed: Option<u64>,
 }
 
 /// What to do.
@@ -56,6 +64,7 @@ pub struct RunArgs {
 pub enum Mode {
     Run(RunArgs),
     Bench(RunArgs),
+    Soak(RunArgs),
     Emulate(RunArgs),
     Watch { connect: Vec<String>, rig: String, duration_s: Option<f64> },
     Help,
@@ -63,16 +72,13 @@ pub enum Mode {
 
 fn seconds(v: &str, what: &str) -> Result<f64, String> {
     let s: f64 = v.parse().map_err(|_| format!("{what}: `{v}` is not a number of seconds"))?;
-    if s.is_finite() && s >= 0.0 {
-        Ok(s)
-    } else {
-        Err(format!("{what}: `{v}` must be >= 0"))
-    }
+    RUN_TIME_S.check(what, s)?;
+    Ok(s)
 }
 
 pub fn parse(args: &[String]) -> Result<Mode, String> {
     let (verb, rest) = match args.first().map(String::as_str) {
-        Some("run") | Some("emulate") | Some("watch") | Some("bench") => (args[0].as_str(), &args[1..]),
+        Some("run") | Some("emulate") | Some("watch") | Some("bench") | Some("soak") => (args[0].as_str(), &args[1..]),
         Some("-h") | Some("--help") | Some("help") => return Ok(Mode::Help),
         _ => ("run", args),
     };
@@ -83,15 +89,24 @@ pub fn parse(args: &[String]) -> Result<Mode, String> {
         let mut value = || it.next().cloned().ok_or_else(|| format!("{flag} needs a value"));
         match flag.as_str() {
             "--duration" => a.duration_s = Some(seconds(&value()?, "--duration")?),
-            "--seconds" if verb == "bench" => a.duration_s = Some(seconds(&value()?, "--seconds")?),
+            "--seconds" if verb == "bench" || verb == "soak" => {
+                a.duration_s = Some(seconds(&value()?, "--seconds")?)
+            }
+            "--minutes" if verb == "soak" => {
+                let m = value()?;
+                let m: f64 = m.parse().map_err(|_| format!("--minutes: `{m}` is not a number"))?;
+                a.duration_s = Some(seconds(&(m * 60.0).to_string(), "--minutes (as seconds)")?);
+            }
+            "--seed" if verb == "soak" => {
+                let v = value()?;
+                a.seed = Some(v.parse().map_err(|_| format!("--seed: `{v}` is not a number"))?);
+            }
             "--bus" => a.bus = Some(value()?),
             "--config" => a.config = Some(value()?),
             "--rate" => {
                 let v = value()?;
                 let r: f64 = v.parse().map_err(|_| format!("--rate: `{v}` is not a number"))?;
-                if !(r > 0.0 && r <= 10_000.0) {
-                    return Err(format!("--rate {r} outside (0, 10000] Hz"));
-                }
+                RATE_HZ.check("--rate", r)?;
                 a.rate_hz = Some(r);
             }
             "--inject" => a.injections.push(Injection::parse_scheduled(&value()?)?),
@@ -104,7 +119,9 @@ pub fn parse(args: &[String]) -> Result<Mode, String> {
             "--ready" => a.ready = Some(value()?),
             "--overrun-limit" => {
                 let v = value()?;
-                a.overrun_limit = Some(v.parse().map_err(|_| format!("--overrun-limit: `{v}` is not a count"))?);
+                let n: u32 = v.parse().map_err(|_| format!("--overrun-limit: `{v}` is not a count"))?;
+                OVERRUN_LIMIT.check("--overrun-limit", n)?;
+                a.overrun_limit = Some(n);
             }
             "--no-telemetry" => a.no_telemetry = true,
             "--no-script" => a.no_script = true,
@@ -129,6 +146,10 @@ pub fn parse(args: &[String]) -> Result<Mode, String> {
         "bench" => {
             a.duration_s.get_or_insert(60.0);
             Mode::Bench(a)
+        }
+        "soak" => {
+            a.duration_s.get_or_insert(60.0);
+            Mode::Soak(a)
         }
         _ => Mode::Run(a),
     })

@@ -1,6 +1,7 @@
 //! `teleop-rt emulate`: only the drive side of the virtual rig (emulated drives and arm plants)
 //! on the SocketCAN interfaces of a description, so that the master runs as another process.
 
+use rt_target::outln;
 use rt_target::bus::socketcan::SocketCanBus;
 use rt_target::hw::faulty::FaultyBus;
 use rt_target::rig::VirtualRig;
@@ -65,8 +66,8 @@ pub fn emulate(a: &RunArgs) -> Result<i32, String> {
     let rig = rt_target::rig::virtual_rig(&desc, buses, &cfg.virtual_rig)?;
     let nodes: usize = desc.buses.iter().map(|b| b.nodes.len()).sum();
     let names: Vec<&str> = desc.buses.iter().map(|b| b.interface.as_str()).collect();
-    println!("teleop-rt emulate: {nodes} emulated drives on {} ({rate} Hz SYNC expected)", names.join(", "));
-    println!("teleop-rt emulate: {}", rt_target::rig::plants_summary(&cfg.virtual_rig));
+    outln!("teleop-rt emulate: {nodes} emulated drives on {} ({rate} Hz SYNC expected)", names.join(", "));
+    outln!("teleop-rt emulate: {}", rt_target::rig::plants_summary(&cfg.virtual_rig));
     if let Some(path) = &a.ready {
         std::fs::write(path, "ready\n").map_err(|e| format!("{path}: {e}"))?;
     }
@@ -83,7 +84,7 @@ pub fn emulate(a: &RunArgs) -> Result<i32, String> {
     };
     let mut stats = TimingStats::new(cfg.cycle.histogram_max_us);
     rt::run(&mut MonotonicClock, cfg.virtual_rig.emulate_poll_us * 1000, &mut task, &mut stats);
-    println!(
+    outln!(
         "TELEOP-RT-EMULATE-DONE polls={} plant_steps master={} slave={}",
         task.polls,
         task.rig.master().steps(),

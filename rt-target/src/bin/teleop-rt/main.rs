@@ -1,9 +1,11 @@
 //! `teleop-rt`: the real-time binary of the teleoperation rig. See `teleop-rt --help` and
 //! `rt-target/README.md`.
 
+use rt_target::{errln, outln};
 mod cli;
 mod emulate;
 mod run;
+mod soak;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -17,14 +19,27 @@ extern "C" fn on_signal(_: libc::c_int) {
     }
 }
 
-/// The flag that SIGINT and SIGTERM set.
+/// The signals that stop the rig safely (safe stop, exit report), as Ctrl-C does: SIGTERM (a
+/// service manager), SIGHUP (the terminal or ssh session closed), SIGQUIT (Ctrl-\, which would
+/// otherwise dump core with the drives still on).
+pub const STOP_SIGNALS: [libc::c_int; 4] = [libc::SIGINT, libc::SIGTERM, libc::SIGHUP, libc::SIGQUIT];
+
+/// The flag that the [`STOP_SIGNALS`] set. SIGPIPE is ignored: a reader of stdout that goes
+/// away costs the output (see `rt_target::console`), never the safe stop.
 pub fn stop_flag() -> Arc<AtomicBool> {
     let flag = STOP.get_or_init(|| Arc::new(AtomicBool::new(false)));
     let handler = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
-    // SAFETY: the handler only does an atomic store.
+    // SAFETY: the handler only does an atomic store; the sigaction structure is zeroed (an empty
+    // mask) and filled before use. SA_RESTART: reads of stdin resume after the signal.
     unsafe {
-        libc::signal(libc::SIGINT, handler);
-        libc::signal(libc::SIGTERM, handler);
+        let mut action: libc::sigaction = std::mem::zeroed();
+        action.sa_sigaction = handler;
+        action.sa_flags = libc::SA_RESTART;
+        libc::sigemptyset(&mut action.sa_mask);
+        for sig in STOP_SIGNALS {
+            libc::sigaction(sig, &action, std::ptr::null_mut());
+        }
+        libc::signal(libc::SIGPIPE, libc::SIG_IGN);
     }
     Arc::clone(flag)
 }
@@ -33,23 +48,24 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let outcome = match cli::parse(&args) {
         Ok(cli::Mode::Help) => {
-            println!("{}", cli::USAGE);
+            outln!("{}", cli::USAGE);
             Ok(0)
         }
         Ok(cli::Mode::Run(a)) => run::run(&a, false),
         Ok(cli::Mode::Bench(a)) => run::run(&a, true),
+        Ok(cli::Mode::Soak(a)) => soak::soak(&a, a.seed.unwrap_or(1)),
         Ok(cli::Mode::Emulate(a)) => emulate::emulate(&a),
         Ok(cli::Mode::Watch { connect, rig, duration_s }) => watch(connect, rig, duration_s),
         Err(e) => {
-            eprintln!("teleop-rt: {e}\n{}", cli::USAGE);
+            errln!("teleop-rt: {e}\n{}", cli::USAGE);
             std::process::exit(2);
         }
     };
     match outcome {
         Ok(code) => std::process::exit(code),
         Err(e) => {
-            eprintln!("teleop-rt: {e}");
-            println!("TELEOP-RT-ERROR {}", e.lines().next().unwrap_or(""));
+            errln!("teleop-rt: {e}");
+            outln!("TELEOP-RT-ERROR {}", e.lines().next().unwrap_or(""));
             std::process::exit(2);
         }
     }
@@ -59,7 +75,7 @@ fn main() {
 fn watch(connect: Vec<String>, rig: String, duration_s: Option<f64>) -> Result<i32, String> {
     let opts = rt_target::telemetry::watch::WatchOptions { connect, rig, duration_s };
     let s = rt_target::telemetry::watch::watch(&opts, &stop_flag())?;
-    println!("watched: {} messages, {} missing by sequence number", s.messages, s.gaps);
+    outln!("watched: {} messages, {} missing by sequence number", s.messages, s.gaps);
     Ok(if s.messages > 0 { 0 } else { 1 })
 }
 

@@ -1,6 +1,7 @@
 //! `teleop-rt [run]` and `teleop-rt bench`: the rig's loop, its telemetry thread, the stdin
 //! command thread, and the exit report.
 
+use rt_target::{errln, outln};
 use std::io::BufRead;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -46,10 +47,25 @@ pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String>
     if let Some(n) = a.overrun_limit {
         cfg.safety.overrun_limit = n;
     } else if let Some(w) = cfg.use_virtual_rig_overrun_limit(&desc) {
-        eprintln!("teleop-rt: warning: {w}");
+        errln!("teleop-rt: warning: {w}");
     }
     cfg.validate()?;
+    rt_target::teleop::ranges::check_timing(&cfg, rate)?;
+    for (_, i) in &a.injections {
+        i.check(&desc)?;
+    }
     Ok((cfg, desc, rate))
+}
+
+/// True when the command line or the settings file asked for telemetry somewhere other than
+/// the default listener: then a zenoh that cannot start refuses the run.
+fn telemetry_explicit(a: &RunArgs, cfg: &TeleopConfig) -> bool {
+    let shipped = TeleopConfig::defaults().telemetry;
+    !a.listen.is_empty()
+        || !a.connect.is_empty()
+        || cfg.telemetry.zenoh_config.is_some()
+        || !cfg.telemetry.connect.is_empty()
+        || cfg.telemetry.listen != shipped.listen
 }
 
 pub fn run(a: &RunArgs, bench: bool) -> Result<i32, String> {
@@ -59,12 +75,12 @@ pub fn run(a: &RunArgs, bench: bool) -> Result<i32, String> {
     let nodes: usize = desc.buses.iter().map(|b| b.nodes.len()).sum();
     if desc.all_in_process() {
         let hw = rt_target::rig::in_process_hardware(&desc, &cfg.virtual_rig)?;
-        println!(
+        outln!(
             "teleop-rt: virtual rig `{}`: {nodes} emulated drives on {} in-process buses, {rate} Hz",
             cfg.rig,
             desc.buses.len()
         );
-        println!("teleop-rt: {}", rt_target::rig::plants_summary(&cfg.virtual_rig));
+        outln!("teleop-rt: {}", rt_target::rig::plants_summary(&cfg.virtual_rig));
         drive(hw, controller, &cfg, &desc, rate, a, bench)
     } else if inproc == 0 {
         let mut buses = Vec::with_capacity(desc.buses.len());
@@ -73,32 +89,73 @@ pub fn run(a: &RunArgs, bench: bool) -> Result<i32, String> {
         }
         let hw = CanopenHardware::new(&desc, buses)?;
         let names: Vec<&str> = desc.buses.iter().map(|b| b.interface.as_str()).collect();
-        println!("teleop-rt: rig `{}`: {nodes} drives on SocketCAN {}, {rate} Hz", cfg.rig, names.join(", "));
+        outln!("teleop-rt: rig `{}`: {nodes} drives on SocketCAN {}, {rate} Hz", cfg.rig, names.join(", "));
         drive(hw, controller, &cfg, &desc, rate, a, bench)
     } else {
         Err("the bus description mixes `inproc` and SocketCAN interfaces".into())
     }
 }
 
-fn spawn_stdin(mut commands: rt::Producer<Command>) {
-    let spawned = std::thread::Builder::new().name("stdin".into()).spawn(move || {
-        for line in std::io::stdin().lock().lines() {
-            let Ok(line) = line else { break };
-            if line.trim().is_empty() {
-                continue;
-            }
-            match Command::parse(&line) {
-                Ok(c) => {
-                    if !commands.push(c) {
-                        eprintln!("teleop-rt: command ring full, `{line}` dropped");
-                    }
-                }
-                Err(e) => eprintln!("teleop-rt: {e}"),
+/// Reads command lines from `input` into `commands` until end of input. A line that is not
+/// UTF-8, too long, not a command or an injection the description cannot take is reported on
+/// stderr and skipped: the next lines still count. End of input (stdin closed, `< /dev/null`)
+/// changes nothing: the switches stay where the script or the last commands put them, and the
+/// run goes on until its duration, a signal or a fault. Returns the lines refused.
+pub fn read_commands(
+    mut input: impl BufRead,
+    commands: &mut rt::Producer<Command>,
+    desc: &BusDescription,
+) -> u64 {
+    use rt_target::teleop::input::MAX_LINE_BYTES;
+    let mut refused = 0;
+    let mut line = Vec::with_capacity(256);
+    loop {
+        line.clear();
+        // One byte more than allowed shows that a line is too long without reading it whole.
+        let limit = (MAX_LINE_BYTES + 2) as u64;
+        match std::io::Read::take(&mut input, limit).read_until(b'\n', &mut line) {
+            Ok(0) => return refused,
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => {
+                errln!("teleop-rt: stdin: {e}: no more commands (the switches stay as they are)");
+                return refused;
             }
         }
+        let complete = line.last() == Some(&b'\n');
+        if !complete && line.len() as u64 == limit {
+            // Skip the rest of the long line.
+            let mut rest = Vec::new();
+            let _ = input.read_until(b'\n', &mut rest);
+        }
+        let text = line.strip_suffix(b"\n").unwrap_or(&line);
+        let text = text.strip_suffix(b"\r").unwrap_or(text);
+        let parsed = Command::parse_line(text).and_then(|c| match c {
+            Some(Command::Inject(i)) => i.check(desc).map(|()| c),
+            _ => Ok(c),
+        });
+        match parsed {
+            Ok(None) => {}
+            Ok(Some(c)) => {
+                if !commands.push(c) {
+                    refused += 1;
+                    errln!("teleop-rt: command ring full, `{}` dropped", String::from_utf8_lossy(text));
+                }
+            }
+            Err(e) => {
+                refused += 1;
+                errln!("teleop-rt: stdin: {e}");
+            }
+        }
+    }
+}
+
+fn spawn_stdin(mut commands: rt::Producer<Command>, desc: BusDescription) {
+    let spawned = std::thread::Builder::new().name("stdin".into()).spawn(move || {
+        read_commands(std::io::stdin().lock(), &mut commands, &desc);
     });
     if let Err(e) = spawned {
-        eprintln!("teleop-rt: no stdin commands ({e})");
+        errln!("teleop-rt: no stdin commands ({e})");
     }
 }
 
@@ -137,11 +194,12 @@ fn drive<B: CanBus + Send + 'static>(
         zenoh_config: cfg.telemetry.zenoh_config.clone(),
         stats_period_s: cfg.telemetry.stats_period_s,
         log_events: !a.quiet,
+        required: telemetry_explicit(a, cfg),
     };
     if publish {
         match &sinks.zenoh_config {
-            Some(f) => println!("teleop-rt: telemetry on zenoh, configured by {f}, keys teleop/{}/...", sinks.rig),
-            None => println!(
+            Some(f) => outln!("teleop-rt: telemetry on zenoh, configured by {f}, keys teleop/{}/...", sinks.rig),
+            None => outln!(
                 "teleop-rt: telemetry on zenoh, listening on {}, keys teleop/{}/...",
                 sinks.listen.join(", "),
                 sinks.rig
@@ -151,12 +209,19 @@ fn drive<B: CanBus + Send + 'static>(
     let (done, ready) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
     let telemetry = telemetry::spawn(sinks, rings, Arc::clone(&done), Arc::clone(&ready))
         .map_err(|e| format!("telemetry thread: {e}"))?;
-    spawn_stdin(commands);
+    spawn_stdin(commands, desc.clone());
     // zenoh's start-up (threads, sockets, allocations) before the loop, not during its first
     // cycles.
     let waited = std::time::Instant::now();
-    while !ready.load(Ordering::Acquire) && waited.elapsed().as_secs() < 10 {
+    while !ready.load(Ordering::Acquire) && !telemetry.is_finished() && waited.elapsed().as_secs() < 10 {
         std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    if telemetry.is_finished() {
+        // Telemetry asked for explicitly and zenoh could not start: a refusal, before any drive
+        // is enabled.
+        let report = telemetry.join().map_err(|_| "the telemetry thread panicked".to_string())?;
+        let why = report.zenoh_error.unwrap_or_else(|| "the telemetry thread ended".into());
+        return Err(format!("refused: telemetry asked for (--listen, --connect or a zenoh config) and unavailable: {why}"));
     }
 
     let mut process = RtOutcome::default();
@@ -167,13 +232,15 @@ fn drive<B: CanBus + Send + 'static>(
     // keep the rate's period.
     let time_scale = cfg.cycle.time_scale.unwrap_or(1.0);
     if time_scale != 1.0 {
-        println!(
+        outln!(
             "teleop-rt: slow motion: each {:.3} ms cycle takes {:.3} ms of wall time",
             1e3 / rate,
             time_scale * 1e3 / rate
         );
     }
+    // At most `ranges::MAX_WALL_PERIOD_S` (checked in `setup`): no saturation here.
     let period_ns = (time_scale * 1e9 / rate).round() as u64;
+    let wake = Arc::clone(&stop);
     let looped = std::thread::Builder::new()
         .name("rt-loop".into())
         .spawn(move || {
@@ -181,9 +248,9 @@ fn drive<B: CanBus + Send + 'static>(
             setup_thread(&settings, &mut granted);
             // Before the first cycle: the loop itself never logs.
             for w in &granted.warnings {
-                eprintln!("teleop-rt: warning: {w}");
+                errln!("teleop-rt: warning: {w}");
             }
-            println!(
+            outln!(
                 "teleop-rt: real-time: memory {}, {}, {}",
                 if granted.memory_locked { "locked" } else { "not locked" },
                 granted.fifo.map_or("normal scheduling".to_string(), |p| format!("SCHED_FIFO {p}")),
@@ -191,7 +258,7 @@ fn drive<B: CanBus + Send + 'static>(
             );
             let mut stats = TimingStats::new(hist);
             let mut teleop = teleop;
-            rt::run(&mut MonotonicClock, period_ns, &mut teleop, &mut stats);
+            rt::run_until(&mut MonotonicClock, period_ns, &mut teleop, &mut stats, &wake);
             LoopResult { record: teleop.record(), state: teleop.state(), stats }
         })
         .map_err(|e| format!("loop thread: {e}"))?;
@@ -211,15 +278,15 @@ fn exit_report(
 ) -> i32 {
     let rec = &r.record;
     let cycles = r.stats.cycles;
-    println!(
+    outln!(
         "teleop-rt: ended in state {} after {cycles} cycles ({:.3} s); furthest state {}; {} cycles enabled",
         r.state.name(),
         cycles as f64 / rate,
         rec.furthest.name(),
         rec.enabled_cycles
     );
-    println!("teleop-rt: timing: {}", r.stats.summary());
-    println!(
+    outln!("teleop-rt: timing: {}", r.stats.summary());
+    outln!(
         "teleop-rt: telemetry: {} samples, {} publications ({} refused), ring drops: {} samples, {} timing, {} events{}",
         t.samples,
         t.published,
@@ -229,13 +296,28 @@ fn exit_report(
         t.events_dropped,
         t.zenoh_error.as_ref().map_or(String::new(), |e| format!("; {e}"))
     );
-    let bound = cfg.safety.feedback_timeout_cycles + 1;
+    let bound = rt_target::teleop::Injection::reaction_bound_cycles(&cfg.safety);
+    for r in rec.injections.iter().flatten() {
+        let reaction = match (r.reaction_cycles, r.supervised && r.injection.owes_safe_stop(&cfg.safety)) {
+            (Some(c), _) => c.to_string(),
+            (None, true) => "none".to_string(),
+            (None, false) => "-".to_string(),
+        };
+        outln!(
+            "TELEOP-RT-INJECTION fault={} cycle={} reaction_cycles={reaction} bound_cycles={bound}",
+            r.injection,
+            r.cycle
+        );
+    }
+    if rec.injections_total > rec.injections.len() as u64 {
+        outln!("teleop-rt: {} injections, the first {} listed", rec.injections_total, rec.injections.len());
+    }
     if let Some(f) = rec.first_fault {
         let reaction = rec.reaction_cycles.map_or("no injection before it".to_string(), |c| {
             format!("safe stop {c} cycles after the injection (bound for a silent drive: {bound} cycles)")
         });
-        println!("teleop-rt: fault: {f}; {reaction}");
-        println!(
+        outln!("teleop-rt: fault: {f}; {reaction}");
+        outln!(
             "TELEOP-RT-FAULT kind={} node={} cycle={} reaction_cycles={} bound_cycles={bound}",
             f.kind.name(),
             f.node,
@@ -253,7 +335,7 @@ fn exit_report(
         )
     };
     if bench {
-        println!(
+        outln!(
             "BENCH telemetry={} rate_hz={rate} cycles={cycles} latency_us {} period_us {} work_us {} misses={} max_consecutive={}",
             if publish { "on" } else { "off" },
             h(&r.stats.latency),
@@ -263,7 +345,7 @@ fn exit_report(
             r.stats.max_consecutive
         );
     }
-    println!(
+    outln!(
         "TELEOP-RT-DONE state={} furthest={} faults={} cycles={cycles} misses={} enabled_cycles={}",
         r.state.name(),
         rec.furthest.name(),
