@@ -7,6 +7,34 @@ use std::time::Instant;
 
 use cosim::{metrics, paper, sweep, table, Error, Init, Record, Result, Scenario, Simulation, System};
 
+// `println!` and friends panic when stdout or stderr is closed (`teleop-cosim --help | head -1`):
+// these lose the text instead, and the command goes on to its own exit status.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut o = std::io::stdout().lock();
+        let _ = write!(o, $($arg)*).and_then(|()| o.flush());
+    }};
+}
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+macro_rules! err {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 const USAGE: &str = "\
 usage: teleop-cosim <command> [options]
 
@@ -28,7 +56,11 @@ commands:
       --fmpy              also time the fmpy loop (cosim/python/bench_fmpy.py, .venv/bin/python)
 
 common options:
-  --fmu-dir DIR           where the FMUs of system.json are (default dist)";
+  --fmu-dir DIR           where the FMUs of system.json are (default dist)
+
+exit status: 0 done and the metrics pass, 1 an error or metrics out of bounds, 2 bad
+arguments. A closed stdout or stderr (a pipe into `head`) loses the text, not the work: the
+status is the command's.";
 
 struct Args {
     positional: Vec<String>,
@@ -76,12 +108,12 @@ fn main() -> ExitCode {
     let args = match Args::parse(std::env::args().skip(1)) {
         Ok(a) => a,
         Err(e) => {
-            eprintln!("teleop-cosim: {e}\n{USAGE}");
+            errln!("teleop-cosim: {e}\n{USAGE}");
             return ExitCode::from(2);
         }
     };
     if args.flag("--help") || args.positional.is_empty() {
-        println!("{USAGE}");
+        outln!("{USAGE}");
         return if args.flag("--help") { ExitCode::SUCCESS } else { ExitCode::from(2) };
     }
     let result = match args.positional[0].as_str() {
@@ -95,7 +127,7 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::FAILURE,
         Err(e) => {
-            eprintln!("teleop-cosim: {e}");
+            errln!("teleop-cosim: {e}");
             ExitCode::FAILURE
         }
     }
@@ -135,21 +167,21 @@ fn cmd_run(args: &Args) -> Result<bool> {
     bar.finish("");
     let out = args.get("out").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(format!("out/{}.csv", s.name)));
     trace.write_csv(&out)?;
-    println!("wrote {} ({} rows, {} signals)", out.display(), trace.len(), trace.names().len() - 1);
+    outln!("wrote {} ({} rows, {} signals)", out.display(), trace.len(), trace.names().len() - 1);
     if record != Record::AllOutputs {
         return Ok(true);
     }
     let outcome = metrics::evaluate(&trace, &s)?;
     let dir = out.parent().unwrap_or(Path::new("."));
     for p in paper::write_plots(&s, &trace, dir)? {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
-    print!("{}", paper::render(&[paper::row(&s, &outcome)]));
+    out!("{}", paper::render(&[paper::row(&s, &outcome)]));
     Ok(outcome.pass())
 }
 
 fn xtask_dist() -> Result<()> {
-    eprintln!("teleop-cosim: cargo xtask dist");
+    errln!("teleop-cosim: cargo xtask dist");
     let status = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
         .args(["xtask", "dist"])
         .status()
@@ -198,12 +230,12 @@ fn cmd_paper(args: &Args) -> Result<bool> {
         rows.push(paper::row(s, &outcome));
     }
     let text = paper::render(&rows);
-    println!("\nThe paper's experiments (section 7) in co-simulation; bounds from the paper:");
-    println!("max translation error < 5 mm, max orientation error < 5 deg; boundary reached and kept.\n");
-    print!("{text}");
+    outln!("\nThe paper's experiments (section 7) in co-simulation; bounds from the paper:");
+    outln!("max translation error < 5 mm, max orientation error < 5 deg; boundary reached and kept.\n");
+    out!("{text}");
     let table_file = out.join("paper_table.txt");
     std::fs::write(&table_file, &text).map_err(|e| Error::file(&table_file, e))?;
-    println!("\nCSVs, plots and this table are in {}/", out.display());
+    outln!("\nCSVs, plots and this table are in {}/", out.display());
     Ok(all)
 }
 
@@ -215,21 +247,21 @@ fn cmd_sweep(args: &Args) -> Result<bool> {
         None => std::thread::available_parallelism().map_or(2, |n| n.get()),
     };
     let n = sw.combinations().len();
-    eprintln!("sweep {}: {n} runs on {jobs} threads", sw.name);
+    errln!("sweep {}: {n} runs on {jobs} threads", sw.name);
     let started = Instant::now();
     let runs = sw.run(&args.fmu_dir(), jobs, &|done, total| {
-        eprint!("\rsweep {}: {done}/{total} runs ({:.0} %)", sw.name, 100.0 * done as f64 / total as f64);
+        err!("\rsweep {}: {done}/{total} runs ({:.0} %)", sw.name, 100.0 * done as f64 / total as f64);
     })?;
-    eprintln!("  {:.1} s", started.elapsed().as_secs_f64());
+    errln!("  {:.1} s", started.elapsed().as_secs_f64());
     let header = sweep::header(&sw);
     let rows: Vec<Vec<String>> = runs.iter().map(sweep::cells).collect();
-    print!("{}", table::text(&header, &rows));
+    out!("{}", table::text(&header, &rows));
     let out = PathBuf::from(args.get("out").map_or_else(|| format!("out/{}.csv", sw.name), str::to_owned));
     if let Some(d) = out.parent() {
         std::fs::create_dir_all(d).map_err(|e| Error::file(d, e))?;
     }
     std::fs::write(&out, table::csv(&header, &rows)).map_err(|e| Error::file(&out, e))?;
-    println!("wrote {}", out.display());
+    outln!("wrote {}", out.display());
     Ok(runs.iter().all(|r| r.outcome.is_ok()))
 }
 
@@ -259,13 +291,13 @@ fn cmd_bench(args: &Args) -> Result<bool> {
         let t = Instant::now();
         let trace = sim.run(s.grid, &s.settings, s.init, &mut |_| {})?;
         let wall = t.elapsed().as_secs_f64();
-        eprintln!("run {}/{runs}: {wall:.4} s ({} rows x {} signals)", k + 1, trace.len(), trace.names().len());
+        errln!("run {}/{runs}: {wall:.4} s ({} rows x {} signals)", k + 1, trace.len(), trace.names().len());
         walls.push(wall);
     }
     let m = median(walls.clone());
     let (lo, hi) = walls.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
-    println!("scenario {} ({simulated} s simulated, step {} s), {runs} runs", s.name, s.grid.step);
-    println!(
+    outln!("scenario {} ({simulated} s simulated, step {} s), {runs} runs", s.name, s.grid.step);
+    outln!(
         "rust runner (fmi crate, every output recorded): median {m:.4} s wall (min {lo:.4}, max {hi:.4}) = {:.0}x real time; \
          loading and instantiating the FMUs {load:.3} s",
         simulated / m
@@ -273,7 +305,7 @@ fn cmd_bench(args: &Args) -> Result<bool> {
     let steps = sim.step_times();
     let in_fmus: f64 = steps.iter().map(|(_, t)| t).sum::<f64>() / runs as f64;
     let per: Vec<String> = steps.iter().map(|(n, t)| format!("{n} {:.4}", t / runs as f64)).collect();
-    println!(
+    outln!(
         "  of which inside fmi2DoStep (mean per run, s): {} = {in_fmus:.4}; the runner itself (get/set, wiring, recording): {:.4} s",
         per.join(", "),
         walls.iter().sum::<f64>() / runs as f64 - in_fmus
@@ -292,13 +324,13 @@ fn cmd_bench(args: &Args) -> Result<bool> {
         let v: serde_json::Value =
             serde_json::from_slice(&out.stdout).map_err(|e| Error::Spec(format!("bench_fmpy.py output: {e}")))?;
         let fm = v["median"].as_f64().unwrap_or(f64::NAN);
-        println!(
+        outln!(
             "fmpy loop (FMU2Slave, same Jacobi order, every output recorded): median {fm:.3} s wall (min {:.3}, max {:.3}) = {:.1}x real time",
             v["min"].as_f64().unwrap_or(f64::NAN),
             v["max"].as_f64().unwrap_or(f64::NAN),
             simulated / fm
         );
-        println!("rust runner / fmpy loop: {:.0}x faster", fm / m);
+        outln!("rust runner / fmpy loop: {:.0}x faster", fm / m);
     }
     Ok(simulated / m >= 50.0)
 }

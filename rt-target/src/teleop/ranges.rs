@@ -61,7 +61,8 @@ impl core::fmt::Display for Value {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Value::Int(i) => write!(f, "{i}"),
-            Value::Real(r) => write!(f, "{r}"),
+            // Debug: 1e300 as `1e300`, not 300 digits.
+            Value::Real(r) => write!(f, "{r:?}"),
         }
     }
 }
