@@ -190,7 +190,8 @@ fn absurd_rates_and_settings_are_refused_before_the_start() {
     ];
     for (name, path, value) in cases {
         let file = settings_file(name, path, value);
-        let r = run(&["--config", file.to_str().unwrap(), "--no-telemetry", "--duration", "2"], Duration::from_secs(20));
+        let r =
+            run(&["--config", file.to_str().unwrap(), "--no-telemetry", "--duration", "2"], Duration::from_secs(20));
         let _ = std::fs::remove_file(&file);
         assert_eq!(r.status.and_then(|s| s.code()), Some(2), "{path} = {value}: {:?} {}", r.status, r.stderr);
         assert!(r.stderr.contains(path) && r.stderr.contains("allowed range"), "{path}: {}", r.stderr);

@@ -165,10 +165,23 @@ fn each_injection_keeps_its_own_reaction_time() {
 #[test]
 fn injections_naming_nothing_are_refused_at_the_start() {
     let (cfg, d) = (TeleopConfig::defaults(), desc());
-    for bad in [Injection::Silence(200), Injection::Restore(0), Injection::BusOff(4), Injection::Corrupt { id: 0x1C8, count: 1 }] {
+    for bad in [
+        Injection::Silence(200),
+        Injection::Restore(0),
+        Injection::BusOff(4),
+        Injection::Corrupt { id: 0x1C8, count: 1 },
+    ] {
         let hw = in_process_hardware(&d, &cfg.virtual_rig).unwrap();
         let stop = Arc::new(AtomicBool::new(false));
-        let made = Teleop::new(hw, Controller::from_defaults(), &cfg, &d, &options(vec![(1.0, bad)]), Outlets::default(), stop);
+        let made = Teleop::new(
+            hw,
+            Controller::from_defaults(),
+            &cfg,
+            &d,
+            &options(vec![(1.0, bad)]),
+            Outlets::default(),
+            stop,
+        );
         let e = made.err().unwrap_or_else(|| panic!("{bad} accepted"));
         assert!(e.contains(&bad.to_string()) && (e.contains("no node") || e.contains("no bus")), "{e}");
     }

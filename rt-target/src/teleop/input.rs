@@ -128,7 +128,11 @@ impl Injection {
                 if usize::from(b) < desc.buses.len() {
                     Ok(())
                 } else {
-                    Err(format!("`{self}`: no bus {b} (the description has {}: 0..{})", desc.buses.len(), desc.buses.len()))
+                    Err(format!(
+                        "`{self}`: no bus {b} (the description has {}: 0..{})",
+                        desc.buses.len(),
+                        desc.buses.len()
+                    ))
                 }
             }
         }
@@ -142,7 +146,8 @@ impl Injection {
         match *self {
             Injection::Silence(_) | Injection::BusOff(_) => true,
             Injection::Corrupt { id, count } => {
-                count > s.feedback_timeout_cycles && matches!(crate::canopen::cob::Cob::classify(id), crate::canopen::cob::Cob::Tpdo(..))
+                count > s.feedback_timeout_cycles
+                    && matches!(crate::canopen::cob::Cob::classify(id), crate::canopen::cob::Cob::Tpdo(..))
             }
             Injection::Restore(_) | Injection::BusOn(_) => false,
         }

@@ -185,7 +185,11 @@ pub const SETTINGS: &[Setting] = &[
         range: Range::new(1e-6, std::f64::consts::PI, "rad"),
         get: |c| six(&c.safety.following_error_max),
     },
-    Setting { name: "telemetry.decimation", range: Range::new(1.0, 10_000.0, "cycles"), get: |c| one(c.telemetry.decimation) },
+    Setting {
+        name: "telemetry.decimation",
+        range: Range::new(1.0, 10_000.0, "cycles"),
+        get: |c| one(c.telemetry.decimation),
+    },
     Setting {
         name: "telemetry.stats_period_s",
         range: Range::new(0.01, 3_600.0, "s"),
@@ -197,8 +201,16 @@ pub const SETTINGS: &[Setting] = &[
         get: |c| one(c.telemetry.ring_capacity),
     },
     Setting { name: "operator.enable_at_s", range: RUN_TIME_S, get: |c| one(c.operator.enable_at_s) },
-    Setting { name: "operator.deadman_after_aligned_s", range: RUN_TIME_S, get: |c| one(c.operator.deadman_after_aligned_s) },
-    Setting { name: "operator.clutch_after_enabled_s", range: RUN_TIME_S, get: |c| one(c.operator.clutch_after_enabled_s) },
+    Setting {
+        name: "operator.deadman_after_aligned_s",
+        range: RUN_TIME_S,
+        get: |c| one(c.operator.deadman_after_aligned_s),
+    },
+    Setting {
+        name: "operator.clutch_after_enabled_s",
+        range: RUN_TIME_S,
+        get: |c| one(c.operator.clutch_after_enabled_s),
+    },
     Setting { name: "operator.clutch_hold_s", range: RUN_TIME_S, get: |c| one(c.operator.clutch_hold_s) },
     Setting { name: "operator.clutch_period_s", range: RUN_TIME_S, get: |c| one(c.operator.clutch_period_s) },
     Setting {
@@ -206,7 +218,11 @@ pub const SETTINGS: &[Setting] = &[
         range: Range::new(-std::f64::consts::TAU, std::f64::consts::TAU, "rad (joint 3 m)"),
         get: |c| c.virtual_rig.master_start.as_ref().map_or_else(Vec::new, six),
     },
-    Setting { name: "virtual_rig.payload_kg", range: Range::new(0.0, 100.0, "kg"), get: |c| opt(c.virtual_rig.payload_kg) },
+    Setting {
+        name: "virtual_rig.payload_kg",
+        range: Range::new(0.0, 100.0, "kg"),
+        get: |c| opt(c.virtual_rig.payload_kg),
+    },
     Setting { name: "virtual_rig.overrun_limit", range: OVERRUN_LIMIT, get: |c| opt(c.virtual_rig.overrun_limit) },
     Setting {
         name: "virtual_rig.emulate_poll_us",

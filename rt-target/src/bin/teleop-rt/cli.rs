@@ -89,9 +89,7 @@ pub fn parse(args: &[String]) -> Result<Mode, String> {
         let mut value = || it.next().cloned().ok_or_else(|| format!("{flag} needs a value"));
         match flag.as_str() {
             "--duration" => a.duration_s = Some(seconds(&value()?, "--duration")?),
-            "--seconds" if verb == "bench" || verb == "soak" => {
-                a.duration_s = Some(seconds(&value()?, "--seconds")?)
-            }
+            "--seconds" if verb == "bench" || verb == "soak" => a.duration_s = Some(seconds(&value()?, "--seconds")?),
             "--minutes" if verb == "soak" => {
                 let m = value()?;
                 let m: f64 = m.parse().map_err(|_| format!("--minutes: `{m}` is not a number"))?;

@@ -1,9 +1,9 @@
 //! `teleop-rt emulate`: only the drive side of the virtual rig (emulated drives and arm plants)
 //! on the SocketCAN interfaces of a description, so that the master runs as another process.
 
-use rt_target::outln;
 use rt_target::bus::socketcan::SocketCanBus;
 use rt_target::hw::faulty::FaultyBus;
+use rt_target::outln;
 use rt_target::rig::VirtualRig;
 use rt_target::rt::{self, Control, CycleTask, LoopTiming, MonotonicClock, TimingStats};
 use rt_target::teleop::Injection;

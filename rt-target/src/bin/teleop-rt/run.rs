@@ -101,11 +101,7 @@ pub fn run(a: &RunArgs, bench: bool) -> Result<i32, String> {
 /// stderr and skipped: the next lines still count. End of input (stdin closed, `< /dev/null`)
 /// changes nothing: the switches stay where the script or the last commands put them, and the
 /// run goes on until its duration, a signal or a fault. Returns the lines refused.
-pub fn read_commands(
-    mut input: impl BufRead,
-    commands: &mut rt::Producer<Command>,
-    desc: &BusDescription,
-) -> u64 {
+pub fn read_commands(mut input: impl BufRead, commands: &mut rt::Producer<Command>, desc: &BusDescription) -> u64 {
     use rt_target::teleop::input::MAX_LINE_BYTES;
     let mut refused = 0;
     let mut line = Vec::with_capacity(256);
@@ -221,7 +217,9 @@ fn drive<B: CanBus + Send + 'static>(
         // is enabled.
         let report = telemetry.join().map_err(|_| "the telemetry thread panicked".to_string())?;
         let why = report.zenoh_error.unwrap_or_else(|| "the telemetry thread ended".into());
-        return Err(format!("refused: telemetry asked for (--listen, --connect or a zenoh config) and unavailable: {why}"));
+        return Err(format!(
+            "refused: telemetry asked for (--listen, --connect or a zenoh config) and unavailable: {why}"
+        ));
     }
 
     let mut process = RtOutcome::default();

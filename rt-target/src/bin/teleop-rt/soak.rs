@@ -277,7 +277,13 @@ fn report(
     started: Instant,
 ) -> Result<i32, String> {
     let injected: Vec<String> = t.injected.iter().map(|(k, n)| format!("{k} {n}")).collect();
-    outln!("SOAK duration_s={:.0} cycles={} misses={} max_consecutive={}", started.elapsed().as_secs_f64(), stats.cycles, stats.misses, stats.max_consecutive);
+    outln!(
+        "SOAK duration_s={:.0} cycles={} misses={} max_consecutive={}",
+        started.elapsed().as_secs_f64(),
+        stats.cycles,
+        stats.misses,
+        stats.max_consecutive
+    );
     outln!("SOAK injected: {} (total {} through the loop)", injected.join(", "), record.injections_total);
     outln!(
         "SOAK other: bad stdin lines {}, clutch/deadman toggles {}, resets {}, holds lost {}",
@@ -287,7 +293,11 @@ fn report(
         t.holds_lost
     );
     let unprovoked: Vec<String> = t.unprovoked.iter().map(|(k, n)| format!("{k} {n}")).collect();
-    outln!("SOAK safe stops {} (not after an injection: {})", t.safe_stops, if unprovoked.is_empty() { "none".into() } else { unprovoked.join(", ") });
+    outln!(
+        "SOAK safe stops {} (not after an injection: {})",
+        t.safe_stops,
+        if unprovoked.is_empty() { "none".into() } else { unprovoked.join(", ") }
+    );
     let max = t.reactions.iter().copied().max();
     outln!(
         "SOAK reactions {} within bound {}/{} max_cycles={} bound_cycles={bound}",
@@ -298,7 +308,9 @@ fn report(
     );
     let [start, warm, mid, end] = rss;
     let grew = end.saturating_sub(warm);
-    outln!("SOAK rss_kb start={start} warm={warm} mid={mid} end={end} growth_after_warmup={grew} margin={RSS_MARGIN_KB}");
+    outln!(
+        "SOAK rss_kb start={start} warm={warm} mid={mid} end={end} growth_after_warmup={grew} margin={RSS_MARGIN_KB}"
+    );
     for m in &t.missed {
         errln!("teleop-rt soak: MISSED {m}");
     }
