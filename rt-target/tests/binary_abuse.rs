@@ -61,8 +61,8 @@ fn run(args: &[&str], limit: Duration) -> Run {
     finish(spawn(args), started, limit)
 }
 
-/// Waits until the child's stderr log (read by `finish` later) cannot be peeked; so the tests
-/// wait for the loop by time: the virtual rig is aligned well within this.
+/// The tests wait for the loop by time (its log is read only at the end): the virtual rig is
+/// aligned well within this (about 60 ms here).
 const RIG_UP: Duration = Duration::from_millis(1500);
 
 #[test]
