@@ -412,7 +412,7 @@ impl<M: Model> Instance<M> {
         }
         if let Some(max) = M::INFO.max_internal_steps {
             let n = self.model.internal_steps(h);
-            if !(n <= max as f64) {
+            if n.is_nan() || n > max as f64 {
                 return Err(format!(
                     "communicationStepSize = {h} s would take {n:e} internal steps of {:e} s, more than the {max} \
                      one fmi2DoStep of this model may take (the bound keeps the cost of one call bounded): \

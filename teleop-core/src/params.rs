@@ -111,7 +111,7 @@ pub fn check_ranges(what: &str, value: &serde_json::Value, ranges: &[FieldRange]
 /// `Err` naming the first joint whose `min[i] < max[i]` fails, or `home` (if given) outside.
 #[cfg(feature = "std")]
 pub fn check_limits(min: &[f64; 6], max: &[f64; 6], home: Option<&[f64; 6]>) -> Result<(), String> {
-    if let Some(i) = (0..6).find(|&i| !(min[i] < max[i])) {
+    if let Some(i) = (0..6).find(|&i| min[i].partial_cmp(&max[i]) != Some(core::cmp::Ordering::Less)) {
         return Err(format!("joint_min[{i}] = {} must be below joint_max[{i}] = {}", min[i], max[i]));
     }
     match home.and_then(|h| (0..6).find(|&i| !(min[i] <= h[i] && h[i] <= max[i])).map(|i| (i, h[i]))) {
