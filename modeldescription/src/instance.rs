@@ -300,8 +300,25 @@ impl<M: Model> Instance<M> {
         if let Some(status) = self.refresh(call) {
             return Ok(status);
         }
+        // After a failed step a model may hold values that are not numbers; they are never
+        // handed out with fmi2OK.
+        let mut not_finite = Vec::new();
         for (i, &vr) in vrs.iter().enumerate() {
-            put(i, access::read(self.desc.access(vr), &mut self.model));
+            let v: T = access::read(self.desc.access(vr), &mut self.model);
+            if T::TYPE == crate::variable::VarType::Real {
+                if let crate::variable::Value::Real(x) = v.to_value() {
+                    if !x.is_finite() {
+                        not_finite.push(format!("{} = {x}", self.desc.variable(vr).map_or("?", |d| d.name.as_str())));
+                    }
+                }
+            }
+            put(i, v);
+        }
+        if !not_finite.is_empty() {
+            return Err(format!(
+                "{} not finite (left by a failed step): call fmi2Reset or restore a saved state",
+                not_finite.join(", ")
+            ));
         }
         Ok(FMI2_OK)
     }

@@ -50,3 +50,14 @@ fn invalid_descriptions_are_refused_with_the_reason() {
         assert!(msg.contains(needle), "expected `{needle}` in `{msg}`");
     }
 }
+
+#[test]
+fn a_cycle_rate_outside_the_loops_range_is_refused() {
+    // 1e-9 Hz was accepted: one cycle of the virtual rig then advanced its plants by 30 years.
+    for hz in [1e-9, 5.0, 20_000.0] {
+        let text = rt_target::DEFAULT_BUS_JSON.replacen("\"cycle_hz\": 1000.0", &format!("\"cycle_hz\": {hz:?}"), 1);
+        assert_ne!(text, rt_target::DEFAULT_BUS_JSON);
+        let e = BusDescription::from_json(&text).unwrap_err().to_string();
+        assert!(e.contains("cycle_hz"), "{e}");
+    }
+}

@@ -198,8 +198,10 @@ impl BusDescription {
     /// Checks everything the master relies on (ids, joints, PDO contents and sizes, units).
     pub fn validate(&self) -> Result<(), DescriptionError> {
         let err = |m: String| Err(DescriptionError(m));
-        if !(self.cycle_hz > 0.0 && self.cycle_hz <= 10_000.0) {
-            return err(format!("cycle_hz {} outside (0, 10000]", self.cycle_hz));
+        // The loop's own range: a rate near 0 would make one cycle (and the virtual rig's
+        // plant step in it) last for ever.
+        if let Err(e) = crate::teleop::ranges::RATE_HZ.check("cycle_hz", self.cycle_hz) {
+            return err(e);
         }
         if !(self.load_limit > 0.0 && self.load_limit <= 1.0) {
             return err(format!("load_limit {} outside (0, 1]", self.load_limit));
