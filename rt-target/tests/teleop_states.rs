@@ -101,3 +101,25 @@ fn enabling_that_takes_too_long_is_a_fault() {
     assert_eq!(f.kind, FaultKind::EnableTimeout);
     assert_eq!(f.cycle - start, TIMEOUT + 1);
 }
+
+#[test]
+fn every_status_bit_of_the_core_has_a_telemetry_name() {
+    use rt_target::telemetry::json::status_names;
+    use teleop_core::controller::Status;
+    let bits = [
+        Status::NON_FINITE_INPUT,
+        Status::UNREACHABLE,
+        Status::JOINT_LIMIT,
+        Status::NEAR_SINGULARITY,
+        Status::WALL_NOT_PASSIVE,
+        Status::MASTER_SATURATED,
+        Status::SLAVE_SATURATED,
+        Status::EULER_DEGENERATE,
+        Status::IMPLAUSIBLE_INPUT,
+    ];
+    for b in bits {
+        assert_eq!(status_names(b).len(), 1, "bit {b}");
+    }
+    assert_eq!(status_names(Status::IMPLAUSIBLE_INPUT), ["implausible_input"]);
+    assert_eq!(status_names(bits.iter().sum()).len(), bits.len());
+}

@@ -11,7 +11,7 @@ use teleop_core::controller::Status;
 
 /// Names of the core's status bits that are set.
 pub fn status_names(bits: u32) -> Vec<&'static str> {
-    const NAMES: [(u32, &str); 8] = [
+    const NAMES: [(u32, &str); 9] = [
         (Status::NON_FINITE_INPUT, "non_finite_input"),
         (Status::UNREACHABLE, "unreachable"),
         (Status::JOINT_LIMIT, "joint_limit"),
@@ -20,6 +20,7 @@ pub fn status_names(bits: u32) -> Vec<&'static str> {
         (Status::MASTER_SATURATED, "master_saturated"),
         (Status::SLAVE_SATURATED, "slave_saturated"),
         (Status::EULER_DEGENERATE, "euler_degenerate"),
+        (Status::IMPLAUSIBLE_INPUT, "implausible_input"),
     ];
     NAMES.iter().filter(|(b, _)| bits & b != 0).map(|(_, n)| *n).collect()
 }
