@@ -406,28 +406,12 @@ impl<'a> Driver<'a> {
                 }
             }
             Call::SetInteger(vars, values) => {
-                let vrs = self.vrs(Type::Integer, vars);
-                let vals: Vec<i32> =
-                    (0..vrs.len()).map(|i| values.get(i % values.len().max(1)).copied().unwrap_or(0)).collect();
-                let before = self.all_bits(Type::Integer, self.api.get_integer);
-                let s = self.checked("fmi2SetInteger", |a| unsafe {
-                    (a.set_integer)(c, vrs.as_ptr(), vrs.len(), vals.as_ptr())
-                });
-                if s == FMI2_ERROR && before.is_some() && self.all_bits(Type::Integer, self.api.get_integer) != before {
-                    self.violation("a refused fmi2SetInteger changed values".into());
-                }
+                let (get, set) = (self.api.get_integer, self.api.set_integer);
+                self.set_int_like("fmi2SetInteger", Type::Integer, vars, values, get, set);
             }
             Call::SetBoolean(vars, values) => {
-                let vrs = self.vrs(Type::Boolean, vars);
-                let vals: Vec<i32> =
-                    (0..vrs.len()).map(|i| values.get(i % values.len().max(1)).copied().unwrap_or(0)).collect();
-                let before = self.all_bits(Type::Boolean, self.api.get_boolean);
-                let s = self.checked("fmi2SetBoolean", |a| unsafe {
-                    (a.set_boolean)(c, vrs.as_ptr(), vrs.len(), vals.as_ptr())
-                });
-                if s == FMI2_ERROR && before.is_some() && self.all_bits(Type::Boolean, self.api.get_boolean) != before {
-                    self.violation("a refused fmi2SetBoolean changed values".into());
-                }
+                let (get, set) = (self.api.get_boolean, self.api.set_boolean);
+                self.set_int_like("fmi2SetBoolean", Type::Boolean, vars, values, get, set);
             }
             Call::SetString(vars, values) => {
                 let vrs = self.vrs(Type::String, vars);
@@ -583,6 +567,28 @@ impl<'a> Driver<'a> {
                 let on = *on as i32;
                 self.checked("fmi2SetDebugLogging", |a| unsafe { (a.debug_logging)(c, on, ptrs.len(), ptrs.as_ptr()) });
             }
+        }
+    }
+
+    /// `fmi2SetInteger` or `fmi2SetBoolean` (both pass `int`s): a refusal must change nothing.
+    fn set_int_like(
+        &mut self,
+        name: &str,
+        ty: Type,
+        vars: &[Var],
+        values: &[i32],
+        get: Values<*mut i32>,
+        set: Values<*const i32>,
+    ) {
+        let c = self.c;
+        let vrs = self.vrs(ty, vars);
+        let vals: Vec<i32> =
+            (0..vrs.len()).map(|i| values.get(i % values.len().max(1)).copied().unwrap_or(0)).collect();
+        let before = self.all_bits(ty, get);
+        // SAFETY: arrays of the length passed.
+        let s = self.checked(name, |_| unsafe { set(c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) });
+        if s == FMI2_ERROR && before.is_some() && self.all_bits(ty, get) != before {
+            self.violation(format!("a refused {name} changed values"));
         }
     }
 
