@@ -34,7 +34,8 @@ use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment}
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use params::{Applied, Data};
 use teleop_core::controller::{Snapshot, SNAPSHOT_LEN};
-use teleop_core::kinematics::master::{JOINT_EFFORT_UNITS, JOINT_RATE_UNITS, JOINT_UNITS};
+use teleop_core::kinematics::master::{JOINT_RATE_UNITS, JOINT_UNITS};
+use teleop_core::tick::{Field, Units, OUTPUTS};
 use teleop_core::{Controller, TickInputs, TickOutputs};
 
 /// The most controller ticks one `fmi2DoStep` runs: 100 s of controller time at the default
@@ -53,27 +54,8 @@ pub struct TeleopController {
     clutch: bool,
     // parameters
     pub(crate) p: params::Parameters,
-    // outputs
-    master_tau: [f64; 6],
-    slave_tau: [f64; 6],
-    slave_theta_des: [f64; 6],
-    slave_q_des: [f64; 6],
-    x_sd: [f64; 3],
-    x_m: [f64; 3],
-    x_s: [f64; 3],
-    r_sd: [f64; 9],
-    r_m: [f64; 9],
-    r_s: [f64; 9],
-    euler_m: [f64; 3],
-    euler_sd: [f64; 3],
-    euler_s: [f64; 3],
-    err_pos: f64,
-    err_rot: f64,
-    wall_f: [f64; 3],
-    wall_contact: bool,
-    wall_penetration: f64,
-    mode: i32,
-    status: i32,
+    // outputs: the core's table, and the FMU's own tick count
+    out: TickOutputs,
     ticks: i32,
     // not variables
     data: Data,
@@ -95,32 +77,30 @@ impl TeleopController {
         }
     }
 
+    /// Shows the last tick's outputs, with the Z-Y-Z angles; only when the importer may look
+    /// (after a step), never inside the tick loop.
     fn publish(&mut self, out: &TickOutputs) {
-        self.master_tau = out.master_tau;
-        self.slave_tau = out.slave_tau;
-        self.slave_theta_des = out.slave_theta_des;
-        self.slave_q_des = out.slave_q_des;
-        self.x_sd = out.x_sd;
-        self.x_m = out.x_m;
-        self.x_s = out.x_s;
-        self.r_sd = out.r_sd;
-        self.r_m = out.r_m;
-        self.r_s = out.r_s;
-        self.err_pos = out.err_pos;
-        self.err_rot = out.err_rot;
-        self.wall_f = out.wall_f;
-        self.wall_contact = out.wall_contact;
-        self.wall_penetration = out.wall_penetration;
-        self.mode = out.mode.code();
-        self.status = out.status.0 as i32;
+        self.out = out.with_euler();
     }
+}
 
-    /// Orientation outputs in Z-Y-Z form; only when the importer may look (after a step),
-    /// never inside the tick loop.
-    fn publish_euler(&mut self, out: &TickOutputs) {
-        self.euler_m = out.euler_m();
-        self.euler_sd = out.euler_sd();
-        self.euler_s = out.euler_s();
+/// Declares the outputs of the core's table, each at its field of `m.out`.
+fn declare_outputs(t: &mut Declarations<TeleopController>) {
+    let none: &[&str] = &[];
+    for o in OUTPUTS {
+        let d = match o.field {
+            Field::Reals(get) => t.real_slice(o.name, o.len(), move |m| get(&mut m.out)),
+            Field::Boolean(get) => t.boolean_with(o.name, move |m| get(&mut m.out)),
+            Field::Mode(get) => t.coded(o.name, move |m| get(&mut m.out)),
+            Field::Status(get) => t.coded(o.name, move |m| get(&mut m.out)),
+        };
+        d.output().depends_on(none).describe(&o.description().to_string());
+        match o.units {
+            Units::None => d,
+            Units::All(unit, "") => d.unit(unit),
+            Units::All(unit, display) => d.unit(unit).display_unit(display),
+            Units::Each(each) => d.unit_each(each),
+        };
     }
 }
 
@@ -165,108 +145,8 @@ impl Model for TeleopController {
             .start(false)
             .describe("clutch: the slave holds, the master moves freely");
         params::declare(t);
+        declare_outputs(t);
         let none: &[&str] = &[];
-        t.real_array("master.tau", |m| &mut m.master_tau)
-            .output()
-            .unit_each(&JOINT_EFFORT_UNITS)
-            .depends_on(none)
-            .describe("master joint torques (N.m; joint 3: N)");
-        t.real_array("slave.tau", |m| &mut m.slave_tau)
-            .output()
-            .unit("N.m")
-            .depends_on(none)
-            .describe("slave actuator torques");
-        t.real_array("slave.theta_des", |m| &mut m.slave_theta_des)
-            .output()
-            .unit("rad")
-            .display_unit("deg")
-            .depends_on(none)
-            .describe("desired slave actuator angles");
-        t.real_array("slave.q_des", |m| &mut m.slave_q_des)
-            .output()
-            .unit("rad")
-            .display_unit("deg")
-            .depends_on(none)
-            .describe("desired slave DH joint angles");
-        t.real_array("x_sd", |m| &mut m.x_sd)
-            .output()
-            .unit("m")
-            .display_unit("mm")
-            .depends_on(none)
-            .describe("desired slave tool position X_sd, slave base frame");
-        t.real_array("x_m", |m| &mut m.x_m)
-            .output()
-            .unit("m")
-            .display_unit("mm")
-            .depends_on(none)
-            .describe("master stick position X_m, master base frame");
-        t.real_array("x_s", |m| &mut m.x_s)
-            .output()
-            .unit("m")
-            .display_unit("mm")
-            .depends_on(none)
-            .describe("slave tool position from its encoders");
-        t.real_array("R_sd", |m| &mut m.r_sd)
-            .output()
-            .depends_on(none)
-            .describe("desired slave tool orientation, row-major");
-        t.real_array("R_m", |m| &mut m.r_m).output().depends_on(none).describe("master stick orientation, row-major");
-        t.real_array("R_s", |m| &mut m.r_s)
-            .output()
-            .depends_on(none)
-            .describe("slave tool orientation from its encoders, row-major");
-        t.real_array("euler_m", |m| &mut m.euler_m)
-            .output()
-            .unit("rad")
-            .display_unit("deg")
-            .depends_on(none)
-            .describe("Z-Y-Z angles (alpha, beta, gamma) of R_m");
-        t.real_array("euler_sd", |m| &mut m.euler_sd)
-            .output()
-            .unit("rad")
-            .display_unit("deg")
-            .depends_on(none)
-            .describe("Z-Y-Z angles of R_sd");
-        t.real_array("euler_s", |m| &mut m.euler_s)
-            .output()
-            .unit("rad")
-            .display_unit("deg")
-            .depends_on(none)
-            .describe("Z-Y-Z angles of R_s");
-        t.real("err.pos", |m| &mut m.err_pos)
-            .output()
-            .unit("m")
-            .display_unit("mm")
-            .depends_on(none)
-            .describe("|X_sd - X_s|");
-        t.real("err.rot", |m| &mut m.err_rot)
-            .output()
-            .unit("rad")
-            .display_unit("deg")
-            .depends_on(none)
-            .describe("angle between R_sd and R_s");
-        t.real_array("wall.F", |m| &mut m.wall_f)
-            .output()
-            .unit("N")
-            .depends_on(none)
-            .describe("wall force on the stick, master base frame");
-        t.boolean("wall.contact", |m| &mut m.wall_contact)
-            .output()
-            .depends_on(none)
-            .describe("the stick is beyond a wall");
-        t.real("wall.penetration", |m| &mut m.wall_penetration)
-            .output()
-            .unit("m")
-            .display_unit("mm")
-            .depends_on(none)
-            .describe("deepest wall penetration, slave workspace");
-        t.integer("mode", |m| &mut m.mode).output().depends_on(none).describe("0 disabled, 1 enabled, 2 clutched");
-        t.integer("status", |m| &mut m.status).output().depends_on(none).describe(
-            "0 ok; bits: 1 non-finite input, 2 target unreachable (held), 4 beyond joint limits (held), \
-             8 near a singularity, 16 walls not passive, 32 master torque saturated, 64 slave torque saturated, \
-             128 Z-Y-Z mapping degenerate, 256 implausible measurement (outside the arms' joint range plus margin, \
-             or faster than their largest rate: torques zero)",
-        );
         t.integer("ticks", |m| &mut m.ticks).output().depends_on(none).describe("controller ticks run since start");
     }
 
@@ -281,26 +161,7 @@ impl Model for TeleopController {
             enable: true,
             clutch: false,
             p: params::Parameters::default(),
-            master_tau: [0.0; 6],
-            slave_tau: [0.0; 6],
-            slave_theta_des: [0.0; 6],
-            slave_q_des: [0.0; 6],
-            x_sd: [0.0; 3],
-            x_m: [0.0; 3],
-            x_s: [0.0; 3],
-            r_sd: [0.0; 9],
-            r_m: [0.0; 9],
-            r_s: [0.0; 9],
-            euler_m: [0.0; 3],
-            euler_sd: [0.0; 3],
-            euler_s: [0.0; 3],
-            err_pos: 0.0,
-            err_rot: 0.0,
-            wall_f: [0.0; 3],
-            wall_contact: false,
-            wall_penetration: 0.0,
-            mode: 0,
-            status: 0,
+            out: TickOutputs::default(),
             ticks: 0,
             data,
             ctl: None,
@@ -320,7 +181,6 @@ impl Model for TeleopController {
         let mut preview = ctl.clone();
         let out = preview.step(&self.inputs());
         self.publish(&out);
-        self.publish_euler(&out);
         self.ctl = Some(ctl);
         self.applied = applied;
         Ok(())
@@ -433,7 +293,6 @@ impl TeleopController {
         }
         if let Some(out) = last {
             self.publish(&out);
-            self.publish_euler(&out);
         }
         self.ticks = self.next_tick.min(i32::MAX as u64) as i32;
         Ok(())

@@ -47,13 +47,13 @@ fn impossible_measurements_are_flagged_with_safe_outputs() {
         assert_eq!(fmu.step(t, TS), FMI2_OK, "{name} = {value}");
         t += TS;
         assert!(fmu.non_finite().is_empty(), "{name} = {value}: {:?}", fmu.non_finite());
-        assert_eq!(fmu.get_integer("status") & Status::IMPLAUSIBLE_INPUT as i32, 256, "{name} = {value}");
+        assert_eq!(fmu.get_integer("status") & i32::from(Status::IMPLAUSIBLE_INPUT), 256, "{name} = {value}");
         assert_eq!(fmu.get_array::<6>("slave.tau"), [0.0; 6]);
         assert_eq!(fmu.get_array::<6>("master.tau"), [0.0; 6]);
         fmu.set(name, if name == "master.q[2]" { home } else { 0.0 });
     }
     fmu.run(t, TS, 1);
-    assert_eq!(fmu.get_integer("status") & Status::IMPLAUSIBLE_INPUT as i32, 0, "plausible again");
+    assert_eq!(fmu.get_integer("status") & i32::from(Status::IMPLAUSIBLE_INPUT), 0, "plausible again");
 }
 
 #[test]

@@ -393,7 +393,15 @@ impl<M: Model> Instance<M> {
             Vec::new()
         };
         for (i, &vr) in vrs.iter().enumerate() {
-            access::write(self.desc.access(vr), &mut self.model, value(i));
+            // Coded storage takes only its type's codes; its min/max (checked above) are the
+            // codes' range, so this refuses only a code missing inside that range.
+            if !access::write(self.desc.access(vr), &mut self.model, value(i)) {
+                return Err(format!(
+                    "value {:?} for {} is not a code of its type",
+                    value(i).to_value(),
+                    describe(&self.desc.variables[vr as usize])
+                ));
+            }
         }
         if tunable_change {
             if let Err(why) = self.model.check_parameters() {

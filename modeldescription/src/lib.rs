@@ -32,4 +32,6 @@ pub use description::{Description, ScalarVariable, TableError};
 pub use instance::{same_time, time_tolerance, Instance, TIME_ABS_TOL, TIME_REL_TOL};
 pub use model::{DefaultExperiment, Experiment, Model, ModelInfo, Setup, StepError};
 pub use state::{Call, State};
-pub use variable::{Access, Accessor, Causality, Declaration, Declarations, Initial, Value, VarType, Variability};
+pub use variable::{
+    Access, Accessor, Causality, CodedAccess, Declaration, Declarations, Initial, Value, VarType, Variability,
+};

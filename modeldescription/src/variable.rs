@@ -121,6 +121,26 @@ pub enum Access<M> {
     Boolean(Accessor<M, bool>),
     /// String storage.
     String(Accessor<M, String>),
+    /// Integer codes of a typed value (an enum, a set of bits) the model stores as its own
+    /// type: read as its code, written only with a code of the type.
+    Coded(CodedAccess<M>),
+}
+
+/// Stores the value of a code; `false` (nothing changed) if the type has no such code.
+pub type CodeSetter<M> = Arc<dyn Fn(&mut M, i32) -> bool + Send + Sync>;
+
+/// How the layer reads and writes a value stored as its own type ([`Access::Coded`]).
+pub struct CodedAccess<M> {
+    /// The value's code.
+    pub get: Arc<dyn Fn(&mut M) -> i32 + Send + Sync>,
+    /// Stores the value of a code.
+    pub set: CodeSetter<M>,
+}
+
+impl<M> Clone for CodedAccess<M> {
+    fn clone(&self) -> Self {
+        CodedAccess { get: self.get.clone(), set: self.set.clone() }
+    }
 }
 
 impl<M> Clone for Access<M> {
@@ -130,6 +150,7 @@ impl<M> Clone for Access<M> {
             Access::Integer(a) => Access::Integer(a.clone()),
             Access::Boolean(a) => Access::Boolean(a.clone()),
             Access::String(a) => Access::String(a.clone()),
+            Access::Coded(a) => Access::Coded(a.clone()),
         }
     }
 }
@@ -139,7 +160,7 @@ impl<M> Access<M> {
     pub fn var_type(&self) -> VarType {
         match self {
             Access::Real(_) => VarType::Real,
-            Access::Integer(_) => VarType::Integer,
+            Access::Integer(_) | Access::Coded(_) => VarType::Integer,
             Access::Boolean(_) => VarType::Boolean,
             Access::String(_) => VarType::String,
         }
@@ -332,6 +353,32 @@ impl<M: 'static> Declarations<M> {
         let a = slice_accessor(move |m: &mut M| &mut f(m)[..]);
         self.push(Declaration::new(name, Some(N), Access::Real(a)))
     }
+    /// A Real array `name[1..len]` (a scalar for `len` 1) in the slice `f` returns, which must
+    /// be `len` long: for tables the model builds in a loop, where the length is known only
+    /// at run time.
+    pub fn real_slice<F>(&mut self, name: &str, len: usize, f: F) -> &mut Declaration<M>
+    where
+        F: for<'a> Fn(&'a mut M) -> &'a mut [f64] + Send + Sync + 'static,
+    {
+        let len = if len == 1 { None } else { Some(len) };
+        self.push(Declaration::new(name, len, Access::Real(slice_accessor(f))))
+    }
+    /// A scalar Integer variable holding the code of a typed value (an enum with its code
+    /// table, a set of bits) stored as its own type: `fmi2SetInteger` and restored states can
+    /// store only codes of the type.
+    pub fn coded<T, F>(&mut self, name: &str, f: F) -> &mut Declaration<M>
+    where
+        T: Copy + Into<i32> + TryFrom<i32> + 'static,
+        F: for<'a> Fn(&'a mut M) -> &'a mut T + Send + Sync + 'static,
+    {
+        let f = Arc::new(f);
+        let g = f.clone();
+        let access = CodedAccess {
+            get: Arc::new(move |m: &mut M| (*f(m)).into()),
+            set: Arc::new(move |m: &mut M, code: i32| T::try_from(code).map(|v| *g(m) = v).is_ok()),
+        };
+        self.push(Declaration::new(name, None, Access::Coded(access)))
+    }
     /// A scalar Integer variable.
     pub fn integer(&mut self, name: &str, f: fn(&mut M) -> &mut i32) -> &mut Declaration<M> {
         let a = slice_accessor(move |m: &mut M| std::slice::from_mut(f(m)));
@@ -344,6 +391,15 @@ impl<M: 'static> Declarations<M> {
     }
     /// A scalar Boolean variable.
     pub fn boolean(&mut self, name: &str, f: fn(&mut M) -> &mut bool) -> &mut Declaration<M> {
+        let a = slice_accessor(move |m: &mut M| std::slice::from_mut(f(m)));
+        self.push(Declaration::new(name, None, Access::Boolean(a)))
+    }
+    /// A scalar Boolean variable in the field a closure returns (for tables the model builds
+    /// in a loop).
+    pub fn boolean_with<F>(&mut self, name: &str, f: F) -> &mut Declaration<M>
+    where
+        F: for<'a> Fn(&'a mut M) -> &'a mut bool + Send + Sync + 'static,
+    {
         let a = slice_accessor(move |m: &mut M| std::slice::from_mut(f(m)));
         self.push(Declaration::new(name, None, Access::Boolean(a)))
     }

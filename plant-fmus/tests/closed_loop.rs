@@ -21,7 +21,7 @@ struct Run {
     /// Worst `err_rot` after the first second, rad.
     rot: f64,
     /// Status bits seen after the first second.
-    bits: u32,
+    bits: Status,
     /// Farthest the stick got from its start, m, and the largest rotation from it, rad.
     travel: (f64, f64),
 }
@@ -36,7 +36,7 @@ fn run(gp: f64) -> Run {
     let mut data = plant_fmus::models::defaults::operator();
     data.task = 1;
     let hand = Operator::new(data, start).expect("operator data");
-    let (mut worst_pos, mut worst_rot, mut bits) = (0.0_f64, 0.0_f64, 0_u32);
+    let (mut worst_pos, mut worst_rot, mut bits) = (0.0_f64, 0.0_f64, Status::empty());
     let mut travel = (0.0_f64, 0.0_f64);
     let steps = (DURATION / TS).round() as usize;
     for k in 0..steps {
@@ -58,7 +58,7 @@ fn run(gp: f64) -> Run {
         if t >= SETTLE {
             worst_pos = worst_pos.max(out.err_pos);
             worst_rot = worst_rot.max(out.err_rot);
-            bits |= out.status.0;
+            bits |= out.status;
         }
         let inputs = MasterInputs { tau: out.master_tau, force: wrench.force.into(), moment: wrench.moment.into() };
         master.advance(&inputs, TS).expect("master step");
@@ -74,17 +74,18 @@ fn slave_tracks_the_master_within_the_papers_bounds_for_every_gain() {
     for gp in [0.5, 1.0, 2.0, 3.0] {
         let Run { pos, rot, bits, travel } = run(gp);
         eprintln!(
-            "G_p = {gp}: max err_pos {:.3} mm, max err_rot {:.3} deg, status bits {bits:#x}; \
+            "G_p = {gp}: max err_pos {:.3} mm, max err_rot {:.3} deg, status bits {:#x}; \
              stick travel {:.1} mm, {:.1} deg",
             pos * 1e3,
             rot.to_degrees(),
+            bits.bits(),
             travel.0 * 1e3,
             travel.1.to_degrees()
         );
         // The master must really have moved through the script (a still arm tracks trivially).
         let script = plant_fmus::models::defaults::operator();
         assert!(travel.0 > script.amplitude && travel.1 > script.amplitude_rot, "G_p = {gp}: the stick hardly moved");
-        if pos >= 5e-3 || rot.to_degrees() >= 5.0 || bits & !allowed != 0 {
+        if pos >= 5e-3 || rot.to_degrees() >= 5.0 || !(bits - allowed).is_empty() {
             failures.push(gp);
         }
     }

@@ -39,7 +39,10 @@ fn pushes(c: &mut Criterion) {
 
     c.bench_function("telemetry thread: JSON of one sample (8 keys)", |b| {
         b.iter(|| {
-            json::sample_payloads(std::hint::black_box(&x), &[0; 8]).iter().map(|v| v.to_string().len()).sum::<usize>()
+            json::sample_payloads(std::hint::black_box(&x), &[0; rt_target::telemetry::SAMPLE_KEYS.len()])
+                .iter()
+                .map(|v| v.to_string().len())
+                .sum::<usize>()
         })
     });
 }

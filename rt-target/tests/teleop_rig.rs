@@ -102,7 +102,7 @@ fn the_script_enables_the_rig_and_the_slave_follows_the_master_with_clutch() {
         assert!((d_m[i] - d_s[i]).abs() < 1e-6, "X_sd moves as X_m with G_p = 1: {d_m:?} vs {d_s:?}");
     }
     assert!(worst_err < 0.01, "slave tracking error {worst_err} m");
-    assert!(t.outputs().status.0 & 1 == 0);
+    assert!(!t.outputs().status.contains(teleop_core::Status::NON_FINITE_INPUT));
     // The clutch (2 s after enabled in the script): the slave's target holds while the stick moves.
     s.until(&mut t, 2000, |t| t.inputs().clutch).expect("clutch pressed");
     s.one(&mut t);

@@ -118,8 +118,12 @@ fn every_status_bit_of_the_core_has_a_telemetry_name() {
         Status::IMPLAUSIBLE_INPUT,
     ];
     for b in bits {
-        assert_eq!(status_names(b).len(), 1, "bit {b}");
+        assert_eq!(status_names(b).len(), 1, "bit {b:?}");
     }
     assert_eq!(status_names(Status::IMPLAUSIBLE_INPUT), ["implausible_input"]);
-    assert_eq!(status_names(bits.iter().sum()).len(), bits.len());
+    assert_eq!(status_names(bits.iter().fold(Status::empty(), |a, b| a | *b)).len(), bits.len());
+    // Every bit of the core's table has a distinct name.
+    let names: Vec<_> = status_names(Status::all());
+    assert_eq!(names.len(), Status::TABLE.len());
+    assert!(names.iter().enumerate().all(|(i, n)| !names[i + 1..].contains(n)));
 }

@@ -18,9 +18,10 @@
 
 use crate::control::{FrictionCompensation, Pid, PidGains};
 use crate::guidance::{ProxyState, WallError, WallSet, WallSpec};
-use crate::kinematics::{Chula3, IkError, MasterArm, MasterState, Singularities};
+use crate::kinematics::{Chula3, IkError, MasterArm, MasterState};
 use crate::mapping::{Mapping, OrientationMode, PositionGain, MAPPING_STATE_LEN};
-use crate::math::{rot_from_row_major, rot_to_row_major, rotation_angle, EulerZyz, Pose, Vec3};
+use crate::math::{rot_to_row_major, rotation_angle, Pose, Vec3};
+pub use crate::tick::{Mode, Status, TickInputs, TickOutputs};
 use serde::Deserialize;
 
 /// Master free-space damping.
@@ -88,159 +89,6 @@ impl crate::params::DataFile for ControllerParams {
             range("reference_rate_damping", 0.0, 10.0),
         ]
     };
-}
-
-/// Bits of [`TickOutputs::status`]; 0 means all is well.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Status(pub u32);
-
-impl Status {
-    /// A NaN or infinite input: torques are zero this tick.
-    pub const NON_FINITE_INPUT: u32 = 1;
-    /// The desired pose is out of reach: the last valid target is held.
-    pub const UNREACHABLE: u32 = 2;
-    /// The desired pose needs joints beyond their limits: the last valid target is held.
-    pub const JOINT_LIMIT: u32 = 4;
-    /// The target is near a singularity of the slave.
-    pub const NEAR_SINGULARITY: u32 = 8;
-    /// The wall parameters violate the sampled-wall passivity bound.
-    pub const WALL_NOT_PASSIVE: u32 = 16;
-    /// A master torque hit its limit.
-    pub const MASTER_SATURATED: u32 = 32;
-    /// A slave torque hit its limit.
-    pub const SLAVE_SATURATED: u32 = 64;
-    /// The Z-Y-Z mapping met `sin(beta) = 0` (orientation mode 1 only).
-    pub const EULER_DEGENERATE: u32 = 128;
-    /// A measurement outside the arms' plausible envelope (joint range plus margin, largest
-    /// rate: the `plausible` objects of their data): torques are zero this tick, as for
-    /// [`NON_FINITE_INPUT`](Self::NON_FINITE_INPUT).
-    pub const IMPLAUSIBLE_INPUT: u32 = 256;
-
-    /// True when `bit` is set.
-    pub fn has(&self, bit: u32) -> bool {
-        self.0 & bit != 0
-    }
-}
-
-/// Teleoperation mode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Mode {
-    /// No torque on either arm.
-    Disabled,
-    /// The slave follows the master.
-    Enabled,
-    /// The slave holds; the master moves freely.
-    Clutched,
-}
-
-impl Mode {
-    /// 0 disabled, 1 enabled, 2 clutched.
-    pub fn code(self) -> i32 {
-        match self {
-            Mode::Disabled => 0,
-            Mode::Enabled => 1,
-            Mode::Clutched => 2,
-        }
-    }
-}
-
-/// What the controller reads each tick.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TickInputs {
-    /// Master joint positions (rad; joint 3 m).
-    pub master_q: [f64; 6],
-    /// Master joint rates.
-    pub master_qd: [f64; 6],
-    /// Slave actuator angles, rad.
-    pub slave_theta: [f64; 6],
-    /// Slave actuator rates, rad/s.
-    pub slave_thetad: [f64; 6],
-    /// Teleoperation enabled (deadman).
-    pub enable: bool,
-    /// Clutch pressed.
-    pub clutch: bool,
-}
-
-/// What the controller writes each tick (every output of the FMU contract, and more).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TickOutputs {
-    /// Master joint torques, N·m (joint 3: N).
-    pub master_tau: [f64; 6],
-    /// Slave actuator torques, N·m.
-    pub slave_tau: [f64; 6],
-    /// Desired slave actuator angles, rad.
-    pub slave_theta_des: [f64; 6],
-    /// Desired slave DH joint angles, rad.
-    pub slave_q_des: [f64; 6],
-    /// Desired slave tool position `X_sd`, m.
-    pub x_sd: [f64; 3],
-    /// Desired slave tool orientation `R_sd`, row-major.
-    pub r_sd: [f64; 9],
-    /// Master stick position `X_m`, m.
-    pub x_m: [f64; 3],
-    /// Master stick orientation `R_m`, row-major.
-    pub r_m: [f64; 9],
-    /// Slave tool position from its encoders, m.
-    pub x_s: [f64; 3],
-    /// Slave tool orientation from its encoders, row-major.
-    pub r_s: [f64; 9],
-    /// `|X_sd - X_s|`, m.
-    pub err_pos: f64,
-    /// Angle between `R_sd` and `R_s`, rad.
-    pub err_rot: f64,
-    /// Wall force on the master stick (master base frame), N.
-    pub wall_f: [f64; 3],
-    /// The stick is beyond a wall.
-    pub wall_contact: bool,
-    /// Deepest penetration of a wall, in the slave's workspace, m.
-    pub wall_penetration: f64,
-    /// Teleoperation mode.
-    pub mode: Mode,
-    /// Singularities the slave target is near.
-    pub near: Singularities,
-    /// Status bits, 0 = ok.
-    pub status: Status,
-}
-
-impl TickOutputs {
-    /// Z-Y-Z angles `[alpha, beta, gamma]` of the master stick, rad (computed on demand: the
-    /// tick itself needs them only in the paper's orientation mode).
-    pub fn euler_m(&self) -> [f64; 3] {
-        EulerZyz::from_rotation(&rot_from_row_major(&self.r_m), 0.0).0.to_array()
-    }
-
-    /// Z-Y-Z angles of the desired slave orientation, rad.
-    pub fn euler_sd(&self) -> [f64; 3] {
-        EulerZyz::from_rotation(&rot_from_row_major(&self.r_sd), 0.0).0.to_array()
-    }
-
-    /// Z-Y-Z angles of the measured slave orientation, rad.
-    pub fn euler_s(&self) -> [f64; 3] {
-        EulerZyz::from_rotation(&rot_from_row_major(&self.r_s), 0.0).0.to_array()
-    }
-
-    fn idle() -> Self {
-        TickOutputs {
-            master_tau: [0.0; 6],
-            slave_tau: [0.0; 6],
-            slave_theta_des: [0.0; 6],
-            slave_q_des: [0.0; 6],
-            x_sd: [0.0; 3],
-            r_sd: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-            x_m: [0.0; 3],
-            r_m: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-            x_s: [0.0; 3],
-            r_s: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-            err_pos: 0.0,
-            err_rot: 0.0,
-            wall_f: [0.0; 3],
-            wall_contact: false,
-            wall_penetration: 0.0,
-            mode: Mode::Disabled,
-            near: Singularities::default(),
-            status: Status::default(),
-        }
-    }
 }
 
 /// Feed-forward torques the caller can add (e.g. a gravity model of either arm).
@@ -483,14 +331,16 @@ impl Controller {
             (true, false) => Mode::Enabled,
             (true, true) => Mode::Clutched,
         };
-        let mut out = TickOutputs::idle();
-        out.mode = mode;
-        out.x_m = arr3(&ms.pose.p);
-        out.r_m = rot_to_row_major(&ms.pose.r);
-        out.x_s = arr3(&slave_pose.p);
-        out.r_s = rot_to_row_major(&slave_pose.r);
+        let mut out = TickOutputs {
+            mode,
+            x_m: arr3(&ms.pose.p),
+            r_m: rot_to_row_major(&ms.pose.r),
+            x_s: arr3(&slave_pose.p),
+            r_s: rot_to_row_major(&slave_pose.r),
+            ..TickOutputs::default()
+        };
         if !self.walls_passive {
-            out.status.0 |= Status::WALL_NOT_PASSIVE;
+            out.status |= Status::WALL_NOT_PASSIVE;
         }
 
         if mode == Mode::Disabled {
@@ -524,7 +374,7 @@ impl Controller {
         let target = if mode == Mode::Enabled {
             let mapped = self.mapping.map(&ms.pose);
             if mapped.euler_degenerate {
-                out.status.0 |= Status::EULER_DEGENERATE;
+                out.status |= Status::EULER_DEGENERATE;
             }
             match self.slave.inverse(&mapped.pose, &self.q_des) {
                 Ok(sol) => {
@@ -534,15 +384,15 @@ impl Controller {
                     let w = ms.w * self.mapping.gr();
                     ref_twist = Some((v, w));
                 }
-                Err(IkError::JointLimits) => out.status.0 |= Status::JOINT_LIMIT,
-                Err(_) => out.status.0 |= Status::UNREACHABLE,
+                Err(IkError::JointLimits) => out.status |= Status::JOINT_LIMIT,
+                Err(_) => out.status |= Status::UNREACHABLE,
             }
             mapped.pose
         } else {
             self.slave.forward(&self.q_des)
         };
         if !out.near.is_empty() {
-            out.status.0 |= Status::NEAR_SINGULARITY;
+            out.status |= Status::NEAR_SINGULARITY;
         }
         out.x_sd = arr3(&target.p);
         out.r_sd = rot_to_row_major(&target.r);
@@ -566,7 +416,7 @@ impl Controller {
                 self.pids[i].update(theta_des[i], thetad_des[i], inp.slave_theta[i], inp.slave_thetad[i], u_ff[i], ts);
             out.slave_tau[i] = o.u;
             if o.saturated {
-                out.status.0 |= Status::SLAVE_SATURATED;
+                out.status |= Status::SLAVE_SATURATED;
             }
         }
         out.slave_theta_des = theta_des;
@@ -590,18 +440,16 @@ impl Controller {
             let t = tau[i] + fc[i] + m_ff[i];
             out.master_tau[i] = t.clamp(-limits[i], limits[i]);
             if out.master_tau[i] != t {
-                out.status.0 |= Status::MASTER_SATURATED;
+                out.status |= Status::MASTER_SATURATED;
             }
         }
         out
     }
 
-    fn fault_outputs(&mut self, bits: u32) -> TickOutputs {
+    fn fault_outputs(&mut self, bits: Status) -> TickOutputs {
         self.mode = Mode::Disabled;
         self.reanchor = true;
-        let mut out = TickOutputs::idle();
-        out.status.0 = bits;
-        out
+        TickOutputs { status: bits, ..TickOutputs::default() }
     }
 
     /// The tick-to-tick state, for saving.
@@ -635,11 +483,9 @@ impl Controller {
             return bad("controller snapshot: a value is not finite");
         }
         let flag = |x: f64| x == 0.0 || x == 1.0;
-        let mode = match s[0] {
-            0.0 => Mode::Disabled,
-            1.0 => Mode::Enabled,
-            2.0 => Mode::Clutched,
-            _ => return bad("controller snapshot: the mode is not 0, 1 or 2"),
+        let mode = match Mode::from_code(s[0] as i32).filter(|m| f64::from(m.code()) == s[0]) {
+            Some(m) => m,
+            None => return bad("controller snapshot: the mode is not 0, 1 or 2"),
         };
         let m = 20 + MAPPING_STATE_LEN;
         if !flag(s[1]) || !flag(s[m + 3]) {

@@ -14,6 +14,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 
+pub mod codes;
 pub mod control;
 pub mod controller;
 pub mod guidance;
@@ -21,6 +22,7 @@ pub mod kinematics;
 pub mod mapping;
 pub mod math;
 pub mod params;
+pub mod tick;
 
 pub use controller::{Controller, Status, TickInputs, TickOutputs};
 pub use math::{Mat3, Pose, Rot3, Vec3};

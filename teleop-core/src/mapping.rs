@@ -15,31 +15,11 @@
 
 use crate::math::{so3_exp, so3_log, wrap_angle, EulerZyz, Mat3, Pose, Rot3, Vec3};
 
-/// The orientation mapping in use (FMU parameter `orientation_mode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum OrientationMode {
-    /// The paper's Z-Y-Z Euler-angle scaling (`orientation_mode = 1`).
-    PaperZyz,
-    /// Scaling on SO(3) through exp/log (`orientation_mode = 2`, the default).
-    So3,
-}
-
-impl OrientationMode {
-    /// From the FMU's integer code (1 paper Z-Y-Z, 2 SO(3)).
-    pub fn from_code(code: i32) -> Option<Self> {
-        match code {
-            1 => Some(OrientationMode::PaperZyz),
-            2 => Some(OrientationMode::So3),
-            _ => None,
-        }
-    }
-
-    /// The FMU's integer code.
-    pub fn code(self) -> i32 {
-        match self {
-            OrientationMode::PaperZyz => 1,
-            OrientationMode::So3 => 2,
-        }
+crate::coded! {
+    /// The orientation mapping in use (FMU parameter `orientation_mode`).
+    pub enum OrientationMode {
+        PaperZyz = 1, "paper_zyz", "the paper's Z-Y-Z Euler-angle scaling (singular at sin(beta) = 0)";
+        So3 = 2, "so3", "scaling on SO(3) through exp/log (the default)";
     }
 }
 

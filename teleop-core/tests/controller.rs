@@ -52,7 +52,7 @@ fn enabling_at_rest_moves_nothing() {
     let mut rig = Rig::at_home();
     let out = rig.tick();
     assert_eq!(out.mode, Mode::Enabled);
-    assert_eq!(out.status, Status(0), "{:?}", out.status);
+    assert_eq!(out.status, Status::empty(), "{:?}", out.status);
     assert!((v3(&out.x_sd) - Vec3::new(0.357, 0.0, 0.182)).norm() < 1e-12);
     assert!(out.err_pos < 1e-12 && out.err_rot < 1e-9);
     assert!(out.slave_tau.iter().all(|t| t.abs() < 1e-6), "{:?}", out.slave_tau);
@@ -74,7 +74,7 @@ fn the_target_moves_by_gp_times_the_master_displacement() {
             let out = rig.tick();
             let expect = x_sr + (rig.master_pos() - x_mr) * gp;
             assert!((v3(&out.x_sd) - expect).norm() < 1e-12, "Gp {gp}");
-            assert_eq!(out.status.0 & !Status::SLAVE_SATURATED, 0);
+            assert_eq!(out.status - Status::SLAVE_SATURATED, Status::empty());
         }
     }
 }
@@ -151,14 +151,14 @@ fn non_finite_inputs_give_zero_torques_then_a_clean_restart() {
         let mut inp = rig.inp;
         inp.slave_thetad[3] = bad;
         let out = rig.ctl.step(&inp);
-        assert!(out.status.has(Status::NON_FINITE_INPUT));
+        assert!(out.status.contains(Status::NON_FINITE_INPUT));
         assert!(out.master_tau.iter().chain(out.slave_tau.iter()).all(|t| *t == 0.0));
         assert!(out.x_sd.iter().all(|v| v.is_finite()));
     }
     // Back to good inputs: a bumpless restart from where the slave is (it did not follow the
     // master here, so that is its home), then following the master again.
     let out = rig.tick();
-    assert!(!out.status.has(Status::NON_FINITE_INPUT));
+    assert!(!out.status.contains(Status::NON_FINITE_INPUT));
     assert!((v3(&out.x_sd) - v3(&out.x_s)).norm() < 1e-12);
     assert!(out.slave_tau.iter().all(|t| t.abs() < 1e-6));
     assert!((v3(&good.x_sd) - v3(&out.x_s)).norm() > 5e-3, "the test did move the master");
@@ -178,7 +178,7 @@ fn an_unreachable_target_holds_the_last_valid_one() {
     for _ in 0..400 {
         rig.inp.master_q[2] += 0.001; // stretch the slider: 3 mm of slave reach a tick
         let out = rig.tick();
-        if out.status.has(Status::UNREACHABLE) {
+        if out.status.contains(Status::UNREACHABLE) {
             held = Some(out);
             break;
         }
@@ -301,7 +301,7 @@ fn impossible_measurements_give_zero_torques_and_a_status_bit_then_a_clean_resta
     rig.tick();
     rig.inp.master_q[0] += 0.02;
     let good = rig.tick();
-    assert_eq!(good.status.0 & Status::IMPLAUSIBLE_INPUT, 0);
+    assert!(!good.status.contains(Status::IMPLAUSIBLE_INPUT));
     let p = rig.master.params;
     let margin = p.plausible.position_margin;
     // Each measurement just beyond its envelope (joint range plus margin, largest rate), and
@@ -345,14 +345,14 @@ fn impossible_measurements_give_zero_torques_and_a_status_bit_then_a_clean_resta
     cases.push(ten);
     for inp in &cases {
         let out = rig.ctl.step(inp);
-        assert!(out.status.has(Status::IMPLAUSIBLE_INPUT), "{inp:?}: {:?}", out.status);
-        assert!(!out.status.has(Status::NON_FINITE_INPUT));
+        assert!(out.status.contains(Status::IMPLAUSIBLE_INPUT), "{inp:?}: {:?}", out.status);
+        assert!(!out.status.contains(Status::NON_FINITE_INPUT));
         assert!(out.master_tau.iter().chain(out.slave_tau.iter()).all(|t| *t == 0.0), "{inp:?}");
         assert_eq!(out.mode, Mode::Disabled);
     }
     // Back to plausible: a bumpless restart where the slave is, then following the master.
     let out = rig.tick();
-    assert_eq!(out.status.0 & (Status::IMPLAUSIBLE_INPUT | Status::NON_FINITE_INPUT), 0);
+    assert!(!out.status.intersects(Status::IMPLAUSIBLE_INPUT | Status::NON_FINITE_INPUT));
     assert!((v3(&out.x_sd) - v3(&out.x_s)).norm() < 1e-12);
     assert!(out.slave_tau.iter().all(|t| t.abs() < 1e-6));
     let x_mr = rig.master_pos();
@@ -362,7 +362,7 @@ fn impossible_measurements_give_zero_torques_and_a_status_bit_then_a_clean_resta
     // Within the envelope (the margin's edge) is a measurement like any other.
     let mut edge = rig.inp;
     edge.master_q[4] = p.joint_max[4] + margin[4] * 0.5;
-    assert!(!rig.ctl.step(&edge).status.has(Status::IMPLAUSIBLE_INPUT));
+    assert!(!rig.ctl.step(&edge).status.contains(Status::IMPLAUSIBLE_INPUT));
 }
 
 #[test]

@@ -645,7 +645,7 @@ fn specs_are_checked_and_fmu_codes_map_to_shapes() {
     for code in 1..=5 {
         let s = WallSpec::from_fmu(code, center, [0.0, 1.0, 1.0], 0.02, 1000.0, 1.0).unwrap().unwrap();
         assert_eq!(s.shape.code(), code);
-        assert_eq!(ShapeKind::from_code(code), Ok(Some(s.shape)));
+        assert_eq!(ShapeKind::from_fmu_code(code), Ok(Some(s.shape)));
         let w = s.wall().unwrap();
         // Shapes 1, 2, 3, 5 allow their centre region; the half-space allows the normal's side.
         let probe = Vec3::from(center) + Vec3::new(0.0, 1.0, 1.0).normalize() * 0.001;

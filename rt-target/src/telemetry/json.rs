@@ -2,27 +2,19 @@
 //! a gap is a publication the subscriber lost), `cycle` (the loop cycle: a step larger than the
 //! decimation is a sample the ring dropped) and `t` (s since the start).
 
-use serde_json::{json, Value};
+use serde_json::{json, Map, Value};
 
 use super::sample::{Event, EventKind, Sample};
+use super::SAMPLE_KEYS;
 use crate::bus::description::Arm;
 use crate::teleop::Fault;
 use teleop_core::controller::Status;
+use teleop_core::tick::{Field, OUTPUTS};
+use teleop_core::TickOutputs;
 
 /// Names of the core's status bits that are set.
-pub fn status_names(bits: u32) -> Vec<&'static str> {
-    const NAMES: [(u32, &str); 9] = [
-        (Status::NON_FINITE_INPUT, "non_finite_input"),
-        (Status::UNREACHABLE, "unreachable"),
-        (Status::JOINT_LIMIT, "joint_limit"),
-        (Status::NEAR_SINGULARITY, "near_singularity"),
-        (Status::WALL_NOT_PASSIVE, "wall_not_passive"),
-        (Status::MASTER_SATURATED, "master_saturated"),
-        (Status::SLAVE_SATURATED, "slave_saturated"),
-        (Status::EULER_DEGENERATE, "euler_degenerate"),
-        (Status::IMPLAUSIBLE_INPUT, "implausible_input"),
-    ];
-    NAMES.iter().filter(|(b, _)| bits & b != 0).map(|(_, n)| *n).collect()
+pub fn status_names(status: Status) -> Vec<&'static str> {
+    status.names().collect()
 }
 
 /// A fault as JSON.
@@ -55,7 +47,8 @@ fn nums(xs: &[f64]) -> Value {
 
 /// The payloads of one sample, in the order of [`super::SAMPLE_KEYS`]; `seq[k]` is the
 /// sequence number of key `k`.
-pub fn sample_payloads(s: &Sample, seq: &[u64; 8]) -> [Value; 8] {
+pub fn sample_payloads(s: &Sample, seq: &[u64; SAMPLE_KEYS.len()]) -> [Value; SAMPLE_KEYS.len()] {
+    let o = &s.out;
     let t = s.t_ns as f64 * 1e-9;
     let head = |k: usize| json!({ "seq": seq[k], "cycle": s.cycle, "t": t });
     let with = |k: usize, body: Value| {
@@ -67,32 +60,32 @@ pub fn sample_payloads(s: &Sample, seq: &[u64; 8]) -> [Value; 8] {
     };
     [
         with(0, json!({ "q": nums(&s.master_q), "qd": nums(&s.master_qd) })),
-        with(1, json!({ "x": nums(&s.x_m), "R": nums(&s.r_m) })),
+        with(1, json!({ "x": nums(&o.x_m), "R": nums(&o.r_m) })),
         with(2, json!({ "tau": nums(&s.master_tau) })),
         with(
             3,
-            json!({ "theta": nums(&s.slave_theta), "thetad": nums(&s.slave_thetad), "theta_des": nums(&s.slave_theta_des) }),
+            json!({ "theta": nums(&s.slave_theta), "thetad": nums(&s.slave_thetad), "theta_des": nums(&o.slave_theta_des) }),
         ),
         with(
             4,
-            json!({ "x": nums(&s.x_s), "R": nums(&s.r_s), "x_des": nums(&s.x_sd),
-                    "err_pos": finite_or_null(s.err_pos), "err_rot": finite_or_null(s.err_rot) }),
+            json!({ "x": nums(&o.x_s), "R": nums(&o.r_s), "x_des": nums(&o.x_sd),
+                    "err_pos": finite_or_null(o.err_pos), "err_rot": finite_or_null(o.err_rot) }),
         ),
         with(5, json!({ "tau": nums(&s.slave_tau) })),
         with(
             6,
-            json!({ "F": nums(&s.wall_f), "contact": s.wall_contact, "penetration": finite_or_null(s.wall_penetration) }),
+            json!({ "F": nums(&o.wall_f), "contact": o.wall_contact, "penetration": finite_or_null(o.wall_penetration) }),
         ),
         with(
             7,
             json!({
                 "state": s.state.name(),
-                "mode": match s.mode { 1 => "enabled", 2 => "clutched", _ => "disabled" },
+                "mode": o.mode.name(),
                 "enable": s.enable,
                 "deadman": s.deadman,
                 "clutch": s.clutch,
-                "status": s.status,
-                "status_names": status_names(s.status),
+                "status": o.status.bits(),
+                "status_names": status_names(o.status),
                 "fault": s.fault.as_ref().map(fault),
                 "latency_us": s.latency_ns as f64 * 1e-3,
                 "misses": s.misses,
@@ -101,7 +94,28 @@ pub fn sample_payloads(s: &Sample, seq: &[u64; 8]) -> [Value; 8] {
                 "send_failures": s.send_failures,
             }),
         ),
+        with(8, controller_outputs(&s.out)),
     ]
+}
+
+/// Every output of the controller core's table ([`OUTPUTS`]) under its contract name (the
+/// FMU's): arrays as arrays, a scalar as a number, the mode by name, the status as its bits.
+pub fn controller_outputs(out: &TickOutputs) -> Value {
+    let mut o = out.with_euler();
+    let mut m = Map::new();
+    for row in OUTPUTS {
+        let v = match row.field {
+            Field::Reals(get) => match get(&mut o) {
+                [x] => finite_or_null(*x),
+                xs => nums(xs),
+            },
+            Field::Boolean(get) => json!(*get(&mut o)),
+            Field::Mode(get) => json!(get(&mut o).name()),
+            Field::Status(get) => json!(get(&mut o).bits()),
+        };
+        m.insert(row.name.to_owned(), v);
+    }
+    Value::Object(m)
 }
 
 /// An event as JSON (published on `fault` for faults, logged for all).

@@ -3,7 +3,7 @@
 //! drains the rings, logs events and publishes ([`publisher`]), and the `watch` subscriber.
 //!
 //! Keys: `teleop/<rig>/{master,slave}/{joint_state,pose,torque}` and
-//! `teleop/<rig>/{wall,state,stats,fault}`. The binary subscribes to nothing: it takes no
+//! `teleop/<rig>/{wall,state,controller,stats,fault}`. The binary subscribes to nothing: it takes no
 //! parameters over the network.
 
 pub mod json;
@@ -15,8 +15,9 @@ pub mod watch;
 pub use publisher::{spawn, PublisherReport, Rings, Sinks};
 pub use sample::{Event, EventKind, Sample, TimingSample};
 
-/// The key suffixes published per sample, in the order [`json::sample_payloads`] returns them.
-pub const SAMPLE_KEYS: [&str; 8] = [
+/// The key suffixes published per sample, in the order [`json::sample_payloads`] returns them
+/// (`controller`: every output of the core by its contract name, as the FMU names it).
+pub const SAMPLE_KEYS: [&str; 9] = [
     "master/joint_state",
     "master/pose",
     "master/torque",
@@ -25,6 +26,7 @@ pub const SAMPLE_KEYS: [&str; 8] = [
     "slave/torque",
     "wall",
     "state",
+    "controller",
 ];
 
 /// The full key of `suffix` for rig `rig`.

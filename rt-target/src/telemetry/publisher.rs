@@ -100,6 +100,11 @@ impl Sink for Nowhere {
     }
 }
 
+/// Sink key of the timing statistics (after the sample keys).
+const STATS: usize = SAMPLE_KEYS.len();
+/// Sink key of faults.
+const FAULT: usize = STATS + 1;
+
 /// The key suffixes in publisher order.
 fn suffixes() -> Vec<&'static str> {
     let mut k = SAMPLE_KEYS.to_vec();
@@ -232,7 +237,7 @@ pub fn spawn(
             }
         }
         ready.store(true, Ordering::Release);
-        let mut seq = [0u64; 10];
+        let mut seq = [0u64; FAULT + 1];
         let mut window = Window {
             latency: Histogram::new(5000),
             period: Histogram::new(5000),
@@ -268,15 +273,15 @@ pub fn spawn(
                     crate::errln!("teleop-rt: {}", json::event_line(&e));
                 }
                 if matches!(e.kind, EventKind::Fault(_)) {
-                    put(&mut sink, &mut report, 9, json::event(&e, seq[9]).to_string());
-                    seq[9] += 1;
+                    put(&mut sink, &mut report, FAULT, json::event(&e, seq[FAULT]).to_string());
+                    seq[FAULT] += 1;
                 }
                 report.events.push(e);
             }
             while let Some(s) = rings.samples.pop() {
                 report.samples += 1;
                 (last_cycle, last_t) = (s.cycle, s.t_ns as f64 * 1e-9);
-                let payloads = json::sample_payloads(&s, seq[..8].try_into().expect("8 keys"));
+                let payloads = json::sample_payloads(&s, seq[..STATS].try_into().expect("one per sample key"));
                 for (k, p) in payloads.iter().enumerate() {
                     put(&mut sink, &mut report, k, p.to_string());
                     seq[k] += 1;
@@ -287,9 +292,9 @@ pub fn spawn(
             report.events_dropped = rings.events.dropped();
             let window_s = last_stats.elapsed().as_secs_f64();
             if window_s >= sinks.stats_period_s || (stopping && window.work.count() > 0) {
-                let v = window.json(seq[8], last_t, window_s, &report, last_cycle);
-                put(&mut sink, &mut report, 8, v.to_string());
-                seq[8] += 1;
+                let v = window.json(seq[STATS], last_t, window_s, &report, last_cycle);
+                put(&mut sink, &mut report, STATS, v.to_string());
+                seq[STATS] += 1;
                 last_stats = std::time::Instant::now();
             }
             if stopping {

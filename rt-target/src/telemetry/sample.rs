@@ -2,6 +2,7 @@
 //! events (state changes, faults, injections). All `Copy`, no heap.
 
 use crate::teleop::{Fault, Injection, TeleopState};
+use teleop_core::TickOutputs;
 
 /// The rig's state in one cycle.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -12,52 +13,29 @@ pub struct Sample {
     pub t_ns: u64,
     /// Teleoperation state.
     pub state: TeleopState,
-    /// The controller core's mode code (0 disabled, 1 enabled, 2 clutched).
-    pub mode: i32,
     /// Operator switches.
     pub enable: bool,
     /// Deadman.
     pub deadman: bool,
     /// Clutch.
     pub clutch: bool,
-    /// The core's status bits.
-    pub status: u32,
     /// The latched fault.
     pub fault: Option<Fault>,
     /// Master joints.
     pub master_q: [f64; 6],
     /// Master joint rates (filtered).
     pub master_qd: [f64; 6],
-    /// Master torques commanded.
-    pub master_tau: [f64; 6],
     /// Slave actuators.
     pub slave_theta: [f64; 6],
     /// Slave actuator rates (filtered).
     pub slave_thetad: [f64; 6],
-    /// Slave targets.
-    pub slave_theta_des: [f64; 6],
-    /// Slave torques commanded.
+    /// Slave torques commanded (the core's, through the safety layer).
     pub slave_tau: [f64; 6],
-    /// Master stick position, m.
-    pub x_m: [f64; 3],
-    /// Master stick orientation, row-major.
-    pub r_m: [f64; 9],
-    /// Slave tool position, m.
-    pub x_s: [f64; 3],
-    /// Slave tool orientation.
-    pub r_s: [f64; 9],
-    /// Desired slave tool position, m.
-    pub x_sd: [f64; 3],
-    /// Position error, m.
-    pub err_pos: f64,
-    /// Orientation error, rad.
-    pub err_rot: f64,
-    /// Wall force on the stick, N.
-    pub wall_f: [f64; 3],
-    /// In contact with a wall.
-    pub wall_contact: bool,
-    /// Wall penetration, m.
-    pub wall_penetration: f64,
+    /// Master torques commanded (likewise).
+    pub master_tau: [f64; 6],
+    /// The controller core's outputs this cycle (mode, status, poses, errors, wall; its
+    /// torques before the safety layer).
+    pub out: TickOutputs,
     /// This cycle's wake-up latency, ns.
     pub latency_ns: u64,
     /// Deadlines missed so far.

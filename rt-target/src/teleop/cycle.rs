@@ -406,29 +406,17 @@ impl<H: Hardware> Teleop<H> {
             cycle: t.cycle,
             t_ns: self.t_ns,
             state: self.sm.state(),
-            mode: out.mode.code(),
             enable: self.inputs.enable,
             deadman: self.inputs.deadman,
             clutch: self.inputs.clutch,
-            status: out.status.0,
             fault: self.sm.fault(),
             master_q: fb.master.q,
             master_qd: self.qd[0],
-            master_tau: cmd.master_tau,
             slave_theta: fb.slave.q,
             slave_thetad: self.qd[1],
-            slave_theta_des: out.slave_theta_des,
             slave_tau: cmd.slave_tau,
-            x_m: out.x_m,
-            r_m: out.r_m,
-            x_s: out.x_s,
-            r_s: out.r_s,
-            x_sd: out.x_sd,
-            err_pos: out.err_pos,
-            err_rot: out.err_rot,
-            wall_f: out.wall_f,
-            wall_contact: out.wall_contact,
-            wall_penetration: out.wall_penetration,
+            master_tau: cmd.master_tau,
+            out: *out,
             latency_ns: t.latency_ns,
             misses: t.misses,
             consecutive_misses: t.consecutive_misses,
@@ -493,7 +481,7 @@ impl<H: Hardware> CycleTask for Teleop<H> {
         for j in 0..6 {
             following[j] = self.out.slave_theta_des[j] - self.fb.slave.q[j];
         }
-        let non_finite = self.out.status.has(Status::NON_FINITE_INPUT);
+        let non_finite = self.out.status.contains(Status::NON_FINITE_INPUT);
         let fault = self.safety.check(state, t, &self.fb, &self.cmd, non_finite, &following);
         let si = StateInputs {
             enable: self.inputs.enable,

@@ -24,49 +24,30 @@ use serde::Deserialize;
 /// is meaningless and the fallback direction is used.
 const DEGENERATE: f64 = 1e-12;
 
-/// The kind of a wall shape, with the integer code of the FMU parameter `wall.shape`
-/// (`0` means no wall and has no kind).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ShapeKind {
-    /// Code 1: an infinite circular cylinder about an axis.
-    Cylinder,
-    /// Code 2: the paper's circular working area: the semi-infinite cylinder standing on a
-    /// disc in a plane (inside the circle's cylinder and on the normal's side of the plane).
-    CircularArea,
-    /// Code 3: a ball.
-    Sphere,
-    /// Code 4: a half-space bounded by a plane (the solid is behind the normal).
-    HalfSpace,
-    /// Code 5: an oriented box.
-    Box,
+crate::coded! {
+    /// The kind of a wall shape, with the integer code of the FMU parameter `wall.shape`
+    /// (`0` means no wall and has no kind) and the name of the wall JSON's `shape`.
+    #[derive(Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    pub enum ShapeKind {
+        Cylinder = 1, "cylinder", "an infinite circular cylinder about an axis (inside allowed)";
+        CircularArea = 2, "circular_area",
+            "the paper's circular working area: the semi-infinite cylinder standing on a disc in a plane";
+        Sphere = 3, "sphere", "a ball";
+        HalfSpace = 4, "half_space", "a half-space bounded by a plane (the solid is behind the normal)";
+        Box = 5, "box", "an oriented box";
+    }
 }
 
 impl ShapeKind {
     /// The FMU code of "no wall".
     pub const NONE_CODE: i32 = 0;
 
-    /// The FMU code (1 cylinder, 2 circular area, 3 sphere, 4 half-space, 5 box).
-    pub fn code(self) -> i32 {
-        match self {
-            ShapeKind::Cylinder => 1,
-            ShapeKind::CircularArea => 2,
-            ShapeKind::Sphere => 3,
-            ShapeKind::HalfSpace => 4,
-            ShapeKind::Box => 5,
-        }
-    }
-
     /// The kind of an FMU code: `Ok(None)` for 0 (no wall), an error for an unknown code.
-    pub fn from_code(code: i32) -> Result<Option<ShapeKind>, WallError> {
+    pub fn from_fmu_code(code: i32) -> Result<Option<ShapeKind>, WallError> {
         match code {
-            0 => Ok(None),
-            1 => Ok(Some(ShapeKind::Cylinder)),
-            2 => Ok(Some(ShapeKind::CircularArea)),
-            3 => Ok(Some(ShapeKind::Sphere)),
-            4 => Ok(Some(ShapeKind::HalfSpace)),
-            5 => Ok(Some(ShapeKind::Box)),
-            _ => Err(WallError::UnknownShapeCode(code)),
+            Self::NONE_CODE => Ok(None),
+            _ => ShapeKind::from_code(code).map(Some).ok_or(WallError::UnknownShapeCode(code)),
         }
     }
 }

@@ -106,7 +106,7 @@ impl WallSpec {
         k1: f64,
         k2: f64,
     ) -> Result<Option<WallSpec>, WallError> {
-        let Some(kind) = ShapeKind::from_code(shape)? else { return Ok(None) };
+        let Some(kind) = ShapeKind::from_fmu_code(shape)? else { return Ok(None) };
         let allowed = if kind == ShapeKind::HalfSpace { Side::Outside } else { Side::Inside };
         let rotation = if kind == ShapeKind::Box {
             let a = Vec3::from(axis);

@@ -96,26 +96,12 @@ impl crate::params::DataFile for Chula3Params {
     }
 }
 
-/// Which singularities a configuration is near (bit set).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Singularities(pub u8);
-
-impl Singularities {
-    /// Wrist centre on the base axis.
-    pub const SHOULDER: u8 = 1;
-    /// Arm stretched or folded.
-    pub const ELBOW: u8 = 2;
-    /// Joints 4 and 6 aligned.
-    pub const WRIST: u8 = 4;
-
-    /// True when no flag is set.
-    pub fn is_empty(&self) -> bool {
-        self.0 == 0
-    }
-
-    /// True when `flag` is set.
-    pub fn contains(&self, flag: u8) -> bool {
-        self.0 & flag != 0
+crate::flags! {
+    /// Which singularities a configuration is near.
+    pub struct Singularities: u8 {
+        SHOULDER = 1, "shoulder", "wrist centre on the base axis";
+        ELBOW = 2, "elbow", "arm stretched or folded";
+        WRIST = 4, "wrist", "joints 4 and 6 aligned";
     }
 }
 
@@ -270,7 +256,7 @@ impl Chula3 {
 
         let rho = sqrt(w.x * w.x + w.y * w.y);
         if rho < p.singularity.shoulder_radius {
-            out.near.0 |= Singularities::SHOULDER;
+            out.near |= Singularities::SHOULDER;
         }
         // On the base axis any theta1 works: keep the current one.
         let theta1_front = if rho < 1e-12 { current[0] } else { atan2(w.y, w.x) };
@@ -296,7 +282,7 @@ impl Chula3 {
             for theta3 in [theta3_a, wrap_angle(PI - theta3_a)].into_iter().take(elbows) {
                 let (s3, c3) = libm::sincos(theta3);
                 if libm::fabs(c3) < p.singularity.elbow_cos {
-                    out.near.0 |= Singularities::ELBOW;
+                    out.near |= Singularities::ELBOW;
                 }
                 let a = l2 - l3 * s3;
                 let b = l3 * c3;
@@ -348,7 +334,7 @@ impl Chula3 {
         for arm in &arms.q[..arms.count] {
             let wrist = self.wrist_solutions(pose, arm, current);
             if wrist.near {
-                out.near.0 |= Singularities::WRIST;
+                out.near |= Singularities::WRIST;
             }
             for w in &wrist.q[..wrist.count] {
                 out.q[out.count] = [arm[0], arm[1], arm[2], w[0], w[1], w[2]];
@@ -392,9 +378,9 @@ impl Chula3 {
                         + (0..3).map(|i| wts[i + 3] * (w[i] - current[i + 3]) * (w[i] - current[i + 3])).sum::<f64>();
                     if best.is_none_or(|(_, b)| d < b) {
                         best = Some(([arm[0], arm[1], arm[2], w[0], w[1], w[2]], d));
-                        near.0 &= !Singularities::WRIST;
+                        near.remove(Singularities::WRIST);
                         if wrist.near {
-                            near.0 |= Singularities::WRIST;
+                            near |= Singularities::WRIST;
                         }
                     }
                 }

@@ -177,7 +177,7 @@ fn run_and_compare(io: &Io, fmu: &mut InstanceCS, ctl: &mut Controller, range: s
         for (i, (got, exp)) in reals.iter().zip(real_outputs(&want)).enumerate() {
             assert_eq!(got.to_bits(), exp.to_bits(), "tick {k}, {}: FMU {got:e}, teleop-core {exp:e}", io.names[i]);
         }
-        let exp = [want.wall_contact as i32, want.mode.code(), want.status.0 as i32, k as i32 + 1];
+        let exp = [want.wall_contact as i32, want.mode.code(), i32::from(want.status), k as i32 + 1];
         assert_eq!(ints, exp, "tick {k}: (wall.contact, mode, status, ticks)");
         stats.contacts += want.wall_contact as usize;
         stats.modes[want.mode.code() as usize] += 1;
