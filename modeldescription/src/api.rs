@@ -515,6 +515,9 @@ pub unsafe fn get_string_status<M: Model>(
 pub const DOC_MODEL_DESCRIPTION: u32 = 0;
 /// `documentation/index.html`.
 pub const DOC_HTML: u32 = 1;
+/// The model's section of the interface contract, Markdown (`cargo xtask docs` assembles
+/// `docs/interface.md` from these).
+pub const DOC_INTERFACE: u32 = 2;
 
 /// Renders a document of the model (for the packager): writes it to `buf` if `cap` is large
 /// enough and always stores its length in `*len`. Returns 0 on success, 1 if the table is
@@ -523,6 +526,7 @@ pub unsafe fn export_document<M: Model>(what: u32, buf: *mut u8, cap: usize, len
     let r = catch_unwind(|| match Description::<M>::of_model() {
         Ok(d) if what == DOC_MODEL_DESCRIPTION => Some((0, d.xml().to_owned())),
         Ok(d) if what == DOC_HTML => Some((0, docs::html(&d))),
+        Ok(d) if what == DOC_INTERFACE => Some((0, crate::markdown::interface_section(&d))),
         Ok(_) => None,
         Err(e) => Some((1, e.to_string())),
     });

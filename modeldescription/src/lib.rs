@@ -20,6 +20,7 @@ pub mod importer;
 mod instance;
 pub mod logging;
 mod macros;
+mod markdown;
 mod model;
 pub mod rules;
 mod state;
