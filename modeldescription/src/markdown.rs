@@ -76,7 +76,8 @@ fn unit_text(v: &ScalarVariable) -> String {
 
 fn experiment_line<M: 'static>(d: &Description<M>) -> String {
     let e = &d.info.default_experiment;
-    let mut s = format!("modelIdentifier `{}`; default experiment from {} s", d.info.model_identifier, number(e.start_time));
+    let mut s =
+        format!("modelIdentifier `{}`; default experiment from {} s", d.info.model_identifier, number(e.start_time));
     if let Some(stop) = e.stop_time {
         let _ = write!(s, " to {} s", number(stop));
     }
@@ -87,6 +88,48 @@ fn experiment_line<M: 'static>(d: &Description<M>) -> String {
         let _ = write!(s, "; one `fmi2DoStep` takes at most {max} internal steps (a longer step is refused)");
     }
     s + "."
+}
+
+/// Names of the variables at 1-based `indices`, an array's whole run as `name[1..n]`.
+fn names(vars: &[ScalarVariable], indices: &[usize]) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < indices.len() {
+        let (name, n) = run(&vars[indices[k] - 1..]);
+        let whole = n > 1 && indices[k..].iter().take(n).copied().eq(indices[k]..indices[k] + n);
+        if whole {
+            out.push(format!("`{name}`"));
+            k += n;
+        } else {
+            out.push(format!("`{}`", vars[indices[k] - 1].name));
+            k += 1;
+        }
+    }
+    out
+}
+
+/// Which outputs follow an input at the same communication point (`dependencies`): what an
+/// importer needs to know about algebraic loops.
+fn feedthrough_line(vars: &[ScalarVariable]) -> String {
+    let mut items = Vec::new();
+    let mut rest = vars;
+    while !rest.is_empty() {
+        let (name, n) = run(rest);
+        if let Some(deps) = rest[0].dependencies.as_deref().filter(|d| !d.is_empty()) {
+            items.push(format!("`{name}` on {}", names(vars, deps).join(", ")));
+        }
+        rest = &rest[n..];
+    }
+    if items.is_empty() {
+        "No output depends directly on an input (every output declares `dependencies=\"\"`): \
+         outputs change only in `fmi2DoStep`."
+            .to_owned()
+    } else {
+        format!(
+            "Direct feedthrough (outputs that follow inputs at the same communication point): {}.",
+            items.join("; ")
+        )
+    }
 }
 
 /// The model's section of the interface contract: its description, default experiment and
@@ -114,7 +157,7 @@ pub fn interface_section<M: 'static>(d: &Description<M>) -> String {
         let _ = writeln!(md, "| {} |", cells.join(" | "));
         rest = tail;
     }
-    md
+    md + "\n" + &feedthrough_line(&d.variables) + "\n"
 }
 
 #[cfg(test)]
@@ -130,6 +173,7 @@ mod tests {
         mode: i32,
         on: bool,
         err: f64,
+        force: f64,
     }
 
     fn table() -> Description<Arm> {
@@ -140,10 +184,18 @@ mod tests {
             .unit_each(&[("rad", "deg"), ("m", ""), ("rad", "deg")])
             .start_each(&[0.0, 0.425, 1e-7])
             .describe("joints (2: prismatic)");
-        t.real("k", |m| &mut m.k).parameter().tunable().start(1000.0).min(0.0).max(1e8).unit("N/m").display_unit("N/mm");
+        t.real("k", |m| &mut m.k)
+            .parameter()
+            .tunable()
+            .start(1000.0)
+            .min(0.0)
+            .max(1e8)
+            .unit("N/m")
+            .display_unit("N/mm");
         t.integer("mode", |m| &mut m.mode).parameter().start(2).min(1.0).max(2.0).describe("1 a, 2 b");
         t.boolean("on", |m| &mut m.on).input().start(true).describe("*on* or _off_");
         t.real("err", |m| &mut m.err).output().unit("m").depends_on(&[]).describe("|x - y|");
+        t.real("force", |m| &mut m.force).output().unit("N").depends_on(&["on", "q"]);
         let info = ModelInfo {
             model_name: "arm",
             model_identifier: "arm",
@@ -178,8 +230,23 @@ mod tests {
                 "| `mode` | Integer | parameter | fixed |  | 2 | 1 | 2 | 1 a, 2 b |",
                 "| `on` | Boolean | input | discrete |  | true |  |  | \\*on\\* or \\_off_ |",
                 "| `err` | Real | output | continuous | m |  |  |  | \\|x - y\\| |",
+                "| `force` | Real | output | continuous | N |  |  |  |  |",
+                "",
+                "Direct feedthrough (outputs that follow inputs at the same communication point): \
+                 `force` on `q[1..3]`, `on`.",
             ]
         );
+    }
+
+    #[test]
+    fn dependencies_on_part_of_an_array_name_the_elements() {
+        let d = table();
+        // q[1] = 2, q[2] = 3, q[3] = 4 (1-based); on = 7.
+        assert_eq!(names(&d.variables, &[2, 3, 4, 7]), ["`q[1..3]`", "`on`"]);
+        assert_eq!(names(&d.variables, &[3, 4]), ["`q[2]`", "`q[3]`"]);
+        assert_eq!(names(&d.variables, &[2, 4]), ["`q[1]`", "`q[3]`"]);
+        let none: Vec<ScalarVariable> = d.variables.iter().filter(|v| v.name != "force").cloned().collect();
+        assert!(feedthrough_line(&none).starts_with("No output depends directly on an input"));
     }
 
     #[test]

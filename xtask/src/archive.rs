@@ -60,7 +60,12 @@ mod tests {
     use std::io::Read;
 
     fn docs() -> Documents {
-        Documents { xml: "<x guid=\"{g}\"/>".into(), html: "<html/>".into(), guid: "{g}".into() }
+        Documents {
+            xml: "<x guid=\"{g}\"/>".into(),
+            html: "<html/>".into(),
+            guid: "{g}".into(),
+            interface: String::new(),
+        }
     }
 
     #[test]

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use libloading::Library;
+use modeldescription::api::{DOC_HTML, DOC_INTERFACE, DOC_MODEL_DESCRIPTION};
 
 /// Every function an FMI 2.0 co-simulation binary must export (fmpy refuses one that lacks any).
 pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
@@ -52,6 +53,8 @@ pub struct Documents {
     pub html: String,
     /// The GUID found in the XML.
     pub guid: String,
+    /// The model's section of `docs/interface.md` (Markdown).
+    pub interface: String,
 }
 
 fn document(f: ExportDocument, what: u32) -> Result<String, String> {
@@ -93,8 +96,9 @@ pub fn documents(so: &Path, model_identifier: &str) -> Result<Documents, String>
     let f = unsafe { lib.get::<ExportDocument>(b"modeldescription_export_document") }.map_err(|e| {
         format!("{} has no modeldescription_export_document (not built with export_fmi2!?): {e}", so.display())
     })?;
-    let xml = document(*f, 0).map_err(|e| format!("{}: {e}", so.display()))?;
-    let html = document(*f, 1).map_err(|e| format!("{}: {e}", so.display()))?;
+    let xml = document(*f, DOC_MODEL_DESCRIPTION).map_err(|e| format!("{}: {e}", so.display()))?;
+    let html = document(*f, DOC_HTML).map_err(|e| format!("{}: {e}", so.display()))?;
+    let interface = document(*f, DOC_INTERFACE).map_err(|e| format!("{}: {e}", so.display()))?;
     let declared = attribute(&xml, "modelIdentifier");
     if declared != Some(model_identifier) {
         return Err(format!(
@@ -103,7 +107,7 @@ pub fn documents(so: &Path, model_identifier: &str) -> Result<Documents, String>
         ));
     }
     let guid = attribute(&xml, "guid").ok_or("the XML has no guid")?.to_owned();
-    Ok(Documents { xml, html, guid })
+    Ok(Documents { xml, html, guid, interface })
 }
 
 #[cfg(test)]

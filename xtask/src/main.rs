@@ -2,39 +2,53 @@
 //! writes `dist/<modelIdentifier>.fmu`; with `--examples` also the example FMUs crates list
 //! under `[package.metadata.fmu-examples]`, into `target/test-fmus/`.
 //!
+//! `cargo xtask docs [--check]`: builds the same FMU libraries and writes the interface
+//! contract `docs/interface.md` from them (see [`interface`]); `--check` only compares and
+//! exits with 1 when the file is not what would be written.
+//!
 //! FMU crates are found by `[package.metadata.fmu] model-identifier = "..."` in their
 //! Cargo.toml, so new crates need no change here. The XML and documentation come from the
 //! built library itself (`modeldescription_export_document`), so they match its GUID.
 
 mod archive;
 mod discover;
+mod interface;
 mod library;
 mod ssp;
+mod xmlscan;
 
 use std::process::{Command, ExitCode};
 
 use discover::{FmuTarget, Kind};
 
 const USAGE: &str = concat!(
-    "usage: cargo xtask dist [--examples]\n",
+    "usage: cargo xtask dist [--examples] | cargo xtask docs [--check]\n",
     "  dist        build every crate with [package.metadata.fmu] and write dist/<id>.fmu\n",
-    "  --examples  also package [package.metadata.fmu-examples] into target/test-fmus/<id>.fmu",
+    "  --examples  also package [package.metadata.fmu-examples] into target/test-fmus/<id>.fmu\n",
+    "  docs        build the same crates and write docs/interface.md from their tables\n",
+    "  --check     write nothing; exit 1 when docs/interface.md is not current",
 );
+
+/// The closed loop's system file, relative to the workspace root.
+pub(crate) const SYSTEM_FILE: &str = "cosim/data/system.json";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let examples = match args.iter().map(String::as_str).collect::<Vec<_>>()[..] {
-        ["dist"] => false,
-        ["dist", "--examples"] => true,
+    let (name, result) = match args.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+        ["dist"] => ("dist", dist(false).map(|()| true)),
+        ["dist", "--examples"] => ("dist", dist(true).map(|()| true)),
+        ["docs"] => ("docs", docs(false)),
+        ["docs", "--check"] => ("docs", docs(true)),
         _ => {
             eprintln!("{USAGE}");
             return ExitCode::from(2);
         }
     };
-    match dist(examples) {
-        Ok(()) => ExitCode::SUCCESS,
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
         Err(e) => {
-            eprintln!("xtask dist: {e}");
+            eprintln!("xtask {name}: {e}");
             ExitCode::FAILURE
         }
     }
@@ -74,9 +88,44 @@ fn dist(examples: bool) -> Result<(), String> {
     write_system(&ws.root)
 }
 
-/// `dist/<system>.ssp` from `cosim/data/system.json`, once every FMU it names is in `dist/`.
+/// The FMU library targets (not the examples), by modelIdentifier.
+fn libraries(ws: &discover::Workspace) -> Vec<FmuTarget> {
+    let mut libs: Vec<FmuTarget> = ws.targets.iter().filter(|t| t.kind == Kind::Lib).cloned().collect();
+    libs.sort_by(|a, b| a.model_identifier.cmp(&b.model_identifier));
+    libs
+}
+
+/// Writes `docs/interface.md`, or with `check` tells whether it is current (`Ok(false)`: not).
+fn docs(check: bool) -> Result<bool, String> {
+    let ws = discover::workspace(&mut cargo())?;
+    let libs = libraries(&ws);
+    build(&libs)?;
+    let text = interface::generate(&ws.root, &interface::load(&libs, &ws.target_dir)?)?;
+    let out = ws.root.join(interface::OUTPUT);
+    if !check {
+        std::fs::write(&out, &text).map_err(|e| format!("{}: {e}", out.display()))?;
+        println!("xtask docs: wrote {}", out.display());
+        return Ok(true);
+    }
+    let current = std::fs::read_to_string(&out).unwrap_or_default();
+    let Some(diff) = interface::first_difference(&current, &text) else {
+        println!("xtask docs: {} is current", interface::OUTPUT);
+        return Ok(true);
+    };
+    let fresh = ws.target_dir.join("interface.md");
+    std::fs::write(&fresh, &text).map_err(|e| format!("{}: {e}", fresh.display()))?;
+    eprintln!(
+        "xtask docs: {} is not what the tables give ({diff}); see `diff -u {} {}`, and run `cargo xtask docs`",
+        interface::OUTPUT,
+        interface::OUTPUT,
+        fresh.display()
+    );
+    Ok(false)
+}
+
+/// `dist/<system>.ssp` from the system file, once every FMU it names is in `dist/`.
 fn write_system(root: &std::path::Path) -> Result<(), String> {
-    let file = root.join("cosim/data/system.json");
+    let file = root.join(SYSTEM_FILE);
     if !file.exists() {
         return Ok(());
     }

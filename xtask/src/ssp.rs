@@ -9,25 +9,54 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
+use crate::xmlscan::{self, Var};
+
 /// A component of the system file.
-struct Component {
-    name: String,
-    fmu: String,
+pub struct Component {
+    /// Its name in the system.
+    pub name: String,
+    /// The FMU file, `<modelIdentifier>.fmu`.
+    pub fmu: String,
+}
+
+/// A connection as the file gives it: `size` elements from `[1]` on, or one scalar.
+pub struct Wire {
+    /// (component, variable) of the output.
+    pub from: (String, String),
+    /// (component, variable) of the input.
+    pub to: (String, String),
+    /// The element count of an array connection.
+    pub size: Option<u64>,
 }
 
 /// One scalar connection.
-struct Link {
-    from: (String, String),
-    to: (String, String),
+pub struct Link {
+    /// (component, variable) of the output.
+    pub from: (String, String),
+    /// (component, variable) of the input.
+    pub to: (String, String),
 }
 
-/// The system file, arrays expanded.
+impl Wire {
+    /// The scalar connections: one, or one per element `[1]..[size]`.
+    pub fn links(&self) -> Vec<Link> {
+        let Some(n) = self.size else {
+            return vec![Link { from: self.from.clone(), to: self.to.clone() }];
+        };
+        let at = |(c, v): &(String, String), i: u64| (c.clone(), format!("{v}[{i}]"));
+        (1..=n).map(|i| Link { from: at(&self.from, i), to: at(&self.to, i) }).collect()
+    }
+}
+
+/// The system file.
 pub struct System {
     name: String,
     start_time: f64,
     stop_time: f64,
-    components: Vec<Component>,
-    links: Vec<Link>,
+    /// The components, in the file's order.
+    pub components: Vec<Component>,
+    /// The connections as the file gives them.
+    pub wires: Vec<Wire>,
 }
 
 fn field<'a>(v: &'a Value, key: &str, what: &str) -> Result<&'a Value, String> {
@@ -56,28 +85,23 @@ impl System {
         for c in field(&v, "components", &what)?.as_array().ok_or(format!("{what}: `components` must be a list"))? {
             components.push(Component { name: text(c, "name", &what)?, fmu: text(c, "fmu", &what)? });
         }
-        let mut links = Vec::new();
+        let mut wires = Vec::new();
         for c in field(&v, "connections", &what)?.as_array().ok_or(format!("{what}: `connections` must be a list"))? {
             let (from, to) = (end(c, "from", &what)?, end(c, "to", &what)?);
-            match c.get("size").and_then(Value::as_u64) {
-                None => links.push(Link { from, to }),
-                Some(n) => {
-                    for i in 1..=n {
-                        links.push(Link {
-                            from: (from.0.clone(), format!("{}[{i}]", from.1)),
-                            to: (to.0.clone(), format!("{}[{i}]", to.1)),
-                        });
-                    }
-                }
-            }
+            wires.push(Wire { from, to, size: c.get("size").and_then(Value::as_u64) });
         }
         Ok(System {
             name: text(&v, "name", &what)?,
             start_time: num("start_time")?,
             stop_time: num("stop_time")?,
             components,
-            links,
+            wires,
         })
+    }
+
+    /// Every scalar connection, arrays expanded.
+    fn links(&self) -> Vec<Link> {
+        self.wires.iter().flat_map(Wire::links).collect()
     }
 
     /// The FMU files the system needs, in `dir`.
@@ -86,8 +110,8 @@ impl System {
     }
 }
 
-/// Causality and type of the variables of an FMU, from its modelDescription.xml.
-fn variables(fmu: &Path) -> Result<BTreeMap<String, (String, String)>, String> {
+/// The variables of an FMU, from its modelDescription.xml.
+fn variables(fmu: &Path) -> Result<BTreeMap<String, Var>, String> {
     let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let mut xml = String::new();
@@ -95,25 +119,31 @@ fn variables(fmu: &Path) -> Result<BTreeMap<String, (String, String)>, String> {
         .map_err(|e| format!("{}: {e}", fmu.display()))?
         .read_to_string(&mut xml)
         .map_err(|e| format!("{}: {e}", fmu.display()))?;
-    let mut out = BTreeMap::new();
-    // Our own emitter writes one <ScalarVariable ...> start tag per variable followed by its
-    // type element; a small scan is enough and keeps xtask free of an XML parser.
-    for chunk in xml.split("<ScalarVariable ").skip(1) {
-        let attr = |name: &str| -> Option<String> {
-            let key = format!(" {name}=\"");
-            let head = format!(" {chunk}");
-            let start = head.find(&key)? + key.len();
-            Some(head[start..].split('"').next()?.to_owned())
-        };
-        let name = attr("name").ok_or_else(|| format!("{}: a ScalarVariable without name", fmu.display()))?;
-        let causality = attr("causality").unwrap_or_else(|| "local".into());
-        let ty = ["Real", "Integer", "Boolean", "String", "Enumeration"]
-            .into_iter()
-            .find(|t| chunk.contains(&format!("<{t}")))
-            .ok_or_else(|| format!("{}: {name} has no type element", fmu.display()))?;
-        out.insert(name, (causality, ty.to_owned()));
+    xmlscan::variables(&xml, &fmu.display().to_string())
+}
+
+/// Checks one scalar connection against the components' variables: both ends exist, an output
+/// drives an input, of the same type. Returns the two ends' variables.
+pub fn check_link<'a>(
+    vars: &'a BTreeMap<String, BTreeMap<String, Var>>,
+    from: &(String, String),
+    to: &(String, String),
+) -> Result<(&'a Var, &'a Var), String> {
+    let look = |(c, n): &(String, String)| -> Result<&'a Var, String> {
+        let table = vars.get(c).ok_or_else(|| format!("connection names unknown component `{c}`"))?;
+        table.get(n).ok_or_else(|| format!("component `{c}` has no variable `{n}`"))
+    };
+    let (a, b) = (look(from)?, look(to)?);
+    if a.causality != "output" {
+        return Err(format!("{}.{} is {}, not an output", from.0, from.1, a.causality));
     }
-    Ok(out)
+    if b.causality != "input" {
+        return Err(format!("{}.{} is {}, not an input", to.0, to.1, b.causality));
+    }
+    if a.ty != b.ty {
+        return Err(format!("{}.{} ({}) -> {}.{} ({})", from.0, from.1, a.ty, to.0, to.1, b.ty));
+    }
+    Ok((a, b))
 }
 
 fn escape(s: &str) -> String {
@@ -128,24 +158,11 @@ pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
     }
     // connectors[component] = {variable: (kind, type)}
     let mut connectors: BTreeMap<&str, BTreeMap<&str, (&str, String)>> = BTreeMap::new();
-    for l in &system.links {
-        let look = |(c, n): &(String, String)| -> Result<(String, String), String> {
-            let table = vars.get(c).ok_or_else(|| format!("connection names unknown component `{c}`"))?;
-            table.get(n).cloned().ok_or_else(|| format!("component `{c}` has no variable `{n}`"))
-        };
-        let (from_causality, from_type) = look(&l.from)?;
-        let (to_causality, to_type) = look(&l.to)?;
-        if from_causality != "output" {
-            return Err(format!("{}.{} is {from_causality}, not an output", l.from.0, l.from.1));
-        }
-        if to_causality != "input" {
-            return Err(format!("{}.{} is {to_causality}, not an input", l.to.0, l.to.1));
-        }
-        if from_type != to_type {
-            return Err(format!("{}.{} ({from_type}) -> {}.{} ({to_type})", l.from.0, l.from.1, l.to.0, l.to.1));
-        }
-        connectors.entry(&l.from.0).or_default().insert(&l.from.1, ("output", from_type));
-        connectors.entry(&l.to.0).or_default().insert(&l.to.1, ("input", to_type));
+    let links = system.links();
+    for l in &links {
+        let (from, _) = check_link(&vars, &l.from, &l.to)?;
+        connectors.entry(&l.from.0).or_default().insert(&l.from.1, ("output", from.ty.clone()));
+        connectors.entry(&l.to.0).or_default().insert(&l.to.1, ("input", from.ty.clone()));
     }
     let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     x += &format!(
@@ -170,7 +187,7 @@ pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
         x += "        </ssd:Connectors>\n      </ssd:Component>\n";
     }
     x += "    </ssd:Elements>\n    <ssd:Connections>\n";
-    for l in &system.links {
+    for l in &links {
         x += &format!(
             "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" endElement=\"{}\" endConnector=\"{}\"/>\n",
             escape(&l.from.0),
