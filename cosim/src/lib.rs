@@ -1,4 +1,4 @@
-//! Closed-loop co-simulation of the teleoperation FMUs (design.md §4): a fixed-step Jacobi
+//! Closed-loop co-simulation of the teleoperation FMUs (`docs/interface.md`): a fixed-step Jacobi
 //! master over FMI 2.0 co-simulation FMUs imported with the `fmi` crate, wired by
 //! `cosim/data/system.json` or an SSP's `SystemStructure.ssd`; the paper's scenarios as data
 //! files, their metrics, SVG plots, parameter sweeps and a benchmark.

@@ -25,7 +25,7 @@ fn last(trace: &Trace, name: &str) -> f64 {
 
 #[test]
 fn home_inputs_give_the_design_home_poses() {
-    // Inputs at their start values (the arms at home): design.md §3 gives the homes.
+    // Inputs at their start values (the arms at home): docs/interface.md gives the homes.
     let mut sim = Simulation::new(&alone(), &Record::AllOutputs).expect("load");
     let trace = run(&mut sim, Grid { start: 0.0, stop: 0.05, step: 0.001 }, &[]);
     assert_eq!(trace.len(), 51);

@@ -17,7 +17,7 @@ fn the_system_wires_the_design_loop() {
     let names: Vec<_> = s.components.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names, ["operator", "master_arm", "controller", "chula3"]);
     assert_eq!(s.components[2].fmu, Path::new("/fmus/teleop_controller.fmu"));
-    // design.md §4: hand wrench 3 + 3, stick state 3 + 3 + 9 + 3, q/qd 6 + 6, torques 6 + 6,
+    // docs/interface.md: hand wrench 3 + 3, stick state 3 + 3 + 9 + 3, q/qd 6 + 6, torques 6 + 6,
     // slave state 6 + 6 scalar connections; and the operator's deadman to the controller's enable.
     assert_eq!(s.connections.len(), 6 + 18 + 12 + 12 + 12 + 1);
     let c = s.connections.iter().find(|c| c.to.variable == "master.q[6]").unwrap();

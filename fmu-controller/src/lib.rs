@@ -1,6 +1,6 @@
 //! The `teleop_controller` FMU: the master–slave controller of `teleop-core` as an FMI 2.0
-//! co-simulation slave. The variables are those of the interface contract (design.md §4) plus
-//! a few more (PID gains, orientation outputs, the teleoperation mode).
+//! co-simulation slave. The variables are those of the interface contract (`docs/interface.md`),
+//! among them PID gains, orientation outputs and the teleoperation mode.
 //!
 //! # Sampling
 //!

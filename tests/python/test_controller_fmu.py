@@ -1,5 +1,5 @@
 """The controller FMU `dist/teleop_controller.fmu` seen by fmpy: the interface contract of
-design.md §4, the life cycle, the response against teleop-core's own tick (the reference
+docs/interface.md, the life cycle, the response against teleop-core's own tick (the reference
 program `fmu-controller/examples/reference_ticks.rs`, bit-exact), the sampling semantics,
 G_p changes, walls, FMU state, several instances and threads, and misuse.
 
@@ -27,7 +27,7 @@ PAPER_CYLINDER = ROOT / "teleop-core" / "data" / "walls" / "paper_cylinder.json"
 TS = 0.001
 
 
-# --- the interface contract (design.md §4, row `teleop_controller`), typed from the table ---
+# --- the interface contract (docs/interface.md, `teleop_controller`), typed from the table ---
 
 def _contract():
     """name -> (causality, type, unit or None, start or None)."""
@@ -270,7 +270,7 @@ def test_every_contract_variable_exists_with_its_causality_type_and_start(ctl):
 
 
 def test_master_joint_variables_carry_the_contract_units(ctl):
-    """design.md §4: `master.q`, `master.qd` (joint 3: m, m/s), `master.tau` (N·m; joint 3:
+    """docs/interface.md: `master.q`, `master.qd` (joint 3: m, m/s), `master.tau` (N·m; joint 3:
     N). A tool that checks units when it connects the master arm's `q`/`tau` needs them."""
     byname = {v.name: v for v in ctl.md.modelVariables}
     wrong = {name: (byname[name].unit, unit) for name, (_, _, unit, _) in CONTRACT.items()
@@ -685,7 +685,7 @@ def paper_cylinder():
 
 
 def test_an_invalid_wall_change_does_not_cost_an_importer_without_fmu_state_its_run(ctl, io):
-    """design.md §5: bad input gets a clear error and loses nothing. Most importers have no
+    """docs/interface.md: misuse is answered and loses nothing. Most importers have no
     FMU state; for them a step refused with fmi2Discard/fmi2Error ends the run (StepFailed
     and Error allow no fmi2SetReal and no fmi2DoStep, only fmi2Reset). So a bad wall must be
     refused where the importer can still fix it: at fmi2SetReal (fmi2Error, the value kept),

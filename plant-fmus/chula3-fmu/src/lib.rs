@@ -1,5 +1,5 @@
 //! The `chula3` FMU: the Chula III slave of `plant_fmus::models` as an FMI 2.0 co-simulation
-//! slave, with the variables of the interface contract (design.md §4) plus the parameter
+//! slave, with the variables of the interface contract (`docs/interface.md`), among them
 //! `h_internal`, `integrator` and the outputs `q` (DH joint angles), `limits` and `saturated`.
 //!
 //! Inputs are the actuator torques at the link side (joint 3: the five-bar's forearm

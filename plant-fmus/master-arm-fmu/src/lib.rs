@@ -1,6 +1,6 @@
 //! The `master_arm` FMU: the tendon-pulley master arm of `plant_fmus::models` as an FMI 2.0
-//! co-simulation slave, with the variables of the interface contract (design.md §4) plus the
-//! parameters `counterbalance`, `h_internal` and `integrator` and the output `limits`.
+//! co-simulation slave, with the variables of the interface contract (`docs/interface.md`), among them
+//! the parameters `counterbalance`, `h_internal` and `integrator` and the output `limits`.
 //!
 //! Each `fmi2DoStep(t, h)` integrates `ceil(h / h_internal)` equal steps (ROS2 by default,
 //! RK4 if `integrator` = 2) with the inputs held as they were set before the step. Outputs depend on the state only (no direct

@@ -1,5 +1,5 @@
 //! The `operator` FMU: the scripted hand of `plant_fmus::models::Operator` as an FMI 2.0
-//! co-simulation slave, with the variables of the interface contract (design.md §4) plus
+//! co-simulation slave, with the variables of the interface contract (`docs/interface.md`), among them
 //! `K_rot`, `B_rot`, `amplitude_rot`, `ramp`, `direction`, `axis`, `x0`, `R0`,
 //! `start_at_stick` and the outputs `R_ref` and `deadman`.
 //!
