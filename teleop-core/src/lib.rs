@@ -11,6 +11,33 @@
 //! - [`guidance`]: virtual walls `F = K1 dr n + K2 V n`, rendered on the master as `tau = J^T F`;
 //! - [`control`]: slave PID, master friction compensation and damping;
 //! - [`controller`]: the tick that joins them.
+//!
+//! # Example
+//!
+//! The shipped arms and settings (`data/`), one tick with both arms at home, and the outputs:
+//!
+//! ```
+//! use teleop_core::params::defaults;
+//! use teleop_core::{Controller, TickInputs};
+//!
+//! let mut ctl = Controller::from_defaults();
+//! let slave = ctl.slave();
+//! let slave_home = slave.home_joints().expect("the shipped home is reachable");
+//! let at_home = TickInputs {
+//!     master_q: defaults::master_arm().home, // Table 1: θ2 = 90°, d3 = 425 mm
+//!     slave_theta: slave.five_bar().actuators_from_joints(&slave_home.q),
+//!     enable: true,
+//!     ..TickInputs::default()
+//! };
+//! let out = ctl.step(&at_home);
+//!
+//! // The first enabled tick anchors the mapping at both arms' poses: the stick is at the
+//! // master's home, the desired tool position where the tool is, at the slave's home.
+//! let near = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-9);
+//! assert!(near(out.x_m, [0.425, 0.010, 0.0]));
+//! assert!(near(out.x_sd, [0.357, 0.0, 0.182]));
+//! assert!(out.err_pos < 1e-9);
+//! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 

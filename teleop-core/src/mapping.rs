@@ -12,6 +12,26 @@
 //! The anchors `X_mr, R_mr, X_sr, R_sr` are re-taken ([`Mapping::anchor`]) at enable, at
 //! clutch release and at every gain change, with the slave anchor at the *current desired*
 //! pose, so `X_sd` never jumps.
+//!
+//! # Example
+//!
+//! ```
+//! use teleop_core::mapping::{Mapping, OrientationMode, PositionGain};
+//! use teleop_core::{Pose, Rot3, Vec3};
+//!
+//! let mut map = Mapping::new(PositionGain::scalar(2.0), 2.0, OrientationMode::So3);
+//! let master = Pose { p: Vec3::new(0.425, 0.010, 0.0), r: Rot3::identity() };
+//! let slave = Pose { p: Vec3::new(0.357, 0.0, 0.182), r: Rot3::identity() };
+//! map.anchor(&master, &slave);
+//!
+//! // The stick 10 mm along x and turned 0.1 rad about z: at G_p = G_r = 2 the desired tool
+//! // pose is 20 mm along x and 0.2 rad about z from the slave's anchor.
+//! let turned = Rot3::from_axis_angle(&Vec3::z_axis(), 0.1);
+//! let moved = Pose { p: master.p + Vec3::new(0.010, 0.0, 0.0), r: turned };
+//! let desired = map.map(&moved).pose;
+//! assert!((desired.p - Vec3::new(0.377, 0.0, 0.182)).norm() < 1e-12);
+//! assert!((desired.r.angle() - 0.2).abs() < 1e-12);
+//! ```
 
 use crate::math::{so3_exp, so3_log, wrap_angle, EulerZyz, Mat3, Pose, Rot3, Vec3};
 

@@ -31,6 +31,36 @@
 //! [`WallSet::render`] is a pure function of the master stick's position and velocity, the
 //! map and the previous [`ProxyState`]; it returns a small `Copy` [`GuidanceOutput`] and
 //! allocates nothing. [`WallSet::evaluate`] keeps the proxy state in the set.
+//!
+//! # Example
+//!
+//! The paper's cylinder (`data/walls/paper_cylinder.json`: radius 10 mm about the slave's
+//! home, `K1` = 1000 N/m) on the controller; the stick pulled 15 mm out along x takes the
+//! mapped tool point 5 mm beyond the wall, which pushes back with `K1 · 5 mm` = 5 N:
+//!
+//! ```
+//! use teleop_core::guidance::spec::{WallSetSpec, PAPER_CYLINDER_JSON};
+//! use teleop_core::params::defaults;
+//! use teleop_core::{Controller, TickInputs};
+//!
+//! let mut ctl = Controller::from_defaults();
+//! let cylinder = WallSetSpec::from_json(PAPER_CYLINDER_JSON).expect("the shipped wall file parses");
+//! ctl.set_walls(cylinder.walls.as_slice()).expect("the paper's wall is valid");
+//! let slave_home = ctl.slave().home_joints().expect("the shipped home is reachable");
+//! let mut inputs = TickInputs {
+//!     master_q: defaults::master_arm().home,
+//!     slave_theta: ctl.slave().five_bar().actuators_from_joints(&slave_home.q),
+//!     enable: true,
+//!     ..TickInputs::default()
+//! };
+//! assert!(!ctl.step(&inputs).wall_contact); // anchored at home, on the cylinder's axis
+//!
+//! inputs.master_q[2] += 0.015; // d3: at home the prismatic joint points along x
+//! let out = ctl.step(&inputs);
+//! assert!(out.wall_contact);
+//! assert!((out.wall_penetration - 0.005).abs() < 1e-6);
+//! assert!((out.wall_f[0] + 5.0).abs() < 1e-3 && out.wall_f[1].abs() < 1e-3 && out.wall_f[2].abs() < 1e-3);
+//! ```
 
 pub mod law;
 pub mod passivity;
