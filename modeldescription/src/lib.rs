@@ -4,9 +4,10 @@
 //! source of truth for its variables: from that table come the value references,
 //! `modelDescription.xml` (our own emitter, [`Description::xml`]), the GUID (a hash of that
 //! XML) and every check the `fmi2*` functions make. [`export_fmi2!`] generates the C entry
-//! points, which forward to [`api`]. See README.md for an example, the state machine, the
-//! FMU-state format and the communication-point tolerance.
-
+//! points, which forward to [`api`]. The crate's README follows: an example (a doctest), the
+//! state machine, the FMU-state format and the communication-point tolerance.
+//!
+#![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
 mod access;
