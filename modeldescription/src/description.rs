@@ -287,7 +287,7 @@ fn check_unit(ty: VarType, unit: Option<&str>, display_unit: Option<&str>) -> Re
     }
     if let Some(u) = unit {
         let Some(def) = units::find(u) else {
-            return err(format!("unit `{u}` is not in modeldescription::units::UNITS"));
+            return err(format!("unit `{u}` is not in UNITS of modeldescription/src/units.rs"));
         };
         if let Some(du) = display_unit {
             if !def.display.iter().any(|x| x.name == du) {

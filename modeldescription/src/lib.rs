@@ -13,22 +13,22 @@
 mod access;
 pub mod api;
 mod description;
-pub mod docs;
+mod docs;
 pub mod ffi;
 pub mod fmustate;
 pub mod guid;
 pub mod importer;
 mod instance;
-pub mod logging;
+mod logging;
 mod macros;
 mod markdown;
 mod model;
-pub mod rules;
+mod rules;
 mod state;
-pub mod units;
-pub mod uri;
+mod units;
+mod uri;
 mod variable;
-pub mod xml;
+mod xml;
 
 pub use description::{Description, ScalarVariable, TableError};
 pub use instance::{same_time, time_tolerance, Instance, TIME_ABS_TOL, TIME_REL_TOL};

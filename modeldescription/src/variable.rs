@@ -266,7 +266,7 @@ impl<M> Declaration<M> {
         self.start = values.iter().cloned().map(Into::into).collect();
         self
     }
-    /// The SI unit (Real only); must be one of [`crate::units::UNITS`].
+    /// The SI unit (Real only); must be one of the table `UNITS` in `modeldescription/src/units.rs`.
     pub fn unit(&mut self, unit: &'static str) -> &mut Self {
         self.unit = Some(unit);
         self
