@@ -1,9 +1,12 @@
-//! Loads a built FMU library and asks it for its modelDescription.xml and documentation.
+//! Loads a built FMU library and asks it for its modelDescription.xml, documentation and
+//! section of the interface contract.
 
 use std::path::Path;
 
 use libloading::Library;
 use modeldescription::api::{DOC_HTML, DOC_INTERFACE, DOC_MODEL_DESCRIPTION};
+
+use crate::xmlscan::attribute;
 
 /// Every function an FMI 2.0 co-simulation binary must export (fmpy refuses one that lacks any).
 pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
@@ -72,14 +75,6 @@ fn document(f: ExportDocument, what: u32) -> Result<String, String> {
     }
 }
 
-/// The value of `name="..."` in the first element that has it.
-pub fn attribute<'a>(xml: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let start = xml.find(&key)? + key.len();
-    let len = xml[start..].find('"')?;
-    Some(&xml[start..start + len])
-}
-
 /// Loads `so`, checks it exports every FMI 2.0 function, and gets its documents.
 pub fn documents(so: &Path, model_identifier: &str) -> Result<Documents, String> {
     // SAFETY: loading runs no code but the library's initializers, which Rust cdylibs lack.
@@ -100,25 +95,12 @@ pub fn documents(so: &Path, model_identifier: &str) -> Result<Documents, String>
     let html = document(*f, DOC_HTML).map_err(|e| format!("{}: {e}", so.display()))?;
     let interface = document(*f, DOC_INTERFACE).map_err(|e| format!("{}: {e}", so.display()))?;
     let declared = attribute(&xml, "modelIdentifier");
-    if declared != Some(model_identifier) {
+    if declared.as_deref() != Some(model_identifier) {
         return Err(format!(
             "{}: the library says modelIdentifier {declared:?}, Cargo.toml says {model_identifier:?}",
             so.display()
         ));
     }
-    let guid = attribute(&xml, "guid").ok_or("the XML has no guid")?.to_owned();
+    let guid = attribute(&xml, "guid").ok_or("the XML has no guid")?;
     Ok(Documents { xml, html, guid, interface })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn attributes_are_read_from_the_first_element_that_has_them() {
-        let xml = "<a guid=\"{1}\" x=\"2\"><b modelIdentifier=\"m\" guid=\"no\"/></a>";
-        assert_eq!(attribute(xml, "guid"), Some("{1}"));
-        assert_eq!(attribute(xml, "modelIdentifier"), Some("m"));
-        assert_eq!(attribute(xml, "none"), None);
-    }
 }

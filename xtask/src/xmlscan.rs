@@ -17,10 +17,10 @@ pub struct Var {
     pub description: String,
 }
 
-/// The value of `name="..."` in `tag`, unescaped.
-fn attribute(tag: &str, name: &str) -> Option<String> {
+/// The value of `name="..."` in the first element of `xml` that has it, unescaped.
+pub fn attribute(xml: &str, name: &str) -> Option<String> {
     let key = format!(" {name}=\"");
-    let head = format!(" {tag}");
+    let head = format!(" {xml}");
     let start = head.find(&key)? + key.len();
     let raw = head[start..].split('"').next()?;
     Some(
@@ -56,6 +56,14 @@ pub fn variables(xml: &str, what: &str) -> Result<BTreeMap<String, Var>, String>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn attributes_are_read_from_the_first_element_that_has_them() {
+        let xml = "<a guid=\"{1}\" x=\"2\"><b modelIdentifier=\"m\" guid=\"no\"/></a>";
+        assert_eq!(attribute(xml, "guid").as_deref(), Some("{1}"));
+        assert_eq!(attribute(xml, "modelIdentifier").as_deref(), Some("m"));
+        assert_eq!(attribute(xml, "none"), None);
+    }
 
     #[test]
     fn attributes_are_read_per_variable_and_unescaped() {
