@@ -4,29 +4,31 @@
 //! source of truth for its variables: from that table come the value references,
 //! `modelDescription.xml` (our own emitter, [`Description::xml`]), the GUID (a hash of that
 //! XML) and every check the `fmi2*` functions make. [`export_fmi2!`] generates the C entry
-//! points, which forward to [`api`]. See README.md for an example, the state machine, the
-//! FMU-state format and the communication-point tolerance.
-
+//! points, which forward to [`api`]. The crate's README follows: an example (a doctest), the
+//! state machine, the FMU-state format and the communication-point tolerance.
+//!
+#![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
 mod access;
 pub mod api;
 mod description;
-pub mod docs;
+mod docs;
 pub mod ffi;
 pub mod fmustate;
 pub mod guid;
 pub mod importer;
 mod instance;
-pub mod logging;
+mod logging;
 mod macros;
+mod markdown;
 mod model;
-pub mod rules;
+mod rules;
 mod state;
-pub mod units;
-pub mod uri;
+mod units;
+mod uri;
 mod variable;
-pub mod xml;
+mod xml;
 
 pub use description::{Description, ScalarVariable, TableError};
 pub use instance::{same_time, time_tolerance, Instance, TIME_ABS_TOL, TIME_REL_TOL};
