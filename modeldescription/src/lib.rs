@@ -11,6 +11,7 @@
 
 mod access;
 pub mod api;
+pub mod codec;
 mod description;
 pub mod docs;
 pub mod ffi;
