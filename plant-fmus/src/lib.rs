@@ -4,12 +4,11 @@
 //! [`dynamics`] is their physics foundation: the rigid-body dynamics of a serial chain given in
 //! modified DH form by `teleop-core`'s kinematics, and fixed-step integrators (the linearly
 //! implicit ROS2, the default, and RK4). [`models`] are the three physical models as plain
-//! structs, usable without FMI. [`state_bytes`] is the little codec the FMU crates save their
-//! hidden state with; `fmu` (feature `fmu`) the declarations they share.
+//! structs, usable without FMI; `fmu` (feature `fmu`) the declarations their FMU crates share
+//! (which save their hidden state with `modeldescription::codec`).
 #![deny(missing_docs)]
 
 pub mod dynamics;
 #[cfg(feature = "fmu")]
 pub mod fmu;
 pub mod models;
-pub mod state_bytes;

@@ -19,15 +19,18 @@
 //! (a missing or invalid file fails `fmi2Instantiate`), or the compiled-in copies when the
 //! importer gives no resource location.
 
+use modeldescription::codec::{Reader, Record, Writer};
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Description, Model, ModelInfo, Setup, StepError, Value};
 use plant_fmus::dynamics::JointState;
 use plant_fmus::fmu::{check_plausible, declare_integration, internal_steps, MAX_INTERNAL_STEPS};
 use plant_fmus::models::defaults::{self, load_or, CHULA3_DYNAMICS_JSON};
 use plant_fmus::models::{Chula3Data, Chula3Plant, Integrator};
-use plant_fmus::state_bytes;
 use teleop_core::kinematics::Chula3Params;
 use teleop_core::params::CHULA3_JSON;
+
+/// The model's own FMU-state bytes: the payload in force and the true joint state.
+const STATE: Record = Record { tag: "Chula III state", version: 1 };
 
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
 pub struct Chula3Fmu {
@@ -198,20 +201,20 @@ impl Model for Chula3Fmu {
 
     fn save_state(&self, out: &mut Vec<u8>) {
         let s = self.plant.state();
-        state_bytes::put(out, &[self.plant.payload()]);
-        state_bytes::put(out, &s.q);
-        state_bytes::put(out, &s.qd);
+        Writer::new(out, STATE).f64(self.plant.payload()).f64s(&s.q).f64s(&s.qd);
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let v = state_bytes::take::<13>("Chula III state", bytes)?;
-        let state = JointState { q: core::array::from_fn(|i| v[1 + i]), qd: core::array::from_fn(|i| v[7 + i]) };
+        let mut r = Reader::new(bytes, STATE)?;
+        let payload = r.f64("payload in force")?;
+        let state = JointState { q: r.f64s("q")?, qd: r.f64s("qd")? };
+        r.finish()?;
         // The payload in force is a copy of the parameter: checked as fmi2Set* checks it.
         let desc = Description::<Self>::of_model().map_err(|e| e.to_string())?;
-        desc.check_value("payload", &Value::Real(v[0])).map_err(|e| format!("payload in force: {e}"))?;
+        desc.check_value("payload", &Value::Real(payload)).map_err(|e| format!("payload in force: {e}"))?;
         self.plausible("Chula III state", &state.q, &state.qd)?;
-        if v[0] != self.plant.payload() {
-            self.plant = Chula3Plant::new(self.geometry, self.data, v[0]).map_err(|e| e.to_string())?;
+        if payload != self.plant.payload() {
+            self.plant = Chula3Plant::new(self.geometry, self.data, payload).map_err(|e| e.to_string())?;
         }
         self.plant.set_state(state);
         Ok(())

@@ -17,15 +17,18 @@
 //! or invalid file fails `fmi2Instantiate`), or the compiled-in copies when the importer gives
 //! no resource location.
 
+use modeldescription::codec::{Reader, Record, Writer};
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use plant_fmus::dynamics::JointState;
 use plant_fmus::fmu::{check_plausible, declare_integration, internal_steps, MAX_INTERNAL_STEPS};
 use plant_fmus::models::defaults::{self, load_or, MASTER_ARM_DYNAMICS_JSON};
 use plant_fmus::models::{Integrator, MasterArmPlant, MasterInputs};
-use plant_fmus::state_bytes;
 use teleop_core::kinematics::master::{JOINT_EFFORT_UNITS, JOINT_RATE_UNITS, JOINT_UNITS};
 use teleop_core::params::MASTER_ARM_JSON;
+
+/// The model's own FMU-state bytes: the true joint state.
+const STATE: Record = Record { tag: "master arm state", version: 1 };
 
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
 pub struct MasterArmFmu {
@@ -188,14 +191,13 @@ impl Model for MasterArmFmu {
 
     fn save_state(&self, out: &mut Vec<u8>) {
         let s = self.plant.state();
-        state_bytes::put(out, &s.q);
-        state_bytes::put(out, &s.qd);
+        Writer::new(out, STATE).f64s(&s.q).f64s(&s.qd);
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let v = state_bytes::take::<12>("master arm state", bytes)?;
-        let q = core::array::from_fn(|i| v[i]);
-        let qd = core::array::from_fn(|i| v[6 + i]);
+        let mut r = Reader::new(bytes, STATE)?;
+        let (q, qd) = (r.f64s("q")?, r.f64s("qd")?);
+        r.finish()?;
         check_plausible("master arm state", self.plant.arm().plausible(&q, &qd), &q, &qd)?;
         self.plant.set_state(JointState { q, qd });
         Ok(())

@@ -26,12 +26,15 @@
 //! compiled-in copies only when the importer gives no resource location. The start values of
 //! `x`, `R`, `x0` and `R0` are the compiled-in master's home (a model description is fixed).
 
+use modeldescription::codec::{Reader, Record, Writer};
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use plant_fmus::models::{defaults, HandWrench, Operator, OperatorData, StickState};
-use plant_fmus::state_bytes;
 use teleop_core::kinematics::MasterArm;
 use teleop_core::math::{rot_from_row_major, rot_to_row_major, Pose, Vec3};
+
+/// The model's own FMU-state bytes: when and where the script started.
+const STATE: Record = Record { tag: "operator state", version: 1 };
 
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
 pub struct OperatorFmu {
@@ -425,28 +428,30 @@ impl Model for OperatorFmu {
     }
 
     fn save_state(&self, out: &mut Vec<u8>) {
-        state_bytes::put(out, &[self.t_start, if self.started { 1.0 } else { 0.0 }]);
-        state_bytes::put(out, self.start.p.as_slice());
-        state_bytes::put(out, &rot_to_row_major(&self.start.r));
+        Writer::new(out, STATE)
+            .f64(self.t_start)
+            .bool(self.started)
+            .f64s(self.start.p.as_slice())
+            .f64s(&rot_to_row_major(&self.start.r));
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let v = state_bytes::take::<14>("operator state", bytes)?;
-        let r: [f64; 9] = core::array::from_fn(|i| v[5 + i]);
-        let p = Vec3::new(v[2], v[3], v[4]);
+        let mut rd = Reader::new(bytes, STATE)?;
+        let t_start = rd.f64("start time")?;
+        let started = rd.bool("started")?;
+        let p = Vec3::from(rd.f64s::<3>("start position")?);
+        let r: [f64; 9] = rd.f64s("start orientation")?;
+        rd.finish()?;
         // The start is the experiment's, before the restored time (written already); the
         // start pose was the stick's or x0/R0.
-        if v[0] > self.time + modeldescription::time_tolerance(self.time) {
-            return Err(format!("operator state: start time {} is after the time {}", v[0], self.time));
-        }
-        if !(v[1] == 0.0 || v[1] == 1.0) {
-            return Err(format!("operator state: the started flag is {}, not 0 or 1", v[1]));
+        if t_start > self.time + modeldescription::time_tolerance(self.time) {
+            return Err(format!("operator state: start time {t_start} is after the time {}", self.time));
         }
         if !(p.norm() <= X0_EXTENT * 3f64.sqrt() && is_rotation(&r)) {
             return Err(format!("operator state: the start pose {p:?}, {r:?} is not a stick pose"));
         }
-        self.t_start = v[0];
-        self.started = v[1] != 0.0;
+        self.t_start = t_start;
+        self.started = started;
         self.start = Pose { p, r: rot_from_row_major(&r) };
         Ok(())
     }
