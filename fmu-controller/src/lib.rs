@@ -29,11 +29,11 @@
 //! parameters (`Gp`, `Ts`, walls, PID gains...) override the files, within the same ranges.
 
 mod params;
+mod state;
 
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
-use params::{Applied, Data};
-use teleop_core::controller::{Snapshot, SNAPSHOT_LEN};
+use params::{Data, Parameters};
 use teleop_core::kinematics::master::{JOINT_EFFORT_UNITS, JOINT_RATE_UNITS, JOINT_UNITS};
 use teleop_core::{Controller, TickInputs, TickOutputs};
 
@@ -78,7 +78,7 @@ pub struct TeleopController {
     // not variables
     data: Data,
     ctl: Option<Controller>,
-    applied: Applied,
+    applied: Parameters,
     start_time: f64,
     next_tick: u64,
 }
@@ -304,7 +304,7 @@ impl Model for TeleopController {
             ticks: 0,
             data,
             ctl: None,
-            applied: Applied::default(),
+            applied: Parameters::default(),
             start_time: 0.0,
             next_tick: 0,
         })
@@ -349,68 +349,11 @@ impl Model for TeleopController {
     }
 
     fn save_state(&self, out: &mut Vec<u8>) {
-        // Before initialization there is no controller yet: a state taken then says so.
-        out.push(u8::from(self.ctl.is_some()));
-        out.extend_from_slice(&self.next_tick.to_le_bytes());
-        out.extend_from_slice(&self.start_time.to_le_bytes());
-        self.applied.save(out);
-        if let Some(ctl) = &self.ctl {
-            for v in ctl.snapshot().0 {
-                out.extend_from_slice(&v.to_le_bytes());
-            }
-        }
+        state::save(self, out);
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let head = 1 + 16 + Applied::BYTES;
-        let has_controller = match bytes.first() {
-            Some(0) => false,
-            Some(1) => true,
-            _ => return Err("controller state: bad header".into()),
-        };
-        let want = head + if has_controller { 8 * SNAPSHOT_LEN } else { 0 };
-        if bytes.len() != want {
-            return Err(format!("controller state: expected {want} bytes, got {}", bytes.len()));
-        }
-        let f = |i: usize| f64::from_le_bytes(bytes[i..i + 8].try_into().expect("8 bytes"));
-        let next_tick = u64::from_le_bytes(bytes[1..9].try_into().expect("8 bytes"));
-        let start_time = f(9);
-        let applied = Applied::load(&bytes[17..head])?;
-        applied.check()?;
-        if has_controller && applied.ts != self.p.ts {
-            return Err(format!(
-                "controller state: Ts in force {} is not the parameter Ts = {}",
-                applied.ts, self.p.ts
-            ));
-        }
-        // The next tick falls within one period after the restored time (the layer wrote
-        // `time` already): else a step would run ticks from a far time, or none for ages.
-        let t_next = start_time + next_tick as f64 * applied.ts;
-        let tol = modeldescription::time_tolerance(self.time);
-        if has_controller && !(t_next >= self.time - tol && t_next <= self.time + applied.ts + tol) {
-            return Err(format!(
-                "controller state: the next tick at {t_next} s (start {start_time} s, tick {next_tick}) is not within \
-                 one period Ts = {} s of the time {} s",
-                applied.ts, self.time
-            ));
-        }
-        let ctl = if has_controller {
-            let mut snap = [0.0; SNAPSHOT_LEN];
-            for (k, v) in snap.iter_mut().enumerate() {
-                *v = f(head + 8 * k);
-            }
-            // Rebuild from the parameters in force when the state was taken, then its memory.
-            let mut ctl = params::rebuild(&self.data, &applied)?;
-            ctl.restore(&Snapshot(snap)).map_err(|e| format!("controller state: {e}"))?;
-            Some(ctl)
-        } else {
-            None
-        };
-        self.next_tick = next_tick;
-        self.start_time = start_time;
-        self.applied = applied;
-        self.ctl = ctl;
-        Ok(())
+        state::load(self, bytes)
     }
 }
 

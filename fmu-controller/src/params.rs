@@ -2,8 +2,9 @@
 //! between steps reach the controller.
 
 use crate::TeleopController;
-use modeldescription::{Declarations, Description, Value, VarType};
+use modeldescription::{Declarations, Description, Model};
 use std::path::Path;
+use std::sync::OnceLock;
 use teleop_core::controller::ControllerParams;
 use teleop_core::guidance::WallSpec;
 use teleop_core::kinematics::{Chula3, Chula3Params, MasterArm, MasterArmParams};
@@ -75,54 +76,85 @@ impl Default for Parameters {
     }
 }
 
+/// What holds a [`Parameters`]: the model (its parameter variables) and [`Parameters`] itself
+/// (the parameters in force, saved through the same declarations).
+pub trait HasParameters: 'static {
+    /// The parameters.
+    fn parameters(&mut self) -> &mut Parameters;
+}
+
+impl HasParameters for Parameters {
+    fn parameters(&mut self) -> &mut Parameters {
+        self
+    }
+}
+
+impl HasParameters for TeleopController {
+    fn parameters(&mut self) -> &mut Parameters {
+        &mut self.p
+    }
+}
+
+/// The parameter declarations alone, over a [`Parameters`]: the table through which the
+/// parameters in force are saved and checked (names, types, min/max as the model's own).
+pub fn table() -> &'static Description<Parameters> {
+    static TABLE: OnceLock<Description<Parameters>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = Declarations::default();
+        declare(&mut t);
+        // The same declarations pass within the model's whole table (its tests build it).
+        Description::build(TeleopController::INFO, t).expect("the parameter declarations form a valid table")
+    })
+}
+
 /// Declares the parameters. PID gains, friction and damping start at the compiled-in
 /// `controller.json`'s values.
-pub fn declare(t: &mut Declarations<TeleopController>) {
+pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
     let d = Parameters::default();
     let c = defaults::controller();
     // The ranges of the parameters that override controller.json are that file's.
     let file = params::range_of::<ControllerParams>;
-    t.real("Gp", |m| &mut m.p.gp)
+    t.real("Gp", |m| &mut m.parameters().gp)
         .parameter()
         .tunable()
         .start(d.gp)
         .min(file("gp").min)
         .max(file("gp").max)
         .describe("position gain G_p: X_sd = X_sr + G_p (X_m - X_mr); a change re-anchors");
-    t.real("Gr", |m| &mut m.p.gr)
+    t.real("Gr", |m| &mut m.parameters().gr)
         .parameter()
         .tunable()
         .start(d.gr)
         .min(file("gr").min)
         .max(file("gr").max)
         .describe("orientation gain G_r (used when Gr_follows_Gp is false)");
-    t.boolean("Gr_follows_Gp", |m| &mut m.p.gr_follows_gp)
+    t.boolean("Gr_follows_Gp", |m| &mut m.parameters().gr_follows_gp)
         .parameter()
         .tunable()
         .start(d.gr_follows_gp)
         .describe("orientation gain equals G_p, as in the paper");
-    t.integer("orientation_mode", |m| &mut m.p.orientation_mode)
+    t.integer("orientation_mode", |m| &mut m.parameters().orientation_mode)
         .parameter()
         .tunable()
         .start(d.orientation_mode)
         .min(1.0)
         .max(2.0)
         .describe("1 the paper's Z-Y-Z Euler scaling (singular at sin(beta) = 0), 2 SO(3) exp/log");
-    t.real("Ts", |m| &mut m.p.ts)
+    t.real("Ts", |m| &mut m.parameters().ts)
         .parameter()
         .start(d.ts)
         .min(file("ts").min)
         .max(file("ts").max)
         .unit("s")
         .describe("controller sample period; ticks at startTime + k Ts");
-    t.integer("wall.shape", |m| &mut m.p.wall_shape)
+    t.integer("wall.shape", |m| &mut m.parameters().wall_shape)
         .parameter()
         .tunable()
         .start(d.wall_shape)
         .min(0.0)
         .max(5.0)
         .describe("0 none, 1 cylinder (inside allowed), 2 circular area in a plane, 3 sphere, 4 half-space, 5 box");
-    t.real_array("wall.center", |m| &mut m.p.wall_center)
+    t.real_array("wall.center", |m| &mut m.parameters().wall_center)
         .parameter()
         .tunable()
         .start_each(&d.wall_center)
@@ -131,14 +163,14 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
         .unit("m")
         .display_unit("mm")
         .describe("wall centre (a point of the axis / plane), slave base frame");
-    t.real_array("wall.axis", |m| &mut m.p.wall_axis)
+    t.real_array("wall.axis", |m| &mut m.parameters().wall_axis)
         .parameter()
         .tunable()
         .start_each(&d.wall_axis)
         .min(-1.0)
         .max(1.0)
         .describe("cylinder axis / plane normal, slave base frame");
-    t.real("wall.radius", |m| &mut m.p.wall_radius)
+    t.real("wall.radius", |m| &mut m.parameters().wall_radius)
         .parameter()
         .tunable()
         .start(d.wall_radius)
@@ -147,7 +179,7 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
         .unit("m")
         .display_unit("mm")
         .describe("wall radius (cylinder, circle, sphere; box half-size)");
-    t.real("wall.K1", |m| &mut m.p.wall_k1)
+    t.real("wall.K1", |m| &mut m.parameters().wall_k1)
         .parameter()
         .tunable()
         .start(d.wall_k1)
@@ -155,7 +187,7 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
         .max(WALL_K1_MAX)
         .unit("N/m")
         .describe("wall stiffness, per metre of master-side penetration");
-    t.real("wall.K2", |m| &mut m.p.wall_k2)
+    t.real("wall.K2", |m| &mut m.parameters().wall_k2)
         .parameter()
         .tunable()
         .start(d.wall_k2)
@@ -166,7 +198,7 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
     let kp = c.slave_pid.map(|g| g.kp);
     let ki = c.slave_pid.map(|g| g.ki);
     let kd = c.slave_pid.map(|g| g.kd);
-    t.real_array("pid.kp", |m| &mut m.p.kp)
+    t.real_array("pid.kp", |m| &mut m.parameters().kp)
         .parameter()
         .tunable()
         .start_each(&kp)
@@ -174,28 +206,28 @@ pub fn declare(t: &mut Declarations<TeleopController>) {
         .max(file("kp").max)
         .unit("N.m/rad")
         .describe("slave PID proportional gains");
-    t.real_array("pid.ki", |m| &mut m.p.ki)
+    t.real_array("pid.ki", |m| &mut m.parameters().ki)
         .parameter()
         .tunable()
         .start_each(&ki)
         .min(file("ki").min)
         .max(file("ki").max)
         .describe("slave PID integral gains, N.m/(rad.s)");
-    t.real_array("pid.kd", |m| &mut m.p.kd)
+    t.real_array("pid.kd", |m| &mut m.parameters().kd)
         .parameter()
         .tunable()
         .start_each(&kd)
         .min(file("kd").min)
         .max(file("kd").max)
         .describe("slave PID derivative gains, N.m.s/rad");
-    t.real("master.friction_fraction", |m| &mut m.p.friction_fraction)
+    t.real("master.friction_fraction", |m| &mut m.parameters().friction_fraction)
         .parameter()
         .tunable()
         .start(c.master_friction.fraction)
         .min(file("fraction").min)
         .max(file("fraction").max)
         .describe("share of the master's modelled joint friction to compensate");
-    t.real("master.damping", |m| &mut m.p.damping)
+    t.real("master.damping", |m| &mut m.parameters().damping)
         .parameter()
         .tunable()
         .start(c.master_damping.translational)
@@ -234,144 +266,30 @@ impl Data {
     }
 }
 
-/// The parameter values in force in the controller (saved with the FMU state).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Applied {
-    pub ts: f64,
-    p: [f64; APPLIED_LEN],
+/// The controller's settings for the parameters `p` on the data file's `base`.
+fn controller_params(p: &Parameters, base: &ControllerParams) -> ControllerParams {
+    let mut c = *base;
+    c.ts = p.ts;
+    c.gp = p.gp;
+    c.gr = if p.gr_follows_gp { None } else { Some(p.gr) };
+    c.orientation_mode = p.orientation_mode;
+    for i in 0..6 {
+        c.slave_pid[i].kp = p.kp[i];
+        c.slave_pid[i].ki = p.ki[i];
+        c.slave_pid[i].kd = p.kd[i];
+    }
+    c.master_friction.fraction = p.friction_fraction;
+    c.master_damping.translational = p.damping;
+    c
 }
 
-const APPLIED_LEN: usize = 4 + 1 + 3 + 3 + 3 + 18 + 2;
-
-/// The FMU variable behind each value of [`Applied::p`], in order (see [`Applied::of`]).
-const APPLIED_NAMES: [&str; APPLIED_LEN] = [
-    "Gp",
-    "Gr",
-    "Gr_follows_Gp",
-    "orientation_mode",
-    "wall.shape",
-    "wall.center[1]",
-    "wall.center[2]",
-    "wall.center[3]",
-    "wall.axis[1]",
-    "wall.axis[2]",
-    "wall.axis[3]",
-    "wall.radius",
-    "wall.K1",
-    "wall.K2",
-    "pid.kp[1]",
-    "pid.kp[2]",
-    "pid.kp[3]",
-    "pid.kp[4]",
-    "pid.kp[5]",
-    "pid.kp[6]",
-    "pid.ki[1]",
-    "pid.ki[2]",
-    "pid.ki[3]",
-    "pid.ki[4]",
-    "pid.ki[5]",
-    "pid.ki[6]",
-    "pid.kd[1]",
-    "pid.kd[2]",
-    "pid.kd[3]",
-    "pid.kd[4]",
-    "pid.kd[5]",
-    "pid.kd[6]",
-    "master.friction_fraction",
-    "master.damping",
-];
-
-impl Default for Applied {
-    fn default() -> Self {
-        Applied::of(&Parameters::default())
-    }
+fn wall(p: &Parameters) -> Result<Option<WallSpec>, String> {
+    WallSpec::from_fmu(p.wall_shape, p.wall_center, p.wall_axis, p.wall_radius, p.wall_k1, p.wall_k2)
+        .map_err(|e| format!("wall parameters: {e}"))
 }
 
-impl Applied {
-    /// Bytes of [`Applied::save`].
-    pub const BYTES: usize = 8 * (1 + APPLIED_LEN);
-
-    fn of(p: &Parameters) -> Applied {
-        let mut a = [0.0; APPLIED_LEN];
-        let gr_follows = if p.gr_follows_gp { 1.0 } else { 0.0 };
-        a[..4].copy_from_slice(&[p.gp, p.gr, gr_follows, p.orientation_mode as f64]);
-        a[4] = p.wall_shape as f64;
-        a[5..8].copy_from_slice(&p.wall_center);
-        a[8..11].copy_from_slice(&p.wall_axis);
-        a[11..14].copy_from_slice(&[p.wall_radius, p.wall_k1, p.wall_k2]);
-        a[14..20].copy_from_slice(&p.kp);
-        a[20..26].copy_from_slice(&p.ki);
-        a[26..32].copy_from_slice(&p.kd);
-        a[32..34].copy_from_slice(&[p.friction_fraction, p.damping]);
-        Applied { ts: p.ts, p: a }
-    }
-
-    fn controller_params(&self, base: &ControllerParams) -> ControllerParams {
-        let a = &self.p;
-        let mut c = *base;
-        c.ts = self.ts;
-        c.gp = a[0];
-        c.gr = if a[2] != 0.0 { None } else { Some(a[1]) };
-        c.orientation_mode = a[3] as i32;
-        for i in 0..6 {
-            c.slave_pid[i].kp = a[14 + i];
-            c.slave_pid[i].ki = a[20 + i];
-            c.slave_pid[i].kd = a[26 + i];
-        }
-        c.master_friction.fraction = a[32];
-        c.master_damping.translational = a[33];
-        c
-    }
-
-    fn wall(&self) -> Result<Option<WallSpec>, String> {
-        let a = &self.p;
-        WallSpec::from_fmu(a[4] as i32, [a[5], a[6], a[7]], [a[8], a[9], a[10]], a[11], a[12], a[13])
-            .map_err(|e| format!("wall parameters: {e}"))
-    }
-
-    pub fn save(&self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.ts.to_le_bytes());
-        for v in self.p {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
-    }
-
-    /// Checks every value as `fmi2Set*` checks its variable (type, finite, min/max), for a
-    /// block restored from an FMU state: the parameters in force pass the table like the
-    /// parameters themselves.
-    pub fn check(&self) -> Result<(), String> {
-        let desc = Description::<TeleopController>::of_model().map_err(|e| e.to_string())?;
-        let as_value = |name: &str, x: f64| match desc.variable(desc.value_reference(name)?).map(|v| v.var_type) {
-            Some(VarType::Boolean) => (x == 0.0 || x == 1.0).then_some(Value::Boolean(x == 1.0)),
-            Some(VarType::Integer) => {
-                (x.fract() == 0.0 && x.abs() <= f64::from(i32::MAX)).then_some(Value::Integer(x as i32))
-            }
-            _ => Some(Value::Real(x)),
-        };
-        let named = std::iter::once(("Ts", self.ts)).chain(APPLIED_NAMES.iter().copied().zip(self.p));
-        for (name, x) in named {
-            let value =
-                as_value(name, x).ok_or_else(|| format!("parameter in force `{name}` = {x} is not of its type"))?;
-            desc.check_value(name, &value).map_err(|e| format!("parameter in force: {e}"))?;
-        }
-        Ok(())
-    }
-
-    pub fn load(bytes: &[u8]) -> Result<Applied, String> {
-        if bytes.len() != Self::BYTES {
-            return Err(format!("parameter block: expected {} bytes, got {}", Self::BYTES, bytes.len()));
-        }
-        let f = |i: usize| f64::from_le_bytes(bytes[8 * i..8 * i + 8].try_into().expect("8 bytes"));
-        let mut p = [0.0; APPLIED_LEN];
-        for (k, v) in p.iter_mut().enumerate() {
-            *v = f(1 + k);
-        }
-        Ok(Applied { ts: f(0), p })
-    }
-}
-
-fn set_walls(ctl: &mut Controller, applied: &Applied) -> Result<(), String> {
-    match applied.wall()? {
+fn set_walls(ctl: &mut Controller, applied: &Parameters) -> Result<(), String> {
+    match wall(applied)? {
         Some(spec) => ctl.set_walls(&[spec]),
         None => ctl.set_walls(&[]),
     }
@@ -379,27 +297,25 @@ fn set_walls(ctl: &mut Controller, applied: &Applied) -> Result<(), String> {
 }
 
 /// A controller with the parameters `applied` on the data files.
-pub fn rebuild(data: &Data, applied: &Applied) -> Result<Controller, String> {
-    let cp = applied.controller_params(&data.controller);
+pub fn rebuild(data: &Data, applied: &Parameters) -> Result<Controller, String> {
+    let cp = controller_params(applied, &data.controller);
     let mut ctl = Controller::new(MasterArm::new(data.master), Chula3::new(data.slave), cp)
         .map_err(|e| format!("controller parameters: {e}"))?;
     set_walls(&mut ctl, applied)?;
     Ok(ctl)
 }
 
-/// The controller for the FMU's current parameters.
-pub fn build(data: &Data, p: &Parameters) -> Result<(Controller, Applied), String> {
-    let applied = Applied::of(p);
-    Ok((rebuild(data, &applied)?, applied))
+/// The controller for the FMU's current parameters, and the parameters in force in it.
+pub fn build(data: &Data, p: &Parameters) -> Result<(Controller, Parameters), String> {
+    Ok((rebuild(data, p)?, *p))
 }
 
 /// The controller with the parameters `p` applied to `ctl`'s state, or why they are refused.
-fn with_parameters(ctl: &Controller, p: &Parameters) -> Result<(Controller, Applied), String> {
-    let now = Applied::of(p);
+fn with_parameters(ctl: &Controller, p: &Parameters) -> Result<(Controller, Parameters), String> {
     let mut trial = ctl.clone();
-    trial.set_params(now.controller_params(ctl.params())).map_err(|e| format!("controller parameters: {e}"))?;
-    set_walls(&mut trial, &now)?;
-    Ok((trial, now))
+    trial.set_params(controller_params(p, ctl.params())).map_err(|e| format!("controller parameters: {e}"))?;
+    set_walls(&mut trial, p)?;
+    Ok((trial, *p))
 }
 
 /// Whether the parameters `p` can be applied to `ctl` (the layer asks after a tunable change
@@ -411,8 +327,8 @@ pub fn check(ctl: &Controller, p: &Parameters) -> Result<(), String> {
 /// Applies tunable parameters changed since the last step. A refused change leaves the
 /// controller and `applied` as they were (the layer's check refuses such values already at
 /// `fmi2Set*`, so this only guards).
-pub fn apply_changes(ctl: &mut Controller, p: &Parameters, applied: &mut Applied) -> Result<(), String> {
-    if Applied::of(p) == *applied {
+pub fn apply_changes(ctl: &mut Controller, p: &Parameters, applied: &mut Parameters) -> Result<(), String> {
+    if p == applied {
         return Ok(());
     }
     let (next, now) = with_parameters(ctl, p)?;

@@ -17,11 +17,14 @@
 //! The tick allocates nothing, locks nothing and logs nothing.
 
 use crate::control::{FrictionCompensation, Pid, PidGains};
-use crate::guidance::{ProxyState, WallError, WallSet, WallSpec};
+use crate::guidance::{WallError, WallSet, WallSpec};
 use crate::kinematics::{Chula3, IkError, MasterArm, MasterState, Singularities};
-use crate::mapping::{Mapping, OrientationMode, PositionGain, MAPPING_STATE_LEN};
+use crate::mapping::{Mapping, OrientationMode, PositionGain};
 use crate::math::{rot_from_row_major, rot_to_row_major, rotation_angle, EulerZyz, Pose, Vec3};
 use serde::Deserialize;
+
+mod snapshot;
+pub use snapshot::{Snapshot, StateVisitor};
 
 /// Master free-space damping.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
@@ -278,14 +281,6 @@ impl core::fmt::Display for ParamError {
         }
     }
 }
-
-/// Number of values in a [`Snapshot`].
-pub const SNAPSHOT_LEN: usize = 2 + 6 + 12 + MAPPING_STATE_LEN + 4;
-
-/// Everything in a [`Controller`] that changes from tick to tick (mode, target, PID memories,
-/// mapping, wall proxy), as plain numbers: what an FMU state must carry besides parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Snapshot(pub [f64; SNAPSHOT_LEN]);
 
 /// The controller: kinematics of both arms, the mapping, the walls, the PIDs and the state
 /// that carries from tick to tick.
@@ -602,81 +597,6 @@ impl Controller {
         let mut out = TickOutputs::idle();
         out.status.0 = bits;
         out
-    }
-
-    /// The tick-to-tick state, for saving.
-    pub fn snapshot(&self) -> Snapshot {
-        let mut s = [0.0; SNAPSHOT_LEN];
-        s[0] = self.mode.code() as f64;
-        s[1] = if self.reanchor { 1.0 } else { 0.0 };
-        s[2..8].copy_from_slice(&self.q_des);
-        for (i, pid) in self.pids.iter().enumerate() {
-            let (integral, rate) = pid.memory();
-            s[8 + i] = integral;
-            s[14 + i] = rate;
-        }
-        let m = 20 + MAPPING_STATE_LEN;
-        s[20..m].copy_from_slice(&self.mapping.to_array());
-        let proxy = self.walls.proxy_state();
-        s[m..m + 3].copy_from_slice(proxy.position.as_slice());
-        s[m + 3] = if proxy.valid { 1.0 } else { 0.0 };
-        Snapshot(s)
-    }
-
-    /// Restores a [`Controller::snapshot`] (of a controller with the same arms and settings);
-    /// refuses numbers that cannot be one, changing nothing: codes that are not exact, a
-    /// target beyond the slave's plausible envelope, PID memories beyond their limits or the
-    /// plausible rates, a mapping with other gains, anchors out of reach, a wall proxy
-    /// farther than the mapping can reach.
-    pub fn restore(&mut self, snap: &Snapshot) -> Result<(), ParamError> {
-        let s = &snap.0;
-        let bad = |why| Err(ParamError::Invalid(why));
-        if !s.iter().all(|v| v.is_finite()) {
-            return bad("controller snapshot: a value is not finite");
-        }
-        let flag = |x: f64| x == 0.0 || x == 1.0;
-        let mode = match s[0] {
-            0.0 => Mode::Disabled,
-            1.0 => Mode::Enabled,
-            2.0 => Mode::Clutched,
-            _ => return bad("controller snapshot: the mode is not 0, 1 or 2"),
-        };
-        let m = 20 + MAPPING_STATE_LEN;
-        if !flag(s[1]) || !flag(s[m + 3]) {
-            return bad("controller snapshot: a flag is not 0 or 1");
-        }
-        let mut q_des = [0.0; 6];
-        q_des.copy_from_slice(&s[2..8]);
-        if !self.slave.plausible(&q_des, &[0.0; 6]) {
-            return bad("controller snapshot: the slave target is outside the slave's plausible joint range");
-        }
-        let rates: [f64; 6] = core::array::from_fn(|i| s[14 + i]);
-        let integrals_ok = (0..6).all(|i| s[8 + i].abs() <= self.pids[i].gains.integral_limit);
-        if !integrals_ok || !self.slave.params.plausible.rates_within(&rates) {
-            return bad("controller snapshot: a PID memory is beyond its integral limit or the plausible rates");
-        }
-        let mut mapping_state = [0.0; MAPPING_STATE_LEN];
-        mapping_state.copy_from_slice(&s[20..m]);
-        let (master_reach, slave_reach) = (self.master.reach(), self.slave.reach());
-        let mapping = match Mapping::from_array(&mapping_state) {
-            Some(mp) if mp.consistent_with(&self.mapping, master_reach, slave_reach) => mp,
-            _ => return bad("controller snapshot: the mapping is not one of these gains and arms"),
-        };
-        // The proxy follows the mapped stick: within the slave's reach plus the gain times
-        // the master's whole workspace.
-        let proxy = ProxyState { position: Vec3::new(s[m], s[m + 1], s[m + 2]), valid: s[m + 3] != 0.0 };
-        if proxy.position.norm() > slave_reach + 2.0 * mapping.gp().0.norm() * master_reach {
-            return bad("controller snapshot: the wall proxy is out of reach");
-        }
-        self.mode = mode;
-        self.reanchor = s[1] != 0.0;
-        self.q_des = q_des;
-        for (i, pid) in self.pids.iter_mut().enumerate() {
-            pid.set_memory(s[8 + i], s[14 + i]);
-        }
-        self.mapping = mapping;
-        self.walls.set_proxy_state(proxy);
-        Ok(())
     }
 
     /// The master's Cartesian state at `q`, `qd` (for reports and tests).

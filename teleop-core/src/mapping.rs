@@ -13,6 +13,7 @@
 //! clutch release and at every gain change, with the slave anchor at the *current desired*
 //! pose, so `X_sd` never jumps.
 
+use crate::controller::StateVisitor;
 use crate::math::{so3_exp, so3_log, wrap_angle, EulerZyz, Mat3, Pose, Rot3, Vec3};
 
 /// The orientation mapping in use (FMU parameter `orientation_mode`).
@@ -25,13 +26,12 @@ pub enum OrientationMode {
 }
 
 impl OrientationMode {
+    /// Every mode.
+    pub const ALL: [OrientationMode; 2] = [OrientationMode::PaperZyz, OrientationMode::So3];
+
     /// From the FMU's integer code (1 paper Z-Y-Z, 2 SO(3)).
     pub fn from_code(code: i32) -> Option<Self> {
-        match code {
-            1 => Some(OrientationMode::PaperZyz),
-            2 => Some(OrientationMode::So3),
-            _ => None,
-        }
+        Self::ALL.into_iter().find(|m| m.code() == code)
     }
 
     /// The FMU's integer code.
@@ -100,7 +100,7 @@ pub struct MappedPose {
 }
 
 /// The mapping state: gains, mode and anchors.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mapping {
     gp: PositionGain,
     gr: f64,
@@ -209,42 +209,24 @@ impl Mapping {
     }
 }
 
-/// Number of values in [`Mapping::to_array`].
-pub const MAPPING_STATE_LEN: usize = 9 + 1 + 1 + 12 + 12 + 3 + 3 + 1;
-
-fn put(out: &mut [f64], at: &mut usize, values: &[f64]) {
-    out[*at..*at + values.len()].copy_from_slice(values);
-    *at += values.len();
-}
-
-fn take<'a>(src: &'a [f64], at: &mut usize, n: usize) -> &'a [f64] {
-    let s = &src[*at..*at + n];
-    *at += n;
-    s
-}
-
-fn pose_from(s: &[f64]) -> Pose {
-    Pose {
-        p: Vec3::new(s[0], s[1], s[2]),
-        r: Rot3::from_matrix_unchecked(crate::math::Mat3::from_column_slice(&s[3..12])),
-    }
-}
-
 impl Mapping {
-    /// The whole mapping state (gains, mode, anchors) as plain numbers, for FMU states.
-    pub fn to_array(&self) -> [f64; MAPPING_STATE_LEN] {
-        let mut out = [0.0; MAPPING_STATE_LEN];
-        let mut at = 0;
-        put(&mut out, &mut at, self.gp.0.as_slice());
-        put(&mut out, &mut at, &[self.gr, self.mode.code() as f64]);
-        for pose in [&self.master_ref, &self.slave_ref] {
-            put(&mut out, &mut at, pose.p.as_slice());
-            put(&mut out, &mut at, pose.r.matrix().as_slice());
+    /// Walks the whole mapping state (gains, mode, anchors) for saving and restoring
+    /// ([`crate::controller::Snapshot::visit`]); a restored one is checked by
+    /// [`Mapping::consistent_with`].
+    pub fn visit(&mut self, v: &mut impl StateVisitor) {
+        v.reals("mapping.gp", self.gp.0.as_mut_slice());
+        v.reals("mapping.gr", core::slice::from_mut(&mut self.gr));
+        v.choice("mapping.mode", &mut self.mode, &OrientationMode::ALL, OrientationMode::code);
+        v.reals("mapping.master_ref.p", self.master_ref.p.as_mut_slice());
+        v.reals("mapping.master_ref.r", self.master_ref.r.matrix_mut_unchecked().as_mut_slice());
+        v.reals("mapping.slave_ref.p", self.slave_ref.p.as_mut_slice());
+        v.reals("mapping.slave_ref.r", self.slave_ref.r.matrix_mut_unchecked().as_mut_slice());
+        for (name, e) in [("mapping.euler_mr", &mut self.euler_mr), ("mapping.euler_sr", &mut self.euler_sr)] {
+            let mut angles = e.to_array();
+            v.reals(name, &mut angles);
+            *e = EulerZyz { alpha: angles[0], beta: angles[1], gamma: angles[2] };
         }
-        put(&mut out, &mut at, &self.euler_mr.to_array());
-        put(&mut out, &mut at, &self.euler_sr.to_array());
-        put(&mut out, &mut at, &[self.last_alpha_m]);
-        out
+        v.reals("mapping.last_alpha_m", core::slice::from_mut(&mut self.last_alpha_m));
     }
 
     /// Whether this mapping can be one a controller with these gains and mode reached: the
@@ -266,24 +248,6 @@ impl Mapping {
             && rotation(&self.master_ref.r)
             && rotation(&self.slave_ref.r)
             && angles.all(|a| a.abs() <= turn)
-    }
-
-    /// The mapping [`Mapping::to_array`] wrote; `None` if the numbers are not one.
-    pub fn from_array(a: &[f64; MAPPING_STATE_LEN]) -> Option<Mapping> {
-        if !a.iter().all(|v| v.is_finite()) {
-            return None;
-        }
-        let mut at = 0;
-        let gp = PositionGain(crate::math::Mat3::from_column_slice(take(a, &mut at, 9)));
-        let g = take(a, &mut at, 2);
-        let mode = OrientationMode::from_code(g[1] as i32)?;
-        let master_ref = pose_from(take(a, &mut at, 12));
-        let slave_ref = pose_from(take(a, &mut at, 12));
-        let e = |s: &[f64]| EulerZyz { alpha: s[0], beta: s[1], gamma: s[2] };
-        let euler_mr = e(take(a, &mut at, 3));
-        let euler_sr = e(take(a, &mut at, 3));
-        let last_alpha_m = take(a, &mut at, 1)[0];
-        Some(Mapping { gp, gr: g[0], mode, master_ref, slave_ref, euler_mr, euler_sr, last_alpha_m })
     }
 }
 

@@ -4,7 +4,7 @@
 
 mod common;
 
-use teleop_core::controller::{Mode, Status};
+use teleop_core::controller::{Mode, StateVisitor, Status};
 use teleop_core::guidance::WallSetSpec;
 use teleop_core::kinematics::{Chula3, MasterArm};
 use teleop_core::mapping::PositionGain;
@@ -289,10 +289,28 @@ fn snapshot_and_restore_continue_identically() {
         assert_eq!(a, b, "tick {k}");
     }
     let mut bad = snap;
-    bad.0[0] = 7.0;
+    bad.q_des[0] = f64::NAN;
     assert!(twin.ctl.restore(&bad).is_err());
-    bad.0[0] = f64::NAN;
+    let mut bad = snap;
+    bad.pids[0].integral = f64::NAN;
     assert!(twin.ctl.restore(&bad).is_err());
+}
+
+/// Sets value `index` of the snapshot values named `name` (the mapping's are private).
+struct Edit {
+    name: &'static str,
+    index: usize,
+    value: f64,
+}
+
+impl StateVisitor for Edit {
+    fn reals(&mut self, name: &'static str, values: &mut [f64]) {
+        if name == self.name {
+            values[self.index] = self.value;
+        }
+    }
+    fn flag(&mut self, _: &'static str, _: &mut bool) {}
+    fn choice<T: Copy>(&mut self, _: &'static str, _: &mut T, _: &[T], _: fn(T) -> i32) {}
 }
 
 #[test]
@@ -375,15 +393,22 @@ fn restore_refuses_snapshots_no_controller_of_these_settings_reaches() {
     let snap = rig.ctl.snapshot();
     let mut twin = Rig::at_home();
     twin.ctl.restore(&snap).expect("a real snapshot");
-    let m = 20 + teleop_core::mapping::MAPPING_STATE_LEN;
-    // mode, reanchor, q_des, PID integral and rate, gain, anchor position, proxy.
-    for (i, x) in
-        [(0, 1.5), (1, 0.5), (3, 1e300), (3, 10.0), (9, 1e6), (15, 1e300), (20, 1e300), (31, 1e300), (m, 1e300)]
-    {
+    // q_des, PID integral and rate, gain, anchor position, proxy (a mode or flag that is not
+    // one is the FMU's decoder's to refuse: the typed snapshot cannot hold it).
+    for (name, index, value) in [
+        ("q_des", 1, 1e300),
+        ("q_des", 1, 10.0),
+        ("pid.integral", 1, 1e6),
+        ("pid.rate", 1, 1e300),
+        ("mapping.gp", 0, 1e300),
+        ("mapping.master_ref.p", 0, 1e300),
+        ("proxy.position", 0, 1e300),
+    ] {
         let mut bad = snap;
-        bad.0[i] = x;
+        bad.visit(&mut Edit { name, index, value });
+        assert_ne!(bad, snap, "{name}[{index}] was edited");
         let before = twin.ctl.snapshot();
-        assert!(twin.ctl.restore(&bad).is_err(), "value {i} = {x} accepted");
+        assert!(twin.ctl.restore(&bad).is_err(), "{name}[{index}] = {value} accepted");
         assert_eq!(twin.ctl.snapshot(), before, "a refused snapshot changed nothing");
     }
 }

@@ -4,4 +4,4 @@ pub mod friction;
 pub mod pid;
 
 pub use friction::{FrictionCompensation, JointFriction};
-pub use pid::{Pid, PidGains, PidOutput};
+pub use pid::{Pid, PidGains, PidMemory, PidOutput};

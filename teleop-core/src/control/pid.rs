@@ -40,6 +40,15 @@ pub struct Pid {
     rate_filtered: f64,
 }
 
+/// What a PID carries from sample to sample (for saved states).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidMemory {
+    /// The integral term, N·m.
+    pub integral: f64,
+    /// The filtered measured rate, rad/s.
+    pub rate_filtered: f64,
+}
+
 /// What one update produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PidOutput {
@@ -61,15 +70,15 @@ impl Pid {
         self.rate_filtered = measured_rate;
     }
 
-    /// The memory of the PID: `(integral term, filtered measured rate)`.
-    pub fn memory(&self) -> (f64, f64) {
-        (self.integral, self.rate_filtered)
+    /// The memory of the PID.
+    pub fn memory(&self) -> PidMemory {
+        PidMemory { integral: self.integral, rate_filtered: self.rate_filtered }
     }
 
     /// Restores what [`Pid::memory`] returned.
-    pub fn set_memory(&mut self, integral: f64, rate_filtered: f64) {
-        self.integral = integral;
-        self.rate_filtered = rate_filtered;
+    pub fn set_memory(&mut self, memory: PidMemory) {
+        self.integral = memory.integral;
+        self.rate_filtered = memory.rate_filtered;
     }
 
     /// The integral term now, N·m.

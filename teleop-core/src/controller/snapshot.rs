@@ -1,0 +1,193 @@
+//! The controller's tick-to-tick state as a typed [`Snapshot`], and the [`StateVisitor`] that
+//! walks its named values: one list of fields serves saving, restoring and checking (an FMU
+//! encodes the values with its layer's codec; this crate stays free of any format).
+
+use super::{Controller, Mode, ParamError};
+use crate::control::PidMemory;
+use crate::guidance::ProxyState;
+use crate::mapping::Mapping;
+
+/// Visits the named values of a [`Snapshot`] ([`Snapshot::visit`]). A saver reads each value;
+/// a loader overwrites it (and leaves it as it was when it refuses what it read, keeping the
+/// first error for itself).
+pub trait StateVisitor {
+    /// Real values (SI units); every one of a real snapshot is finite.
+    fn reals(&mut self, name: &'static str, values: &mut [f64]);
+    /// A flag.
+    fn flag(&mut self, name: &'static str, value: &mut bool);
+    /// One of `choices`, saved as its `code`.
+    fn choice<T: Copy>(&mut self, name: &'static str, value: &mut T, choices: &[T], code: fn(T) -> i32);
+}
+
+/// Every [`Mode`], for [`StateVisitor::choice`] (its codes are [`Mode::code`]'s).
+const MODES: [Mode; 3] = [Mode::Disabled, Mode::Enabled, Mode::Clutched];
+
+/// Everything in a [`Controller`] that changes from tick to tick: what an FMU state must carry
+/// besides the parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Snapshot {
+    /// The teleoperation mode.
+    pub mode: Mode,
+    /// The mapping re-anchors at the next enabled tick.
+    pub reanchor: bool,
+    /// The slave's target joint angles, rad.
+    pub q_des: [f64; 6],
+    /// The memory of each slave actuator's PID.
+    pub pids: [PidMemory; 6],
+    /// Gains, mode and anchors of the mapping.
+    pub mapping: Mapping,
+    /// The wall proxy.
+    pub proxy: ProxyState,
+}
+
+impl Snapshot {
+    /// The layout of [`Snapshot::visit`]'s values: bumped whenever a field is added, removed
+    /// or changes size, so a saved snapshot of another layout is refused (a test pins it).
+    pub const LAYOUT: u16 = 1;
+
+    /// Walks every value, in a fixed order.
+    pub fn visit(&mut self, v: &mut impl StateVisitor) {
+        v.choice("mode", &mut self.mode, &MODES, Mode::code);
+        v.flag("reanchor", &mut self.reanchor);
+        v.reals("q_des", &mut self.q_des);
+        let mut integral = self.pids.map(|p| p.integral);
+        let mut rate = self.pids.map(|p| p.rate_filtered);
+        v.reals("pid.integral", &mut integral);
+        v.reals("pid.rate", &mut rate);
+        self.pids = core::array::from_fn(|i| PidMemory { integral: integral[i], rate_filtered: rate[i] });
+        self.mapping.visit(v);
+        v.reals("proxy.position", self.proxy.position.as_mut_slice());
+        v.flag("proxy.valid", &mut self.proxy.valid);
+    }
+
+    /// Whether every Real value is finite.
+    pub fn all_finite(&self) -> bool {
+        struct Finite(bool);
+        impl StateVisitor for Finite {
+            fn reals(&mut self, _: &'static str, values: &mut [f64]) {
+                self.0 &= values.iter().all(|x| x.is_finite());
+            }
+            fn flag(&mut self, _: &'static str, _: &mut bool) {}
+            fn choice<T: Copy>(&mut self, _: &'static str, _: &mut T, _: &[T], _: fn(T) -> i32) {}
+        }
+        let mut check = Finite(true);
+        let mut copy = *self;
+        copy.visit(&mut check);
+        check.0
+    }
+}
+
+impl Controller {
+    /// The tick-to-tick state, for saving.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            mode: self.mode,
+            reanchor: self.reanchor,
+            q_des: self.q_des,
+            pids: self.pids.map(|p| p.memory()),
+            mapping: self.mapping,
+            proxy: self.walls.proxy_state(),
+        }
+    }
+
+    /// Restores a [`Controller::snapshot`] (of a controller with the same arms and settings);
+    /// refuses numbers that cannot be one, changing nothing: a value that is not finite, a
+    /// target beyond the slave's plausible envelope, PID memories beyond their limits or the
+    /// plausible rates, a mapping with other gains, anchors out of reach, a wall proxy
+    /// farther than the mapping can reach.
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<(), ParamError> {
+        let bad = |why| Err(ParamError::Invalid(why));
+        if !snap.all_finite() {
+            return bad("controller snapshot: a value is not finite");
+        }
+        if !self.slave.plausible(&snap.q_des, &[0.0; 6]) {
+            return bad("controller snapshot: the slave target is outside the slave's plausible joint range");
+        }
+        let rates = snap.pids.map(|p| p.rate_filtered);
+        let integrals_ok = (0..6).all(|i| snap.pids[i].integral.abs() <= self.pids[i].gains.integral_limit);
+        if !integrals_ok || !self.slave.params.plausible.rates_within(&rates) {
+            return bad("controller snapshot: a PID memory is beyond its integral limit or the plausible rates");
+        }
+        let (master_reach, slave_reach) = (self.master.reach(), self.slave.reach());
+        if !snap.mapping.consistent_with(&self.mapping, master_reach, slave_reach) {
+            return bad("controller snapshot: the mapping is not one of these gains and arms");
+        }
+        // The proxy follows the mapped stick: within the slave's reach plus the gain times
+        // the master's whole workspace.
+        if snap.proxy.position.norm() > slave_reach + 2.0 * snap.mapping.gp().0.norm() * master_reach {
+            return bad("controller snapshot: the wall proxy is out of reach");
+        }
+        self.mode = snap.mode;
+        self.reanchor = snap.reanchor;
+        self.q_des = snap.q_des;
+        for (pid, memory) in self.pids.iter_mut().zip(snap.pids) {
+            pid.set_memory(memory);
+        }
+        self.mapping = snap.mapping;
+        self.walls.set_proxy_state(snap.proxy);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Records each visited value's name and size.
+    struct Layout(Vec<(&'static str, usize)>);
+
+    impl StateVisitor for Layout {
+        fn reals(&mut self, name: &'static str, values: &mut [f64]) {
+            self.0.push((name, values.len()));
+        }
+        fn flag(&mut self, name: &'static str, _: &mut bool) {
+            self.0.push((name, 1));
+        }
+        fn choice<T: Copy>(&mut self, name: &'static str, _: &mut T, _: &[T], _: fn(T) -> i32) {
+            self.0.push((name, 1));
+        }
+    }
+
+    /// Changing what a snapshot holds must bump [`Snapshot::LAYOUT`]: update both together.
+    #[test]
+    fn the_layout_is_pinned_to_its_version() {
+        let mut snap = Controller::from_defaults().snapshot();
+        let mut layout = Layout(Vec::new());
+        snap.visit(&mut layout);
+        let want = [
+            ("mode", 1),
+            ("reanchor", 1),
+            ("q_des", 6),
+            ("pid.integral", 6),
+            ("pid.rate", 6),
+            ("mapping.gp", 9),
+            ("mapping.gr", 1),
+            ("mapping.mode", 1),
+            ("mapping.master_ref.p", 3),
+            ("mapping.master_ref.r", 9),
+            ("mapping.slave_ref.p", 3),
+            ("mapping.slave_ref.r", 9),
+            ("mapping.euler_mr", 3),
+            ("mapping.euler_sr", 3),
+            ("mapping.last_alpha_m", 1),
+            ("proxy.position", 3),
+            ("proxy.valid", 1),
+        ];
+        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (1, &want[..]));
+    }
+
+    #[test]
+    fn a_visit_that_changes_nothing_gives_the_snapshot_back() {
+        struct Keep;
+        impl StateVisitor for Keep {
+            fn reals(&mut self, _: &'static str, _: &mut [f64]) {}
+            fn flag(&mut self, _: &'static str, _: &mut bool) {}
+            fn choice<T: Copy>(&mut self, _: &'static str, _: &mut T, _: &[T], _: fn(T) -> i32) {}
+        }
+        let snap = Controller::from_defaults().snapshot();
+        let mut copy = snap;
+        copy.visit(&mut Keep);
+        assert_eq!(copy, snap);
+        assert!(snap.all_finite());
+    }
+}
