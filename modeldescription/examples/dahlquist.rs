@@ -5,8 +5,12 @@
 //! `fault` that makes a step fail on purpose. `cargo xtask dist --examples` packages it into
 //! `target/test-fmus/dahlquist.fmu`.
 
+use modeldescription::codec::{Reader, Record, Writer};
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
+
+/// The model's own FMU-state bytes: the integral behind `mean_x` and the start time.
+const STATE: Record = Record { tag: "dahlquist state", version: 1 };
 
 /// The model's values; the table below maps each FMU variable to one field.
 #[derive(Default)]
@@ -134,19 +138,13 @@ impl Model for Dahlquist {
     }
 
     fn save_state(&self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&self.integral.to_le_bytes());
-        out.extend_from_slice(&self.t_start.to_le_bytes());
+        Writer::new(out, STATE).f64(self.integral).f64(self.t_start);
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let arr = |i: usize| -> Result<f64, String> {
-            let b = bytes.get(i..i + 8).ok_or("expected 16 bytes")?;
-            Ok(f64::from_le_bytes(b.try_into().expect("8 bytes")))
-        };
-        if bytes.len() != 16 {
-            return Err(format!("expected 16 bytes, got {}", bytes.len()));
-        }
-        let (integral, t_start) = (arr(0)?, arr(8)?);
+        let mut r = Reader::new(bytes, STATE)?;
+        let (integral, t_start) = (r.f64("integral")?, r.f64("start time")?);
+        r.finish()?;
         self.integral = integral;
         self.t_start = t_start;
         Ok(())

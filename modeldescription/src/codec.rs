@@ -101,7 +101,7 @@ impl<'a> Writer<'a> {
 }
 
 /// The type tag of each [`VarType`] in serialized values.
-fn type_tag(ty: VarType) -> u8 {
+pub(crate) fn type_tag(ty: VarType) -> u8 {
     match ty {
         VarType::Real => 0,
         VarType::Integer => 1,
@@ -329,7 +329,10 @@ mod tests {
                 r.finish()
             };
             let e = read(&bytes[..n]).unwrap_err();
-            assert!(e.contains("truncated") && (e.starts_with("test state: ") || e.starts_with("second: ")), "{n}: {e}");
+            assert!(
+                e.contains("truncated") && (e.starts_with("test state: ") || e.starts_with("second: ")),
+                "{n}: {e}"
+            );
         }
     }
 
@@ -374,7 +377,10 @@ mod tests {
         let mut out = Vec::new();
         Writer::new(&mut out, Record { version: 2, ..R }).f64(1.0);
         let e = Reader::new(&out, R).err().unwrap();
-        assert!(e.starts_with("test state: the state holds record `test state` version 2, this build reads version 3"), "{e}");
+        assert!(
+            e.starts_with("test state: the state holds record `test state` version 2, this build reads version 3"),
+            "{e}"
+        );
         let e = Reader::new(&out, S).err().unwrap();
         assert!(e.contains("record `test state` version 2"), "{e}");
         assert!(Reader::new(&[], R).err().unwrap().contains("truncated"));

@@ -15,6 +15,7 @@
 //! checksum   u64      FNV-1a 64 of everything before it
 //! ```
 
+use crate::codec;
 use crate::guid::fnv1a64;
 use crate::model::Experiment;
 use crate::state::State;
@@ -81,22 +82,7 @@ pub fn encode(guid: &str, layer: &LayerState, values: &[Value], model: &[u8]) ->
     p.push(layer.terminated as u8);
     p.extend_from_slice(&(values.len() as u32).to_le_bytes());
     for v in values {
-        match v {
-            Value::Real(x) => {
-                p.push(0);
-                p.extend_from_slice(&x.to_le_bytes());
-            }
-            Value::Integer(i) => {
-                p.push(1);
-                p.extend_from_slice(&i.to_le_bytes());
-            }
-            Value::Boolean(b) => p.extend_from_slice(&[2, *b as u8]),
-            Value::String(s) => {
-                p.push(3);
-                p.extend_from_slice(&(s.len() as u32).to_le_bytes());
-                p.extend_from_slice(s.as_bytes());
-            }
-        }
+        codec::put_value(&mut p, v);
     }
     p.extend_from_slice(&(model.len() as u32).to_le_bytes());
     p.extend_from_slice(model);
@@ -202,16 +188,18 @@ pub fn decode<'a>(guid: &str, types: &[VarType], buf: &'a [u8]) -> Result<Decode
     let mut values = Vec::with_capacity(n);
     for (vr, ty) in types.iter().enumerate() {
         let tag = r.u8()?;
-        let v = match (tag, ty) {
-            (0, VarType::Real) => Value::Real(r.f64()?),
-            (1, VarType::Integer) => Value::Integer(i32::from_le_bytes(r.array()?)),
-            (2, VarType::Boolean) => Value::Boolean(r.bool()?),
-            (3, VarType::String) => {
+        if tag != codec::type_tag(*ty) {
+            return Err(format!("vr {vr}: type tag {tag} does not match its type {ty:?}"));
+        }
+        let v = match ty {
+            VarType::Real => Value::Real(r.f64()?),
+            VarType::Integer => Value::Integer(i32::from_le_bytes(r.array()?)),
+            VarType::Boolean => Value::Boolean(r.bool()?),
+            VarType::String => {
                 let len = r.u32()? as usize;
                 let s = std::str::from_utf8(r.take(len)?).map_err(|e| format!("vr {vr}: {e}"))?;
                 Value::String(s.to_owned())
             }
-            _ => return Err(format!("vr {vr}: type tag {tag} does not match its type {ty:?}")),
         };
         values.push(v);
     }
