@@ -336,3 +336,21 @@ pub fn apply_changes(ctl: &mut Controller, p: &Parameters, applied: &mut Paramet
     *applied = now;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use modeldescription::{Causality, ScalarVariable};
+
+    /// The parameters in force are saved and checked through [`table`]: it must be exactly
+    /// the model's parameter variables, with their types, starts and ranges.
+    #[test]
+    fn the_table_of_the_parameters_in_force_is_the_models_parameters() {
+        let key = |v: &ScalarVariable| (v.name.clone(), v.var_type, v.variability, v.start.clone(), v.min, v.max);
+        let model = Description::<TeleopController>::of_model().unwrap();
+        let want: Vec<_> = model.variables.iter().filter(|v| v.causality == Causality::Parameter).map(key).collect();
+        let ours: Vec<_> = table().variables.iter().map(key).collect();
+        assert_eq!(ours, want);
+        assert!(want.len() > 30 && want.iter().any(|k| k.0 == "Ts") && want.iter().any(|k| k.0 == "pid.kd[6]"));
+    }
+}
