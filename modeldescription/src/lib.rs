@@ -12,6 +12,7 @@
 
 mod access;
 pub mod api;
+pub mod codec;
 mod description;
 mod docs;
 pub mod ffi;
