@@ -1,45 +1,236 @@
-//! Command-line parsing (no dependencies: a few flags).
+//! Command-line parsing: one clap struct per subcommand, so each takes only the options it uses
+//! (anything else is refused, not ignored), and numbers are checked against the ranges of
+//! `rt_target::teleop::ranges` while parsing: a bad value is a usage error, exit status 2.
 
-use rt_target::teleop::ranges::{OVERRUN_LIMIT, RATE_HZ, RUN_TIME_S};
-use rt_target::teleop::Injection;
+use std::ffi::OsString;
+use std::marker::PhantomData;
 
-pub const USAGE: &str = "\
-usage:
-  teleop-rt [run] [options]        the rig: the virtual rig on in-process buses by default
-  teleop-rt emulate --bus FILE     only the emulated drives, on the SocketCAN interfaces of FILE
-  teleop-rt watch [--connect EP] [--rig NAME] [--duration S]
-                                   print a rig's live telemetry
-  teleop-rt bench [--seconds S] [run options]
-                                   the default run for S s (60), then its loop timing
-  teleop-rt soak [--minutes M | --seconds S] [--seed N] [--bus FILE] [--config FILE]
-                                   the virtual rig for M min (1) under random faults, bad stdin
-                                   lines, toggles and resets; reactions vs bounds, RSS
+use clap::builder::TypedValueParser;
+use clap::error::ErrorKind;
+use clap::{Args, Parser, Subcommand};
+use rt_target::teleop::ranges::{Range, Value, OVERRUN_LIMIT, RATE_HZ, RUN_TIME_S};
+use rt_target::teleop::{Injection, TeleopConfig};
 
-run options:
-  --duration S          end after S seconds (default: until Ctrl-C or `quit` on stdin)
-  --bus FILE            bus description (default: the shipped data/bus.json, in-process);
-                        interfaces other than \"inproc\" (vcan0, can0...) use SocketCAN
-  --config FILE         settings (default: the shipped data/teleop.json)
-  --rate HZ             loop and SYNC rate (default: the settings', else the description's)
-  --inject FAULT@T      at T s: silence:NODE, restore:NODE, corrupt:ID[,N], bus-off[:BUS],
-                        bus-on[:BUS] (repeatable)
-  --listen EP           zenoh listen endpoint (repeatable; default tcp/127.0.0.1:7447)
-  --connect EP          zenoh endpoint to connect to (repeatable)
-  --zenoh-config FILE   a zenoh JSON5 configuration (client/router mode at a site)
-  --rig NAME            <rig> of the telemetry keys teleop/<rig>/...
-  --no-telemetry        publish nothing (events are still logged)
-  --no-script           no scripted operator: drive the switches with stdin commands
-  --quiet               do not log events
-  --overrun-limit N     missed deadlines in a row that stop the rig (default: the settings')
+/// The documented status of a refusal: arguments, settings, a description, telemetry asked for
+/// that cannot start.
+pub const REFUSED: i32 = 2;
+
+/// The run length of `bench` and `soak` without `--seconds` or `--minutes`.
+const DEFAULT_SECONDS: f64 = 60.0;
+
+const STDIN_SIGNALS_EXIT: &str = "\
 stdin commands (run): enable, disable, deadman on|off, clutch on|off, reset, gain G,
   inject FAULT, quit. A bad line is reported and skipped; the end of stdin changes nothing.
 signals: SIGINT, SIGTERM, SIGHUP, SIGQUIT stop safely (exit report); SIGPIPE is ignored.
 exit status: 0 no fault, 3 after a fault, 2 refused (arguments, settings, description,
-  explicit telemetry unavailable); a closed stdout loses the output, not the run
-emulate options: --duration S, --inject silence:NODE@T (restore:NODE@T), --ready FILE (written
-  once the sockets are open)";
+  explicit telemetry unavailable); a closed stdout loses the output, not the run";
 
-/// Options of `run` and `bench`.
+const EMULATE_EXIT: &str =
+    "exit status: 0 stopped (its duration or a signal), 2 refused (arguments, settings, description, sockets)";
+
+const WATCH_EXIT: &str = "exit status: 0 messages received, 1 none, 2 refused (arguments, telemetry)";
+
+const SOAK_EXIT: &str = "\
+exit status: 0 every fault stopped within its bound and RSS flat, 1 else, 2 refused (arguments,
+  settings, description)";
+
+/// The real-time binary of the teleoperation rig. Without a subcommand it runs the rig
+/// (`teleop-rt --duration 5` is `teleop-rt run --duration 5`).
+#[derive(Parser, Debug)]
+#[command(name = "teleop-rt", version, after_help = STDIN_SIGNALS_EXIT, args_conflicts_with_subcommands = true)]
+struct Cli {
+    #[command(subcommand)]
+    verb: Option<Verb>,
+    #[command(flatten)]
+    run: RunCmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Verb {
+    /// The rig: the virtual rig on in-process buses by default (the default subcommand)
+    #[command(after_help = STDIN_SIGNALS_EXIT)]
+    Run(RunCmd),
+    /// Only the emulated drives, on the SocketCAN interfaces of the bus description
+    #[command(after_help = EMULATE_EXIT)]
+    Emulate(EmulateCmd),
+    /// Print a rig's live telemetry
+    #[command(after_help = WATCH_EXIT)]
+    Watch(WatchCmd),
+    /// The default run for S s, then its loop timing
+    #[command(after_help = STDIN_SIGNALS_EXIT)]
+    Bench(BenchCmd),
+    /// The virtual rig under random faults, bad stdin lines, toggles and resets; reactions vs
+    /// bounds, RSS
+    #[command(after_help = SOAK_EXIT)]
+    Soak(SoakCmd),
+}
+
+/// Where the rig's settings and timing come from.
+#[derive(Args, Debug)]
+struct Setup {
+    /// Settings (default: the shipped data/teleop.json)
+    #[arg(long, value_name = "FILE")]
+    config: Option<String>,
+    /// Loop and SYNC rate, Hz (default: the settings', else the bus description's)
+    #[arg(long = "rate", value_name = "HZ", allow_negative_numbers = true, value_parser = within::<f64>(RATE_HZ))]
+    rate_hz: Option<f64>,
+}
+
+/// The options of `run`, and of `bench` but for the run length.
+#[derive(Args, Debug)]
+struct Rig {
+    /// Bus description (default: the shipped data/bus.json, in-process); interfaces other
+    /// than "inproc" (vcan0, can0...) use SocketCAN
+    #[arg(long, value_name = "FILE")]
+    bus: Option<String>,
+    #[command(flatten)]
+    setup: Setup,
+    /// At T s: silence:NODE, restore:NODE, corrupt:ID[,N], bus-off[:BUS], bus-on[:BUS]
+    /// (repeatable)
+    #[arg(long = "inject", value_name = "FAULT@T", value_parser = Injection::parse_scheduled)]
+    injections: Vec<(f64, Injection)>,
+    /// Zenoh listen endpoint (repeatable; default: the settings' telemetry.listen)
+    #[arg(long, value_name = "EP")]
+    listen: Vec<String>,
+    /// Zenoh endpoint to connect to (repeatable)
+    #[arg(long, value_name = "EP")]
+    connect: Vec<String>,
+    /// A zenoh JSON5 configuration (client/router mode at a site)
+    #[arg(long, value_name = "FILE")]
+    zenoh_config: Option<String>,
+    /// <rig> of the telemetry keys teleop/<rig>/...
+    #[arg(long, value_name = "NAME")]
+    rig: Option<String>,
+    /// Publish nothing (events are still logged)
+    #[arg(long)]
+    no_telemetry: bool,
+    /// No scripted operator: drive the switches with stdin commands
+    #[arg(long)]
+    no_script: bool,
+    /// Do not log events
+    #[arg(long)]
+    quiet: bool,
+    /// Missed deadlines in a row that stop the rig (default: the settings')
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = within::<u32>(OVERRUN_LIMIT))]
+    overrun_limit: Option<u32>,
+}
+
+#[derive(Args, Debug)]
+struct RunCmd {
+    /// End after S seconds (default: until Ctrl-C or `quit` on stdin)
+    #[arg(long = "duration", value_name = "S", allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
+    duration_s: Option<f64>,
+    #[command(flatten)]
+    rig: Rig,
+}
+
+#[derive(Args, Debug)]
+struct BenchCmd {
+    /// Run length, s
+    #[arg(long = "seconds", visible_alias = "duration", value_name = "S", default_value_t = DEFAULT_SECONDS,
+          allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
+    seconds: f64,
+    #[command(flatten)]
+    rig: Rig,
+}
+
+#[derive(Args, Debug)]
+struct SoakCmd {
+    /// Run length, min (instead of --seconds)
+    #[arg(long, value_name = "M", conflicts_with = "seconds", allow_negative_numbers = true, value_parser = minutes_as_seconds)]
+    minutes: Option<f64>,
+    /// Run length, s
+    #[arg(long, visible_alias = "duration", value_name = "S", default_value_t = DEFAULT_SECONDS,
+          allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
+    seconds: f64,
+    /// Seed of the random faults, lines and toggles
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    seed: u64,
+    /// Bus description: every bus in-process (default: the shipped data/bus.json)
+    #[arg(long, value_name = "FILE")]
+    bus: Option<String>,
+    #[command(flatten)]
+    setup: Setup,
+    /// Missed deadlines in a row that stop the rig (default: the settings')
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = within::<u32>(OVERRUN_LIMIT))]
+    overrun_limit: Option<u32>,
+    /// Do not log events
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct EmulateCmd {
+    /// Bus description with SocketCAN interfaces
+    #[arg(long, value_name = "FILE")]
+    bus: String,
+    #[command(flatten)]
+    setup: Setup,
+    /// End after S seconds (default: until a signal)
+    #[arg(long = "duration", value_name = "S", allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
+    duration_s: Option<f64>,
+    /// At T s: silence:NODE or restore:NODE (repeatable)
+    #[arg(long = "inject", value_name = "FAULT@T", value_parser = Injection::parse_scheduled)]
+    injections: Vec<(f64, Injection)>,
+    /// Written once the sockets are open
+    #[arg(long, value_name = "FILE")]
+    ready: Option<String>,
+}
+
+#[derive(Args, Debug)]
+struct WatchCmd {
+    /// Zenoh endpoint to connect to (repeatable; the default is where the shipped settings listen)
+    #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
+    connect: Vec<String>,
+    /// <rig> of the keys teleop/<rig>/... to watch
+    #[arg(long, value_name = "NAME", default_value = "*")]
+    rig: String,
+    /// End after S seconds (default: until Ctrl-C)
+    #[arg(long = "duration", value_name = "S", allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
+    duration_s: Option<f64>,
+}
+
+/// A number of type `T` inside `range`; the message names the option, its value and the range.
+#[derive(Clone, Copy)]
+struct Within<T> {
+    range: Range,
+    _type: PhantomData<fn() -> T>,
+}
+
+fn within<T>(range: Range) -> Within<T> {
+    Within { range, _type: PhantomData }
+}
+
+impl<T> TypedValueParser for Within<T>
+where
+    T: std::str::FromStr + Into<Value> + Clone + Send + Sync + 'static,
+{
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<T, clap::Error> {
+        let name = arg.and_then(clap::Arg::get_long).map_or_else(|| "the value".to_owned(), |l| format!("--{l}"));
+        let refuse = |m: String| clap::Error::raw(ErrorKind::ValueValidation, format!("{m}\n")).with_cmd(cmd);
+        let text = value.to_string_lossy();
+        let v: T = text.trim().parse().map_err(|_| refuse(format!("{name}: `{text}` is not a number")))?;
+        self.range.check(&name, v.clone()).map_err(refuse)?;
+        Ok(v)
+    }
+}
+
+/// `--minutes M` as seconds, within [`RUN_TIME_S`].
+fn minutes_as_seconds(text: &str) -> Result<f64, String> {
+    let m: f64 = text.trim().parse().map_err(|_| format!("`{text}` is not a number"))?;
+    let s = m * 60.0;
+    RUN_TIME_S.check("--minutes (as seconds)", s)?;
+    Ok(s)
+}
+
+/// Options of `run`, `bench`, `soak` and `emulate`, as the subcommands' code takes them.
 #[derive(Clone, Debug, Default)]
 pub struct RunArgs {
     pub duration_s: Option<f64>,
@@ -56,7 +247,6 @@ pub struct RunArgs {
     pub quiet: bool,
     pub ready: Option<String>,
     pub overrun_limit: Option<u32>,
-    pub seed: Option<u64>,
 }
 
 /// What to do.
@@ -64,91 +254,65 @@ pub struct RunArgs {
 pub enum Mode {
     Run(RunArgs),
     Bench(RunArgs),
-    Soak(RunArgs),
+    /// The run and the seed.
+    Soak(RunArgs, u64),
     Emulate(RunArgs),
-    Watch { connect: Vec<String>, rig: String, duration_s: Option<f64> },
-    Help,
+    Watch {
+        connect: Vec<String>,
+        rig: String,
+        duration_s: Option<f64>,
+    },
 }
 
-fn seconds(v: &str, what: &str) -> Result<f64, String> {
-    let s: f64 = v.parse().map_err(|_| format!("{what}: `{v}` is not a number of seconds"))?;
-    RUN_TIME_S.check(what, s)?;
-    Ok(s)
-}
-
-pub fn parse(args: &[String]) -> Result<Mode, String> {
-    let (verb, rest) = match args.first().map(String::as_str) {
-        Some("run") | Some("emulate") | Some("watch") | Some("bench") | Some("soak") => (args[0].as_str(), &args[1..]),
-        Some("-h") | Some("--help") | Some("help") => return Ok(Mode::Help),
-        _ => ("run", args),
-    };
-    let mut a = RunArgs::default();
-    let (mut watch_connect, mut watch_rig) = (Vec::new(), "*".to_string());
-    let mut it = rest.iter();
-    while let Some(flag) = it.next() {
-        let mut value = || it.next().cloned().ok_or_else(|| format!("{flag} needs a value"));
-        match flag.as_str() {
-            "--duration" => a.duration_s = Some(seconds(&value()?, "--duration")?),
-            "--seconds" if verb == "bench" || verb == "soak" => a.duration_s = Some(seconds(&value()?, "--seconds")?),
-            "--minutes" if verb == "soak" => {
-                let m = value()?;
-                let m: f64 = m.parse().map_err(|_| format!("--minutes: `{m}` is not a number"))?;
-                a.duration_s = Some(seconds(&(m * 60.0).to_string(), "--minutes (as seconds)")?);
-            }
-            "--seed" if verb == "soak" => {
-                let v = value()?;
-                a.seed = Some(v.parse().map_err(|_| format!("--seed: `{v}` is not a number"))?);
-            }
-            "--bus" => a.bus = Some(value()?),
-            "--config" => a.config = Some(value()?),
-            "--rate" => {
-                let v = value()?;
-                let r: f64 = v.parse().map_err(|_| format!("--rate: `{v}` is not a number"))?;
-                RATE_HZ.check("--rate", r)?;
-                a.rate_hz = Some(r);
-            }
-            "--inject" => a.injections.push(Injection::parse_scheduled(&value()?)?),
-            "--listen" => a.listen.push(value()?),
-            "--connect" if verb == "watch" => watch_connect.push(value()?),
-            "--connect" => a.connect.push(value()?),
-            "--zenoh-config" => a.zenoh_config = Some(value()?),
-            "--rig" if verb == "watch" => watch_rig = value()?,
-            "--rig" => a.rig = Some(value()?),
-            "--ready" => a.ready = Some(value()?),
-            "--overrun-limit" => {
-                let v = value()?;
-                let n: u32 = v.parse().map_err(|_| format!("--overrun-limit: `{v}` is not a count"))?;
-                OVERRUN_LIMIT.check("--overrun-limit", n)?;
-                a.overrun_limit = Some(n);
-            }
-            "--no-telemetry" => a.no_telemetry = true,
-            "--no-script" => a.no_script = true,
-            "--quiet" => a.quiet = true,
-            "-h" | "--help" => return Ok(Mode::Help),
-            other => return Err(format!("unknown argument `{other}` for `{verb}`")),
+impl Rig {
+    fn into_args(self, duration_s: Option<f64>) -> RunArgs {
+        RunArgs {
+            duration_s,
+            bus: self.bus,
+            config: self.setup.config,
+            rate_hz: self.setup.rate_hz,
+            injections: self.injections,
+            listen: self.listen,
+            connect: self.connect,
+            zenoh_config: self.zenoh_config,
+            rig: self.rig,
+            no_telemetry: self.no_telemetry,
+            no_script: self.no_script,
+            quiet: self.quiet,
+            overrun_limit: self.overrun_limit,
+            ..RunArgs::default()
         }
     }
-    Ok(match verb {
-        "watch" => {
-            if watch_connect.is_empty() {
-                watch_connect.push("tcp/127.0.0.1:7447".into());
-            }
-            Mode::Watch { connect: watch_connect, rig: watch_rig, duration_s: a.duration_s }
-        }
-        "emulate" => {
-            if a.bus.is_none() {
-                return Err("emulate needs --bus FILE (a description with SocketCAN interfaces)".into());
-            }
-            Mode::Emulate(a)
-        }
-        "bench" => {
-            a.duration_s.get_or_insert(60.0);
-            Mode::Bench(a)
-        }
-        "soak" => {
-            a.duration_s.get_or_insert(60.0);
-            Mode::Soak(a)
-        }
-        _ => Mode::Run(a),
+}
+
+/// The mode `args` (the program name first) ask for; `--help`, `--version` and refusals as
+/// clap errors (to stdout, status 0, for the first two; a refusal, [`REFUSED`], else).
+pub fn parse<I: IntoIterator<Item = T>, T: Into<OsString> + Clone>(args: I) -> Result<Mode, clap::Error> {
+    let cli = Cli::try_parse_from(args)?;
+    Ok(match cli.verb.unwrap_or(Verb::Run(cli.run)) {
+        Verb::Run(r) => Mode::Run(r.rig.into_args(r.duration_s)),
+        Verb::Bench(b) => Mode::Bench(b.rig.into_args(Some(b.seconds))),
+        Verb::Soak(s) => Mode::Soak(
+            RunArgs {
+                duration_s: Some(s.minutes.unwrap_or(s.seconds)),
+                bus: s.bus,
+                config: s.setup.config,
+                rate_hz: s.setup.rate_hz,
+                quiet: s.quiet,
+                overrun_limit: s.overrun_limit,
+                ..RunArgs::default()
+            },
+            s.seed,
+        ),
+        Verb::Emulate(e) => Mode::Emulate(RunArgs {
+            duration_s: e.duration_s,
+            bus: Some(e.bus),
+            config: e.setup.config,
+            rate_hz: e.setup.rate_hz,
+            injections: e.injections,
+            ready: e.ready,
+            ..RunArgs::default()
+        }),
+        Verb::Watch(w) => Mode::Watch { connect: w.connect, rig: w.rig, duration_s: w.duration_s },
     })
 }

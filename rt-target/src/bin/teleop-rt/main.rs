@@ -45,20 +45,17 @@ pub fn stop_flag() -> Arc<AtomicBool> {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let outcome = match cli::parse(&args) {
-        Ok(cli::Mode::Help) => {
-            outln!("{}", cli::USAGE);
-            Ok(0)
-        }
+    let outcome = match cli::parse(std::env::args_os()) {
         Ok(cli::Mode::Run(a)) => run::run(&a, false),
         Ok(cli::Mode::Bench(a)) => run::run(&a, true),
-        Ok(cli::Mode::Soak(a)) => soak::soak(&a, a.seed.unwrap_or(1)),
+        Ok(cli::Mode::Soak(a, seed)) => soak::soak(&a, seed),
         Ok(cli::Mode::Emulate(a)) => emulate::emulate(&a),
         Ok(cli::Mode::Watch { connect, rig, duration_s }) => watch(connect, rig, duration_s),
         Err(e) => {
-            errln!("teleop-rt: {e}\n{}", cli::USAGE);
-            std::process::exit(2);
+            // `--help` and `--version` go to stdout (status 0), refusals to stderr; a closed
+            // stream loses the text, not the status.
+            let _ = e.print();
+            std::process::exit(if e.use_stderr() { cli::REFUSED } else { 0 });
         }
     };
     match outcome {
@@ -66,7 +63,7 @@ fn main() {
         Err(e) => {
             errln!("teleop-rt: {e}");
             outln!("TELEOP-RT-ERROR {}", e.lines().next().unwrap_or(""));
-            std::process::exit(2);
+            std::process::exit(cli::REFUSED);
         }
     }
 }
