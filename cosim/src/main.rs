@@ -1,11 +1,10 @@
 //! `teleop-cosim`: the closed-loop co-simulation of the teleoperation FMUs.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
-use cosim::{metrics, paper, sweep, table, Error, Init, Record, Result, Scenario, Simulation, System};
+use cosim::{metrics, paper, sweep, table, Error, Record, Result, Scenario, Simulation, System};
 
 // `println!` and friends panic when stdout or stderr is closed (`teleop-cosim --help | head -1`):
 // these lose the text instead, and the command goes on to its own exit status.
@@ -35,93 +34,26 @@ macro_rules! err {
     }};
 }
 
-const USAGE: &str = "\
-usage: teleop-cosim <command> [options]
+mod cli;
 
-commands:
-  run <scenario.json>     run one scenario; write its CSV (and plots), print its metrics
-      --out FILE          CSV file (default out/<name>.csv)
-      --signals A,B,...   record only these (component.variable; `x_sd` = x_sd[1..3]); default: every output
-      --system FILE       system.json, an .ssd or an .ssp instead of the scenario's
-      --init zero         inputs 0 / false in the first step, as fmpy.ssp.simulate_ssp (default propagate)
-      --stop T --step H   override the scenario's stop time / communication step
-  paper                   the paper's experiments (cosim/data/paper.json): table, CSVs and plots in out/
-      --build             run `cargo xtask dist` first (done anyway when an FMU is missing)
-      --docs DIR          also copy the plots the list names under `docs` into DIR
-  sweep <sweep.json>      every combination of the sweep's values, in parallel; table on stdout and out/<name>.csv
-      --jobs N            worker threads (default: available cores)
-  bench                   wall time of the 10 s general-motion scenario, median of several runs
-      --runs N            runs (default 7)
-      --scenario FILE     default cosim/data/scenarios/general_gp1.json
-      --fmpy              also time the fmpy loop (cosim/python/bench_fmpy.py, .venv/bin/python)
-
-common options:
-  --fmu-dir DIR           where the FMUs of system.json are (default dist)
-
-exit status: 0 done and the metrics pass, 1 an error or metrics out of bounds, 2 bad
-arguments. A closed stdout or stderr (a pipe into `head`) loses the text, not the work: the
-status is the command's.";
-
-struct Args {
-    positional: Vec<String>,
-    options: HashMap<String, String>,
-    flags: Vec<String>,
-}
-
-const FLAGS: [&str; 3] = ["--build", "--fmpy", "--help"];
-
-impl Args {
-    fn parse(raw: impl Iterator<Item = String>) -> std::result::Result<Args, String> {
-        let mut a = Args { positional: Vec::new(), options: HashMap::new(), flags: Vec::new() };
-        let mut raw = raw.peekable();
-        while let Some(x) = raw.next() {
-            if FLAGS.contains(&x.as_str()) {
-                a.flags.push(x);
-            } else if let Some(key) = x.strip_prefix("--") {
-                let v = raw.next().ok_or_else(|| format!("--{key} needs a value"))?;
-                a.options.insert(key.to_owned(), v);
-            } else {
-                a.positional.push(x);
-            }
-        }
-        Ok(a)
-    }
-
-    fn get(&self, key: &str) -> Option<&str> {
-        self.options.get(key).map(String::as_str)
-    }
-
-    fn number(&self, key: &str) -> std::result::Result<Option<f64>, String> {
-        self.get(key).map(|v| v.parse::<f64>().map_err(|_| format!("--{key} {v}: not a number"))).transpose()
-    }
-
-    fn flag(&self, f: &str) -> bool {
-        self.flags.iter().any(|x| x == f)
-    }
-
-    fn fmu_dir(&self) -> PathBuf {
-        PathBuf::from(self.get("fmu-dir").unwrap_or("dist"))
-    }
-}
+use clap::Parser as _;
+use cli::{BenchCmd, Cli, Command as Cmd, PaperCmd, RunCmd, SweepCmd};
 
 fn main() -> ExitCode {
-    let args = match Args::parse(std::env::args().skip(1)) {
+    let args = match Cli::try_parse() {
         Ok(a) => a,
         Err(e) => {
-            errln!("teleop-cosim: {e}\n{USAGE}");
-            return ExitCode::from(2);
+            // `--help` and `--version` go to stdout (status 0), bad arguments to stderr; a
+            // closed stream loses the text, not the status.
+            let _ = e.print();
+            return if e.use_stderr() { ExitCode::from(cli::BAD_ARGUMENTS) } else { ExitCode::SUCCESS };
         }
     };
-    if args.flag("--help") || args.positional.is_empty() {
-        outln!("{USAGE}");
-        return if args.flag("--help") { ExitCode::SUCCESS } else { ExitCode::from(2) };
-    }
-    let result = match args.positional[0].as_str() {
-        "run" => cmd_run(&args),
-        "paper" => cmd_paper(&args),
-        "sweep" => cmd_sweep(&args),
-        "bench" => cmd_bench(&args),
-        other => Err(Error::Spec(format!("unknown command `{other}`\n{USAGE}"))),
+    let result = match &args.command {
+        Cmd::Run(c) => cmd_run(c, &args.fmu_dir),
+        Cmd::Paper(c) => cmd_paper(c, &args.fmu_dir),
+        Cmd::Sweep(c) => cmd_sweep(c, &args.fmu_dir),
+        Cmd::Bench(c) => cmd_bench(c, &args.fmu_dir),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
@@ -133,39 +65,29 @@ fn main() -> ExitCode {
     }
 }
 
-fn spec(e: String) -> Error {
-    Error::Spec(e)
-}
-
-fn nth(args: &Args, what: &str) -> Result<PathBuf> {
-    args.positional.get(1).map(PathBuf::from).ok_or_else(|| Error::Spec(format!("missing {what}\n{USAGE}")))
-}
-
 /// `run`: one scenario. Returns whether its metrics pass.
-fn cmd_run(args: &Args) -> Result<bool> {
-    let mut s = Scenario::load(&nth(args, "the scenario file")?)?;
-    if let Some(stop) = args.number("stop").map_err(spec)? {
+fn cmd_run(args: &RunCmd, fmu_dir: &Path) -> Result<bool> {
+    let mut s = Scenario::load(&args.scenario)?;
+    if let Some(stop) = args.stop {
         s.grid.stop = stop;
     }
-    if let Some(step) = args.number("step").map_err(spec)? {
+    if let Some(step) = args.step {
         s.grid.step = step;
     }
-    match args.get("init") {
-        None | Some("propagate") => {}
-        Some("zero") => s.init = Init::Zero,
-        Some(other) => return Err(Error::Spec(format!("--init {other}: expected propagate or zero"))),
+    if let Some(init) = args.init {
+        s.init = init.into();
     }
-    let system_file = args.get("system").map(PathBuf::from).unwrap_or_else(|| s.system.clone());
-    let system = System::load(&system_file, &args.fmu_dir())?;
-    let record = match args.get("signals") {
-        Some(list) => Record::Signals(list.split(',').map(str::to_owned).collect()),
+    let system_file = args.system.clone().unwrap_or_else(|| s.system.clone());
+    let system = System::load(&system_file, fmu_dir)?;
+    let record = match &args.signals {
+        Some(list) => Record::Signals(list.clone()),
         None => Record::AllOutputs,
     };
     let mut sim = Simulation::new(&system, &record)?;
     let mut bar = cosim::progress::Progress::new(&s.name);
     let trace = sim.run(s.grid, &s.settings, s.init, &mut |f| bar.update(f))?;
     bar.finish("");
-    let out = args.get("out").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(format!("out/{}.csv", s.name)));
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}.csv", s.name)));
     trace.write_csv(&out)?;
     outln!("wrote {} ({} rows, {} signals)", out.display(), trace.len(), trace.names().len() - 1);
     if record != Record::AllOutputs {
@@ -193,33 +115,32 @@ fn xtask_dist() -> Result<()> {
 }
 
 /// `paper`: every scenario of the list. Returns whether all pass.
-fn cmd_paper(args: &Args) -> Result<bool> {
-    let list = PathBuf::from(args.get("list").unwrap_or("cosim/data/paper.json"));
-    let files = paper::scenario_files(&list)?;
+fn cmd_paper(args: &PaperCmd, fmu_dir: &Path) -> Result<bool> {
+    let list = &args.list;
+    let files = paper::scenario_files(list)?;
     let scenarios: Vec<Scenario> = files.iter().map(|f| Scenario::load(f)).collect::<Result<_>>()?;
-    let fmu_dir = args.fmu_dir();
     let missing = || -> Result<bool> {
         for s in &scenarios {
-            let system = System::load(&s.system, &fmu_dir);
+            let system = System::load(&s.system, fmu_dir);
             if system.map(|sys| sys.components.iter().any(|c| !c.fmu.exists())).unwrap_or(true) {
                 return Ok(true);
             }
         }
         Ok(false)
     };
-    if args.flag("--build") || missing()? {
+    if args.build || missing()? {
         xtask_dist()?;
     }
-    let out = PathBuf::from(args.get("out").unwrap_or("out"));
-    let docs = args.get("docs").map(PathBuf::from);
-    let doc_plots = paper::doc_plots(&list)?;
+    let out = &args.out;
+    let docs = &args.docs;
+    let doc_plots = paper::doc_plots(list)?;
     let mut rows = Vec::new();
     let mut all = true;
     for s in &scenarios {
-        let (trace, outcome) = paper::run(s, &fmu_dir, true)?;
+        let (trace, outcome) = paper::run(s, fmu_dir, true)?;
         trace.write_csv(&out.join(format!("{}.csv", s.name)))?;
-        let plots = paper::write_plots(s, &trace, &out)?;
-        if let Some(d) = &docs {
+        let plots = paper::write_plots(s, &trace, out)?;
+        if let Some(d) = docs {
             std::fs::create_dir_all(d).map_err(|e| Error::file(d, e))?;
             for p in plots.iter().filter(|p| doc_plots.iter().any(|n| p.ends_with(n))) {
                 let to = d.join(p.file_name().expect("a file"));
@@ -240,23 +161,23 @@ fn cmd_paper(args: &Args) -> Result<bool> {
 }
 
 /// `sweep`: every combination, in parallel.
-fn cmd_sweep(args: &Args) -> Result<bool> {
-    let sw = sweep::Sweep::load(&nth(args, "the sweep file")?)?;
-    let jobs = match args.number("jobs").map_err(spec)? {
+fn cmd_sweep(args: &SweepCmd, fmu_dir: &Path) -> Result<bool> {
+    let sw = sweep::Sweep::load(&args.sweep)?;
+    let jobs = match args.jobs {
         Some(j) => j as usize,
         None => std::thread::available_parallelism().map_or(2, |n| n.get()),
     };
     let n = sw.combinations().len();
     errln!("sweep {}: {n} runs on {jobs} threads", sw.name);
     let started = Instant::now();
-    let runs = sw.run(&args.fmu_dir(), jobs, &|done, total| {
+    let runs = sw.run(fmu_dir, jobs, &|done, total| {
         err!("\rsweep {}: {done}/{total} runs ({:.0} %)", sw.name, 100.0 * done as f64 / total as f64);
     })?;
     errln!("  {:.1} s", started.elapsed().as_secs_f64());
     let header = sweep::header(&sw);
     let rows: Vec<Vec<String>> = runs.iter().map(sweep::cells).collect();
     out!("{}", table::text(&header, &rows));
-    let out = PathBuf::from(args.get("out").map_or_else(|| format!("out/{}.csv", sw.name), str::to_owned));
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}.csv", sw.name)));
     if let Some(d) = out.parent() {
         std::fs::create_dir_all(d).map_err(|e| Error::file(d, e))?;
     }
@@ -276,13 +197,13 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// `bench`: medians of wall times, as real-time factors.
-fn cmd_bench(args: &Args) -> Result<bool> {
-    let file = PathBuf::from(args.get("scenario").unwrap_or("cosim/data/scenarios/general_gp1.json"));
-    let s = Scenario::load(&file)?;
-    let runs = args.number("runs").map_err(spec)?.unwrap_or(7.0).max(1.0) as usize;
+fn cmd_bench(args: &BenchCmd, fmu_dir: &Path) -> Result<bool> {
+    let file = &args.scenario;
+    let s = Scenario::load(file)?;
+    let runs = args.runs as usize;
     let simulated = s.grid.stop - s.grid.start;
     let t_load = Instant::now();
-    let system = System::load(&s.system, &args.fmu_dir())?;
+    let system = System::load(&s.system, fmu_dir)?;
     let mut sim = Simulation::new(&system, &Record::AllOutputs)?;
     let load = t_load.elapsed().as_secs_f64();
     let mut walls = Vec::new();
@@ -310,12 +231,12 @@ fn cmd_bench(args: &Args) -> Result<bool> {
         per.join(", "),
         walls.iter().sum::<f64>() / runs as f64 - in_fmus
     );
-    if args.flag("--fmpy") {
+    if args.fmpy {
         let out = Command::new(".venv/bin/python")
             .args(["cosim/python/bench_fmpy.py", "--scenario"])
-            .arg(&file)
+            .arg(file)
             .args(["--runs", &runs.to_string(), "--fmu-dir"])
-            .arg(args.fmu_dir())
+            .arg(fmu_dir)
             .output()
             .map_err(|e| Error::Spec(format!("cannot run .venv/bin/python: {e}")))?;
         if !out.status.success() {
