@@ -14,6 +14,10 @@ use fmi::traits::FmiImport;
 use crate::error::{Error, Result};
 use crate::fmulog;
 
+/// A variable's causality, as the `fmi` crate reads it from the model description: an enum, so
+/// the runner's checks of it cannot be misspelled.
+pub use fmi::fmi2::schema::Causality;
+
 /// The FMI base types the runner moves between FMUs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Kind {
@@ -45,8 +49,8 @@ pub struct Variable {
     pub vr: u32,
     /// Its type.
     pub kind: Kind,
-    /// Its causality: `input`, `output`, `parameter`, `local`, ...
-    pub causality: String,
+    /// Its causality: input, output, parameter, local, ...
+    pub causality: Causality,
 }
 
 /// An instantiated FMU.
@@ -89,7 +93,7 @@ impl Component {
                 name: v.name.clone(),
                 vr: v.value_reference,
                 kind,
-                causality: v.causality.to_string(),
+                causality: v.causality.clone(),
             });
         }
         let by_name = variables.iter().enumerate().map(|(i, v)| (v.name.clone(), i)).collect();

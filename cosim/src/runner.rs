@@ -17,7 +17,7 @@
 //!
 //! The step loop allocates nothing: buffers and the trace are sized before it starts.
 
-use crate::component::{Component, Kind, Value};
+use crate::component::{Causality, Component, Kind, Value};
 use crate::error::{Error, Result};
 use crate::system::{End, System};
 use crate::trace::Trace;
@@ -225,13 +225,13 @@ impl Simulation {
                 variable: e.variable.clone(),
                 message,
             };
-            if from.causality != "output" {
+            if from.causality != Causality::Output {
                 return Err(wrong(
                     &c.from,
                     format!("is {}, not an output: it cannot drive a connection", from.causality),
                 ));
             }
-            if to.causality != "input" {
+            if to.causality != Causality::Input {
                 return Err(wrong(&c.to, format!("is {}, not an input: no connection can drive it", to.causality)));
             }
             if from.kind != to.kind {
@@ -256,7 +256,7 @@ impl Simulation {
                 .iter()
                 .enumerate()
                 .flat_map(|(i, c)| {
-                    c.variables().iter().filter(|v| v.causality == "output").map(move |v| (i, v.name.clone()))
+                    c.variables().iter().filter(|v| v.causality == Causality::Output).map(move |v| (i, v.name.clone()))
                 })
                 .collect(),
             Record::Signals(list) => {
@@ -280,7 +280,7 @@ impl Simulation {
         };
         for (ci, var) in wanted {
             let v = components[ci].variable(&var)?;
-            let output = v.causality == "output";
+            let output = v.causality == Causality::Output;
             let bank = if output { &mut io[ci].out } else { &mut io[ci].extra };
             let slot = bank.slot(v.kind, v.vr);
             taps.push(Tap { component: ci, kind: v.kind, output, slot });
