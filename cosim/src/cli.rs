@@ -106,7 +106,7 @@ pub struct SweepCmd {
     #[arg(value_name = "SWEEP.json")]
     pub sweep: PathBuf,
     /// Worker threads (default: available cores)
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..))]
     pub jobs: Option<u32>,
     /// The table as CSV (default out/<name>.csv)
     #[arg(long, value_name = "FILE")]
@@ -116,7 +116,7 @@ pub struct SweepCmd {
 #[derive(Args, Debug)]
 pub struct BenchCmd {
     /// Runs
-    #[arg(long, value_name = "N", default_value_t = 7, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_name = "N", default_value_t = 7, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: u32,
     /// The scenario timed
     #[arg(long, value_name = "FILE", default_value = "cosim/data/scenarios/general_gp1.json")]

@@ -19,9 +19,22 @@ fn help_into_a_closed_stdout_is_quiet_and_succeeds() {
 }
 
 #[test]
+fn help_and_version_of_every_command_into_a_closed_stdout_are_quiet() {
+    for args in [&["run", "--help"][..], &["sweep", "--help"], &["help", "bench"], &["--version"]] {
+        let out = Command::new(BIN).args(args).stdout(full()).stderr(Stdio::piped()).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(out.stderr.is_empty(), "{args:?}: no panic message: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
+
+#[test]
 fn errors_into_a_closed_stderr_keep_their_exit_status() {
     let out = Command::new(BIN).arg("--bogus").stdout(full()).stderr(full()).status().unwrap();
     assert_eq!(out.code(), Some(2), "bad arguments, whatever happened to the message");
+    for args in [&["run", "x.json", "--sigals", "a"][..], &["bench", "--runs", "x"], &[]] {
+        let out = Command::new(BIN).args(args).stdout(full()).stderr(full()).status().unwrap();
+        assert_eq!(out.code(), Some(2), "{args:?}");
+    }
     let out = Command::new(BIN).args(["run", "/nonexistent.json"]).stdout(full()).stderr(full()).status().unwrap();
     assert_eq!(out.code(), Some(1));
 }

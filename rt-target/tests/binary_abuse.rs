@@ -165,6 +165,21 @@ fn a_closed_stdout_or_stderr_ends_the_output_quietly() {
     assert_eq!(s.code(), Some(0));
 }
 
+#[test]
+fn help_version_and_refusals_into_closed_streams_keep_their_status() {
+    // `teleop-rt run --help | head -1` and the like: the text is lost, never a panic message.
+    for args in [&["run", "--help"][..], &["soak", "--help"], &["help", "watch"], &["--version"]] {
+        let s = Command::new(BIN).args(args).stdout(closed_pipe()).stderr(Stdio::piped()).output().unwrap();
+        assert_eq!(s.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&s.stderr));
+        assert!(s.stderr.is_empty(), "{args:?}: no panic message: {}", String::from_utf8_lossy(&s.stderr));
+    }
+    // A refusal with both streams closed: still status 2, and nothing ran.
+    for args in [&["--bogus"][..], &["--rate", "1e9"], &["watch", "--no-telemetry", "--duration", "0.5"]] {
+        let s = Command::new(BIN).args(args).stdout(closed_pipe()).stderr(closed_pipe()).status().unwrap();
+        assert_eq!(s.code(), Some(2), "{args:?}");
+    }
+}
+
 fn settings_file(name: &str, path: &str, value: &str) -> std::path::PathBuf {
     let mut v: serde_json::Value = serde_json::from_str(rt_target::DEFAULT_TELEOP_JSON).unwrap();
     let mut at = &mut v;
