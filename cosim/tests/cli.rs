@@ -96,3 +96,36 @@ fn common_options_go_before_or_after_the_command() {
         assert!(e.contains("/nonexistent"), "{args:?}: {e}");
     }
 }
+
+/// `run` of general_gp1 for 5 ms with `init` in the scenario file (none: the default) and
+/// `extra` arguments; the CSV of the controller's `x_m`.
+fn first_steps(dir: &std::path::Path, init: Option<&str>, extra: &[&str]) -> String {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(SCENARIO).unwrap()).unwrap();
+    v["system"] = format!("{root}/cosim/data/system.json").into();
+    v["stop_time"] = 0.005.into();
+    if let Some(i) = init {
+        v["init"] = i.into();
+    }
+    let n = std::fs::read_dir(dir).unwrap().count();
+    let (file, csv) = (dir.join(format!("s{n}.json")), dir.join(format!("s{n}.csv")));
+    std::fs::write(&file, v.to_string()).unwrap();
+    let fmu_dir = format!("{root}/dist");
+    let mut args = vec!["run", file.to_str().unwrap(), "--fmu-dir", &fmu_dir, "--signals", "controller.x_m"];
+    args.extend(["--out", csv.to_str().unwrap()]);
+    args.extend(extra);
+    let o = cosim(&args);
+    assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o.stderr));
+    std::fs::read_to_string(csv).unwrap()
+}
+
+#[test]
+fn init_on_the_command_line_overrides_the_scenarios() {
+    // `--init propagate` was taken as "no override": a scenario saying zero kept zero.
+    let dir = tempfile::tempdir().unwrap();
+    let propagate = first_steps(dir.path(), None, &[]);
+    let zero = first_steps(dir.path(), Some("zero"), &[]);
+    assert_ne!(propagate, zero, "the two initializations differ in the first steps");
+    assert_eq!(first_steps(dir.path(), Some("zero"), &["--init", "propagate"]), propagate);
+    assert_eq!(first_steps(dir.path(), None, &["--init", "zero"]), zero);
+}
