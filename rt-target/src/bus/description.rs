@@ -7,6 +7,7 @@ use serde::Deserialize;
 use crate::canopen::cia402::OperationMode;
 use crate::canopen::od::{Direction, PdoObject};
 use crate::canopen::pdo::MAX_PDOS;
+use crate::canopen::profile::{self, ProfileKind};
 
 /// The most drives one bus (one [`crate::canopen::master::CanopenMaster`]) handles.
 pub const MAX_AXES: usize = 16;
@@ -101,6 +102,9 @@ pub struct NodeConfig {
     /// Revolute by default.
     #[serde(default)]
     pub kind: JointKind,
+    /// The drive profile (CiA 402 when absent).
+    #[serde(default)]
+    pub profile: ProfileKind,
     /// CST (torque) or CSP (position).
     pub mode: OperationMode,
     /// Objects of each RPDO (master → drive), in order; RPDO n is at 0x1400 + n - 1.
@@ -300,17 +304,9 @@ impl NodeConfig {
             }
         }
         let has = |pdos: &Vec<Vec<PdoObject>>, o: PdoObject| pdos.iter().flatten().filter(|&&x| x == o).count();
-        let target = match self.mode {
-            OperationMode::Cst => PdoObject::TargetTorque,
-            OperationMode::Csp => PdoObject::TargetPosition,
-        };
-        for (pdos, o) in [
-            (&self.rpdo, PdoObject::Controlword),
-            (&self.rpdo, target),
-            (&self.tpdo, PdoObject::Statusword),
-            (&self.tpdo, PdoObject::PositionActual),
-        ] {
-            if has(pdos, o) != 1 {
+        let (commands, feedback) = profile::build(self).required_objects();
+        for (pdos, objects) in [(&self.rpdo, commands), (&self.tpdo, feedback)] {
+            if let Some(o) = objects.iter().find(|&&o| has(pdos, o) != 1) {
                 return Err(format!("{o:?} must be mapped exactly once for {:?}", self.mode));
             }
         }

@@ -1,5 +1,7 @@
 //! CANopen: the CiA 301 services this rig uses (NMT, SYNC, heartbeat, expedited SDO, PDO,
-//! EMCY), the CiA 402 drive profile, unit conversion and the master.
+//! EMCY), the CiA 402 state machine, unit conversion, the master (split by job: node
+//! configuration, boot, cyclic exchange, health) and the drive profiles it drives the
+//! application objects with (CiA 402 today).
 
 pub mod cia402;
 pub mod cob;
@@ -10,6 +12,7 @@ pub mod master;
 pub mod nmt;
 pub mod od;
 pub mod pdo;
+pub mod profile;
 pub mod sdo;
 pub mod units;
 
