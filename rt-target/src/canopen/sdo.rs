@@ -287,6 +287,12 @@ impl SdoClient {
         self.pending.is_some()
     }
 
+    /// Forgets the pending transfer without a word to the server (it was reset: nothing of
+    /// the transfer is left there to abort).
+    pub fn cancel(&mut self) {
+        self.pending = None;
+    }
+
     /// Sends `request`, replacing any pending one.
     pub fn start<B: CanBus + ?Sized>(&mut self, bus: &mut B, request: SdoRequest, now_us: u64) -> Result<(), SdoError> {
         bus.send(&request.frame(self.node)).map_err(SdoError::Bus)?;

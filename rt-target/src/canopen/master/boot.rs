@@ -82,11 +82,13 @@ impl NodeBoot {
         NodeBoot { step: 0, sdo: SdoClient::new(node, sdo_timeout_us), outcome: None, booted: false }
     }
 
-    /// A new boot.
+    /// A new boot. A transfer left pending by a boot that failed is forgotten: the node is
+    /// reset and will not answer it, and its age would fail the new boot at its first step.
     pub fn restart(&mut self) {
         self.step = 0;
         self.outcome = None;
         self.booted = false;
+        self.sdo.cancel();
     }
 
     /// The node sent its boot-up message.
@@ -341,6 +343,34 @@ mod tests {
         }
         assert_eq!(seen, ["resetting", "configuring", "enabling", "ready"]);
         assert!(r.master.is_running());
+    }
+
+    /// A boot that failed at one node leaves the other nodes' transfers pending; the next boot
+    /// starts every node's script afresh (the reset drives will never answer the old requests,
+    /// and their age would fail the new boot with a timeout).
+    #[test]
+    fn a_boot_after_a_failed_transfer_starts_every_node_afresh() {
+        let mut wire = Wire::default();
+        let (mut m, t0) = booted_up(&mut wire);
+        m.poll_boot(&mut wire, t0).unwrap();
+        wire.sent.clear();
+        // Node 1 answers its device type, node 2 aborts, node 3 has not answered yet.
+        wire.inbox.push_back(Frame::classic(0x581, &[0x43, 0x00, 0x10, 0x00, 0x92, 0x01, 0x02, 0x00]));
+        wire.inbox.push_back(SdoResponse::Abort { index: 0x1000, sub: 0, code: AbortCode::NO_OBJECT }.frame(2));
+        let e = m.poll_boot(&mut wire, t0 + 1000).unwrap_err();
+        assert_eq!(e, BootError::Sdo { node: 2, index: 0x1000, sub: 0, error: SdoError::Abort(AbortCode::NO_OBJECT) });
+        // The next boot, after more than an SDO timeout.
+        let t1 = t0 + 1000 + u64::from(desc().timeouts.sdo_ms) * 1000;
+        wire.sent.clear();
+        assert_eq!(m.poll_boot(&mut wire, t1), Ok(BootProgress::Resetting));
+        for id in 1..=3 {
+            wire.inbox.push_back(nmt::heartbeat_frame(id, NmtState::BootUp));
+        }
+        wire.sent.clear();
+        let p = m.poll_boot(&mut wire, t1 + 1000);
+        assert!(matches!(p, Ok(BootProgress::Configuring { done: 0, .. })), "{p:?}");
+        let asked: Vec<_> = wire.sent.iter().map(|f| (f.id(), f.data()[0..4].to_vec())).collect();
+        assert_eq!(asked, [0x601, 0x602, 0x603].map(|id| (id, vec![0x40, 0x00, 0x10, 0x00])), "device type, each");
     }
 
     /// A node that went quiet in its configuration boots on the next try once it is back.
