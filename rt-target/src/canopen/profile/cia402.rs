@@ -58,6 +58,12 @@ impl Cia402Drive {
 
     /// The device-control command for this cycle.
     fn device_command(&mut self, intent: Intent) -> Command {
+        // A reset is asked for the fault present when it was asked: once the drive reports a
+        // state out of fault (or never was in one), the request is spent, and a later fault
+        // stays until a reset is asked again. An unknown state (a reboot) keeps it.
+        if self.state.is_some_and(|s| !matches!(s, DriveState::Fault | DriveState::FaultReactionActive)) {
+            self.fault_reset = false;
+        }
         match (intent, self.state) {
             (Intent::QuickStop, _) => Command::QuickStop,
             (Intent::Disabled, _) | (Intent::Enabled, None) => Command::DisableVoltage,
@@ -227,5 +233,183 @@ impl DriveProfile for Cia402Drive {
 
     fn request_fault_reset(&mut self) {
         self.fault_reset = true;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bus::description::BusDescription;
+    use core::f64::consts::TAU;
+
+    /// Node 1 of the shipped rig: CST, revolute, TPDO statusword + position.
+    fn cst_node() -> NodeConfig {
+        BusDescription::from_json(crate::DEFAULT_BUS_JSON).unwrap().buses[0].nodes[0].clone()
+    }
+
+    /// Node 11 of the FD rig: CSP, velocity and torque mapped.
+    fn csp_node() -> NodeConfig {
+        BusDescription::from_json(include_str!("../../../data/bus-fd.json")).unwrap().buses[1].nodes[0].clone()
+    }
+
+    /// The drive's TPDO1 with statusword `sw`, position `counts`, velocity `v`, torque `t` (those
+    /// of them mapped).
+    fn tpdo(d: &mut Cia402Drive, n: &NodeConfig, sw: u16, counts: i32, v: i32, t: i16, cycle: u64) -> bool {
+        let layout = PdoLayout::from_objects(&n.tpdo[0], 64).unwrap();
+        let mut buf = [0u8; 64];
+        layout.pack(&mut buf[..layout.len()], |o| match o {
+            PdoObject::Statusword => i64::from(sw),
+            PdoObject::PositionActual => i64::from(counts),
+            PdoObject::VelocityActual => i64::from(v),
+            PdoObject::TorqueActual => i64::from(t),
+            _ => 0,
+        });
+        d.receive_tpdo(&layout, &buf[..layout.len()], cycle)
+    }
+
+    /// The drive of `n` told it is in `state` at position `counts`.
+    fn in_state(n: &NodeConfig, state: DriveState, counts: i32) -> Cia402Drive {
+        let mut d = Cia402Drive::new(n);
+        assert!(tpdo(&mut d, n, state.statusword_bits(), counts, 0, 0, 1));
+        d
+    }
+
+    fn cw(d: &mut Cia402Drive, intent: Intent) -> u16 {
+        d.command(intent, &AxisCommand::default(), &mut CommandCounters::default()).get(PdoObject::Controlword) as u16
+    }
+
+    #[test]
+    fn the_intents_become_the_controlwords_of_the_device_control_table() {
+        let n = cst_node();
+        use DriveState::*;
+        // Enabled: shutdown, switch on, enable operation (0x06, 0x07, 0x0F); out of a quick stop
+        // or a fault first "disable voltage" (0x00).
+        for (state, word) in [
+            (SwitchOnDisabled, 0x06),
+            (ReadyToSwitchOn, 0x07),
+            (SwitchedOn, 0x0F),
+            (OperationEnabled, 0x0F),
+            (QuickStopActive, 0x00),
+            (Fault, 0x00),
+        ] {
+            assert_eq!(cw(&mut in_state(&n, state, 0), Intent::Enabled), word, "{state:?}");
+        }
+        assert_eq!(cw(&mut Cia402Drive::new(&n), Intent::Enabled), 0x00, "state unknown: disable voltage");
+        assert_eq!(cw(&mut in_state(&n, OperationEnabled, 0), Intent::QuickStop), 0x02);
+        assert_eq!(cw(&mut in_state(&n, OperationEnabled, 0), Intent::Disabled), 0x00);
+    }
+
+    #[test]
+    fn a_fault_reset_is_one_rising_edge_of_bit_7() {
+        let n = cst_node();
+        let mut d = in_state(&n, DriveState::Fault, 0);
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x00, "no reset unasked");
+        d.request_fault_reset();
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x80);
+        // The drive has not left the fault yet: bit 7 low again, and no second edge unasked.
+        for _ in 0..3 {
+            assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
+        }
+        // Asked while quick-stopping: the reset waits for the intent to enable.
+        d.request_fault_reset();
+        assert_eq!(cw(&mut d, Intent::QuickStop), 0x02);
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x80);
+    }
+
+    #[test]
+    fn a_fault_reset_asked_while_the_drive_was_fine_does_not_clear_a_later_fault() {
+        let n = cst_node();
+        let mut d = in_state(&n, DriveState::OperationEnabled, 0);
+        d.request_fault_reset();
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x0F);
+        // Later the drive faults: it stays in fault until a reset is asked for this fault.
+        assert!(tpdo(&mut d, &n, DriveState::Fault.statusword_bits(), 0, 0, 0, 2));
+        for _ in 0..3 {
+            assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
+        }
+        // A reset asked before a reboot still applies to the fault the drive boots into.
+        d.request_fault_reset();
+        d.reset();
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
+        assert!(tpdo(&mut d, &n, DriveState::Fault.statusword_bits(), 0, 0, 0, 3));
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x80);
+    }
+
+    #[test]
+    fn cst_torques_are_clipped_to_the_limit_and_a_nan_is_zero() {
+        let n = cst_node();
+        let counts_per_rad = n.gear_ratio * f64::from(n.counts_per_rev) / TAU;
+        let newton_metre_per_permille = n.gear_ratio * n.rated_torque / 1000.0;
+        let mut d = in_state(&n, DriveState::OperationEnabled, 1234);
+        let mut c = CommandCounters::default();
+        let torque = |d: &mut Cia402Drive, tau: f64, c: &mut CommandCounters| {
+            let v = d.command(Intent::Enabled, &AxisCommand { torque: tau, position: 99.0 }, c);
+            (v.get(PdoObject::TargetTorque), v.get(PdoObject::TargetPosition))
+        };
+        let inside = 0.5 * n.limits.torque_max;
+        assert_eq!(torque(&mut d, inside, &mut c), ((inside / newton_metre_per_permille).round() as i64, 1234));
+        assert_eq!(c, CommandCounters::default());
+        let max = (n.limits.torque_max / newton_metre_per_permille).round() as i64;
+        assert_eq!(torque(&mut d, -10.0 * n.limits.torque_max, &mut c).0, -max);
+        assert_eq!(c, CommandCounters { invalid: 0, clipped: 1 });
+        assert_eq!(torque(&mut d, f64::NAN, &mut c).0, 0);
+        assert_eq!(c, CommandCounters { invalid: 1, clipped: 1 });
+        // Out of operation: no torque, the position where the axis is.
+        let v = d.command(Intent::QuickStop, &AxisCommand { torque: inside, position: 0.0 }, &mut c);
+        assert_eq!((v.get(PdoObject::TargetTorque), v.get(PdoObject::TargetPosition)), (0, 1234));
+        assert!((d.feedback(1e-3).position - 1234.0 / counts_per_rad).abs() < 1e-12);
+    }
+
+    #[test]
+    fn csp_positions_are_clipped_and_a_nan_holds_the_axis_where_it_is() {
+        let n = csp_node();
+        let counts_per_rad = n.gear_ratio * f64::from(n.counts_per_rev) / TAU;
+        let mut d = in_state(&n, DriveState::OperationEnabled, -5000);
+        let mut c = CommandCounters::default();
+        let mut position = |x: f64| {
+            d.command(Intent::Enabled, &AxisCommand { torque: 0.0, position: x }, &mut c).get(PdoObject::TargetPosition)
+        };
+        assert_eq!(position(0.5), (0.5 * counts_per_rad).round() as i64);
+        assert_eq!(position(100.0), (n.limits.position_max * counts_per_rad).round() as i64);
+        assert_eq!(position(f64::NAN), -5000);
+        assert_eq!(c, CommandCounters { invalid: 1, clipped: 1 });
+    }
+
+    #[test]
+    fn feedback_in_si_with_a_finite_difference_when_no_velocity_is_mapped() {
+        let n = cst_node();
+        let counts_per_rad = n.gear_ratio * f64::from(n.counts_per_rev) / TAU;
+        let mut d = Cia402Drive::new(&n);
+        let sw = DriveState::OperationEnabled.statusword_bits();
+        assert!(tpdo(&mut d, &n, sw, 1000, 0, 0, 10));
+        assert!(tpdo(&mut d, &n, sw, 3000, 0, 0, 12));
+        let f = d.feedback(1e-3);
+        // 2000 counts in two cycles of 1 ms.
+        assert!((f.velocity - 2000.0 / counts_per_rad / 2e-3).abs() < 1e-9, "{}", f.velocity);
+        assert_eq!((f.torque, f.state, f.statusword), (0.0, Some(DriveState::OperationEnabled), sw));
+        // Mapped velocity (counts/s) and torque (per mille) are taken as such.
+        let m = csp_node();
+        let mut d = Cia402Drive::new(&m);
+        assert!(tpdo(&mut d, &m, sw, 0, 8192, -100, 1));
+        let f = d.feedback(1e-3);
+        let counts_per_rad = m.gear_ratio * f64::from(m.counts_per_rev) / TAU;
+        assert!((f.velocity - 8192.0 / counts_per_rad).abs() < 1e-12);
+        assert!((f.torque + 100.0 * m.gear_ratio * m.rated_torque / 1000.0).abs() < 1e-12);
+        // A statusword that is no state: nothing taken.
+        assert!(!tpdo(&mut d, &m, 0x0009, 5, 5, 5, 2));
+        assert_eq!(d.feedback(1e-3), f);
+    }
+
+    #[test]
+    fn the_objects_it_needs_follow_the_mode_and_the_identity_comes_first() {
+        let (cst, csp) = (Cia402Drive::new(&cst_node()), Cia402Drive::new(&csp_node()));
+        assert_eq!(cst.required_objects().0, [PdoObject::Controlword, PdoObject::TargetTorque]);
+        assert_eq!(csp.required_objects().0, [PdoObject::Controlword, PdoObject::TargetPosition]);
+        assert_eq!(cst.required_objects().1, [PdoObject::Statusword, PdoObject::PositionActual]);
+        let steps = csp.configuration(&csp_node());
+        assert!(matches!(steps.identity[0], Step::Check { index: 0x1000, mask: 0xFFFF, expect: 402, .. }));
+        // CSP is mode 8 (0x6060), read back from 0x6061.
+        assert!(steps.parameters.contains(&Step::Write { index: 0x6060, sub: 0, value: 8, len: 1 }));
+        assert!(matches!(steps.verification[..], [Step::Check { index: 0x6061, expect: 8, .. }]));
     }
 }
