@@ -1,5 +1,6 @@
 //! The cyclic path does not allocate: a counting global allocator around 500 cycles of
-//! read + write + emulated drives on all four buses, after boot.
+//! read + write + emulated drives on all four buses, after boot; and around every other job
+//! of the master (boot, bad frames, intents, fault reset, health).
 
 mod common;
 
@@ -30,4 +31,65 @@ fn read_write_and_drive_emulation_do_not_allocate() {
     });
     assert_counter_works();
     assert_eq!(n, 0, "allocations in the cyclic path");
+}
+
+/// Every job of the master without allocating: boots (and a failed one), dropped PDOs, EMCYs,
+/// frames of no node, intents, a fault reset, health reports.
+#[test]
+fn boot_bad_frames_intents_and_fault_reset_do_not_allocate() {
+    use rt_target::bus::inproc::Corruption;
+    use rt_target::canopen::BootProgress;
+    let mut rig = common::SimRig::default_rig();
+    rig.boot().unwrap();
+    let cycle_us = rig.cycle_us;
+    let reboot = |rig: &mut common::SimRig| loop {
+        let b = &mut rig.buses[0];
+        b.rack.poll(&mut b.rack_ep, rig.now_us);
+        rig.now_us += cycle_us;
+        match b.master.poll_boot(&mut b.master_ep, rig.now_us) {
+            Ok(BootProgress::Ready) => return Ok(()),
+            Ok(_) => {}
+            Err(e) => return Err(e),
+        }
+    };
+    let ((), n) = counted(|| {
+        for c in 0..600 {
+            rig.cycle(|_, _, _| {});
+            match c {
+                50 => {
+                    let id = u32::from(rt_target::canopen::cob::tpdo(0, 11));
+                    rig.buses[2].bus.corrupt_next(id, 3, Corruption::Length(1));
+                }
+                60 => {
+                    // A statusword that codes no state.
+                    let id = u32::from(rt_target::canopen::cob::tpdo(0, 12));
+                    rig.buses[2].bus.corrupt_next(id, 2, Corruption::FlipBits { byte: 0, mask: 0x09 });
+                }
+                100 => rig.buses[1].rack.drive_mut(5).unwrap().inject_fault(0x2310, [0; 5]),
+                150 => {
+                    assert!(rig.buses[1].master.fault_reset(5));
+                    rig.buses[3].master.disable();
+                }
+                200 => rig.buses[3].master.enable(),
+                250 => {
+                    rig.buses[0].bus.silence_node(2, true);
+                    assert!(reboot(&mut rig).is_err(), "node 2 does not boot");
+                    rig.buses[0].bus.silence_node(2, false);
+                    reboot(&mut rig).unwrap();
+                }
+                _ => {}
+            }
+            for b in &rig.buses {
+                std::hint::black_box(b.master.health(rig.now_us));
+            }
+        }
+    });
+    assert_counter_works();
+    assert_eq!(n, 0, "allocations in the master's jobs");
+    let h = rig.buses[2].master.health(rig.now_us);
+    assert_eq!(h.nodes[0].unwrap().malformed_pdos + h.nodes[1].unwrap().malformed_pdos, 5, "{h:?}");
+    // The fault's EMCY, then the drive's "error reset" EMCY after the fault reset.
+    let n5 = rig.buses[1].master.health(rig.now_us).nodes[1].unwrap();
+    assert_eq!((n5.emcy_count, n5.last_emcy.map(|e| e.code)), (2, Some(0x0000)));
+    assert!(rig.buses.iter().all(|b| b.master.health(rig.now_us).ok()), "all back");
 }
