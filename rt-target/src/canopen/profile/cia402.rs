@@ -1,0 +1,415 @@
+//! The CiA 402 profile as the master drives it: cyclic synchronous torque (CST) or position
+//! (CSP), the device-control state machine of [`crate::canopen::cia402`] stepped one command
+//! per cycle, targets in the units of 0x6071 (per mille of rated torque) and 0x607A (encoder
+//! increments).
+
+use super::{CommandCounters, DriveFeedback, DriveProfile, Intent, ObjectValues, ProfileSteps};
+use crate::bus::description::{Limits, NodeConfig};
+use crate::canopen::cia402::{self, Command, DriveState, OperationMode};
+use crate::canopen::configure::Step;
+use crate::canopen::master::AxisCommand;
+use crate::canopen::od::{self, PdoObject};
+use crate::canopen::pdo::PdoLayout;
+use crate::canopen::units::Scaling;
+
+/// The CiA 402 device profile number, the low 16 bits of the device type (0x1000).
+const DEVICE_PROFILE: u32 = 402;
+
+/// One CiA 402 drive: its description and what its TPDOs last said.
+pub struct Cia402Drive {
+    mode: OperationMode,
+    scaling: Scaling,
+    limits: Limits,
+    has_velocity: bool,
+    has_torque: bool,
+    statusword: u16,
+    state: Option<DriveState>,
+    position: i32,
+    velocity: i32,
+    torque: i16,
+    previous_position: Option<(i32, u64)>,
+    /// Position change per cycle (joint units), from the last two positions.
+    finite_difference_velocity: f64,
+    fault_reset: bool,
+    last_cw: u16,
+}
+
+impl Cia402Drive {
+    /// The drive of `node`.
+    pub fn new(node: &NodeConfig) -> Cia402Drive {
+        let mapped = |o: PdoObject| node.tpdo.iter().flatten().any(|&x| x == o);
+        Cia402Drive {
+            mode: node.mode,
+            scaling: Scaling::of(node),
+            limits: node.limits,
+            has_velocity: mapped(PdoObject::VelocityActual),
+            has_torque: mapped(PdoObject::TorqueActual),
+            statusword: 0,
+            state: None,
+            position: 0,
+            velocity: 0,
+            torque: 0,
+            previous_position: None,
+            finite_difference_velocity: 0.0,
+            fault_reset: false,
+            last_cw: 0,
+        }
+    }
+
+    /// The device-control command for this cycle.
+    fn device_command(&mut self, intent: Intent) -> Command {
+        // A reset is asked for the fault present when it was asked: once the drive reports a
+        // state out of fault (or never was in one), the request is spent, and a later fault
+        // stays until a reset is asked again. An unknown state (a reboot) keeps it.
+        if self.state.is_some_and(|s| !matches!(s, DriveState::Fault | DriveState::FaultReactionActive)) {
+            self.fault_reset = false;
+        }
+        match (intent, self.state) {
+            (Intent::QuickStop, _) => Command::QuickStop,
+            (Intent::Disabled, _) | (Intent::Enabled, None) => Command::DisableVoltage,
+            (Intent::Enabled, Some(DriveState::Fault))
+                if self.fault_reset && self.last_cw & cia402::cw::FAULT_RESET == 0 =>
+            {
+                self.fault_reset = false;
+                Command::FaultReset
+            }
+            (Intent::Enabled, Some(s)) => cia402::step_toward_enabled(s),
+        }
+    }
+}
+
+impl DriveProfile for Cia402Drive {
+    fn required_objects(&self) -> (&'static [PdoObject], &'static [PdoObject]) {
+        let commands: &'static [PdoObject] = match self.mode {
+            OperationMode::Cst => &[PdoObject::Controlword, PdoObject::TargetTorque],
+            OperationMode::Csp => &[PdoObject::Controlword, PdoObject::TargetPosition],
+        };
+        (commands, &[PdoObject::Statusword, PdoObject::PositionActual])
+    }
+
+    fn configuration(&self, node: &NodeConfig) -> ProfileSteps {
+        let scaling = self.scaling;
+        let rated_mnm = (node.rated_torque * 1000.0).round() as u32;
+        let max_pm =
+            (self.limits.torque_max / scaling.torque_per_permille).round().clamp(1.0, f64::from(i16::MAX)) as u32;
+        let mode = u32::from(self.mode.code() as u8);
+        let w = |index, sub, value, len| Step::Write { index, sub, value, len };
+        ProfileSteps {
+            identity: vec![
+                Step::Check {
+                    index: od::DEVICE_TYPE,
+                    sub: 0,
+                    mask: 0xFFFF,
+                    expect: DEVICE_PROFILE,
+                    what: "device profile",
+                },
+                Step::Check {
+                    index: od::MOTOR_RATED_TORQUE,
+                    sub: 0,
+                    mask: u32::MAX,
+                    expect: rated_mnm,
+                    what: "motor rated torque (mN·m)",
+                },
+            ],
+            parameters: vec![
+                w(od::MODES_OF_OPERATION, 0, mode, 1),
+                w(od::MAX_TORQUE, 0, max_pm, 2),
+                w(od::SOFTWARE_POSITION_LIMIT, 1, scaling.position_to_counts(self.limits.position_min) as u32, 4),
+                w(od::SOFTWARE_POSITION_LIMIT, 2, scaling.position_to_counts(self.limits.position_max) as u32, 4),
+                w(od::QUICK_STOP_OPTION, 0, u32::from(node.quick_stop_option as u16), 2),
+            ],
+            verification: vec![Step::Check {
+                index: od::MODES_DISPLAY,
+                sub: 0,
+                mask: 0xFF,
+                expect: mode,
+                what: "modes of operation display",
+            }],
+        }
+    }
+
+    fn reset(&mut self) {
+        self.state = None;
+    }
+
+    fn receive_tpdo(&mut self, layout: &PdoLayout, data: &[u8], cycle: u64) -> bool {
+        // A statusword that codes no CiA 402 state is a damaged frame: drop the whole PDO
+        // rather than act on it (an unknown state would make the master disable the drive).
+        let mut statusword = None;
+        layout.unpack(data, |o, v| {
+            if o == PdoObject::Statusword {
+                statusword = Some(v as u16);
+            }
+        });
+        if statusword.is_some_and(|w| DriveState::from_statusword(w).is_none()) {
+            return false;
+        }
+        let mut position = None;
+        layout.unpack(data, |o, v| match o {
+            PdoObject::Statusword => {
+                self.statusword = v as u16;
+                self.state = DriveState::from_statusword(v as u16);
+            }
+            PdoObject::PositionActual => position = Some(v as i32),
+            PdoObject::VelocityActual => self.velocity = v as i32,
+            PdoObject::TorqueActual => self.torque = v as i16,
+            _ => {}
+        });
+        if let Some(p) = position {
+            if let Some((prev, at)) = self.previous_position {
+                let cycles = cycle.saturating_sub(at).max(1) as f64;
+                // On the counts, so that an encoder that wraps past i32 gives the small step.
+                self.finite_difference_velocity = self.scaling.counts_to_position(p.wrapping_sub(prev)) / cycles;
+            }
+            self.previous_position = Some((p, cycle));
+            self.position = p;
+        }
+        true
+    }
+
+    fn feedback(&self, cycle_s: f64) -> DriveFeedback {
+        let s = self.scaling;
+        DriveFeedback {
+            position: s.counts_to_position(self.position),
+            velocity: if self.has_velocity {
+                s.counts_to_velocity(self.velocity)
+            } else {
+                self.finite_difference_velocity / cycle_s
+            },
+            torque: if self.has_torque { s.permille_to_torque(self.torque) } else { 0.0 },
+            statusword: self.statusword,
+            state: self.state,
+        }
+    }
+
+    fn state(&self) -> Option<DriveState> {
+        self.state
+    }
+
+    fn command(&mut self, intent: Intent, c: &AxisCommand, counters: &mut CommandCounters) -> ObjectValues {
+        let cw = self.device_command(intent).controlword();
+        self.last_cw = cw;
+        let mut values = ObjectValues::default();
+        values.set(PdoObject::Controlword, i64::from(cw));
+        let live = intent == Intent::Enabled && self.state == Some(DriveState::OperationEnabled);
+        let hold = self.position;
+        if !live {
+            // Outside operation: no torque, and a CSP target equal to where the axis is, so that
+            // enabling never jumps.
+            values.set(PdoObject::TargetPosition, i64::from(hold));
+            return values;
+        }
+        let s = self.scaling;
+        let mut finite = |x: f64, fallback: f64| {
+            if x.is_finite() {
+                x
+            } else {
+                counters.invalid += 1;
+                fallback
+            }
+        };
+        let mut clip = |x: f64, lo: f64, hi: f64| {
+            if x < lo || x > hi {
+                counters.clipped += 1;
+            }
+            x.clamp(lo, hi)
+        };
+        let l = self.limits;
+        let (torque, position) = match self.mode {
+            OperationMode::Cst => {
+                let t = finite(c.torque, 0.0);
+                (clip(t, -l.torque_max, l.torque_max), s.counts_to_position(hold))
+            }
+            OperationMode::Csp => {
+                let p = finite(c.position, s.counts_to_position(hold));
+                let t = finite(c.torque, 0.0);
+                (t.clamp(-l.torque_max, l.torque_max), clip(p, l.position_min, l.position_max))
+            }
+        };
+        values.set(PdoObject::TargetTorque, i64::from(s.torque_to_permille(torque)));
+        values.set(PdoObject::TargetPosition, i64::from(s.position_to_counts(position)));
+        values
+    }
+
+    fn request_fault_reset(&mut self) {
+        self.fault_reset = true;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bus::description::BusDescription;
+    use core::f64::consts::TAU;
+
+    /// Node 1 of the shipped rig: CST, revolute, TPDO statusword + position.
+    fn cst_node() -> NodeConfig {
+        BusDescription::from_json(crate::DEFAULT_BUS_JSON).unwrap().buses[0].nodes[0].clone()
+    }
+
+    /// Node 11 of the FD rig: CSP, velocity and torque mapped.
+    fn csp_node() -> NodeConfig {
+        BusDescription::from_json(include_str!("../../../data/bus-fd.json")).unwrap().buses[1].nodes[0].clone()
+    }
+
+    /// The drive's TPDO1 with statusword `sw`, position `counts`, velocity `v`, torque `t` (those
+    /// of them mapped).
+    fn tpdo(d: &mut Cia402Drive, n: &NodeConfig, sw: u16, counts: i32, v: i32, t: i16, cycle: u64) -> bool {
+        let layout = PdoLayout::from_objects(&n.tpdo[0], 64).unwrap();
+        let mut buf = [0u8; 64];
+        layout.pack(&mut buf[..layout.len()], |o| match o {
+            PdoObject::Statusword => i64::from(sw),
+            PdoObject::PositionActual => i64::from(counts),
+            PdoObject::VelocityActual => i64::from(v),
+            PdoObject::TorqueActual => i64::from(t),
+            _ => 0,
+        });
+        d.receive_tpdo(&layout, &buf[..layout.len()], cycle)
+    }
+
+    /// The drive of `n` told it is in `state` at position `counts`.
+    fn in_state(n: &NodeConfig, state: DriveState, counts: i32) -> Cia402Drive {
+        let mut d = Cia402Drive::new(n);
+        assert!(tpdo(&mut d, n, state.statusword_bits(), counts, 0, 0, 1));
+        d
+    }
+
+    fn cw(d: &mut Cia402Drive, intent: Intent) -> u16 {
+        d.command(intent, &AxisCommand::default(), &mut CommandCounters::default()).get(PdoObject::Controlword) as u16
+    }
+
+    #[test]
+    fn the_intents_become_the_controlwords_of_the_device_control_table() {
+        let n = cst_node();
+        use DriveState::*;
+        // Enabled: shutdown, switch on, enable operation (0x06, 0x07, 0x0F); out of a quick stop
+        // or a fault first "disable voltage" (0x00).
+        for (state, word) in [
+            (SwitchOnDisabled, 0x06),
+            (ReadyToSwitchOn, 0x07),
+            (SwitchedOn, 0x0F),
+            (OperationEnabled, 0x0F),
+            (QuickStopActive, 0x00),
+            (Fault, 0x00),
+        ] {
+            assert_eq!(cw(&mut in_state(&n, state, 0), Intent::Enabled), word, "{state:?}");
+        }
+        assert_eq!(cw(&mut Cia402Drive::new(&n), Intent::Enabled), 0x00, "state unknown: disable voltage");
+        assert_eq!(cw(&mut in_state(&n, OperationEnabled, 0), Intent::QuickStop), 0x02);
+        assert_eq!(cw(&mut in_state(&n, OperationEnabled, 0), Intent::Disabled), 0x00);
+    }
+
+    #[test]
+    fn a_fault_reset_is_one_rising_edge_of_bit_7() {
+        let n = cst_node();
+        let mut d = in_state(&n, DriveState::Fault, 0);
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x00, "no reset unasked");
+        d.request_fault_reset();
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x80);
+        // The drive has not left the fault yet: bit 7 low again, and no second edge unasked.
+        for _ in 0..3 {
+            assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
+        }
+        // Asked while quick-stopping: the reset waits for the intent to enable.
+        d.request_fault_reset();
+        assert_eq!(cw(&mut d, Intent::QuickStop), 0x02);
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x80);
+    }
+
+    #[test]
+    fn a_fault_reset_asked_while_the_drive_was_fine_does_not_clear_a_later_fault() {
+        let n = cst_node();
+        let mut d = in_state(&n, DriveState::OperationEnabled, 0);
+        d.request_fault_reset();
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x0F);
+        // Later the drive faults: it stays in fault until a reset is asked for this fault.
+        assert!(tpdo(&mut d, &n, DriveState::Fault.statusword_bits(), 0, 0, 0, 2));
+        for _ in 0..3 {
+            assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
+        }
+        // A reset asked before a reboot still applies to the fault the drive boots into.
+        d.request_fault_reset();
+        d.reset();
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
+        assert!(tpdo(&mut d, &n, DriveState::Fault.statusword_bits(), 0, 0, 0, 3));
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x80);
+    }
+
+    #[test]
+    fn cst_torques_are_clipped_to_the_limit_and_a_nan_is_zero() {
+        let n = cst_node();
+        let counts_per_rad = n.gear_ratio * f64::from(n.counts_per_rev) / TAU;
+        let newton_metre_per_permille = n.gear_ratio * n.rated_torque / 1000.0;
+        let mut d = in_state(&n, DriveState::OperationEnabled, 1234);
+        let mut c = CommandCounters::default();
+        let torque = |d: &mut Cia402Drive, tau: f64, c: &mut CommandCounters| {
+            let v = d.command(Intent::Enabled, &AxisCommand { torque: tau, position: 99.0 }, c);
+            (v.get(PdoObject::TargetTorque), v.get(PdoObject::TargetPosition))
+        };
+        let inside = 0.5 * n.limits.torque_max;
+        assert_eq!(torque(&mut d, inside, &mut c), ((inside / newton_metre_per_permille).round() as i64, 1234));
+        assert_eq!(c, CommandCounters::default());
+        let max = (n.limits.torque_max / newton_metre_per_permille).round() as i64;
+        assert_eq!(torque(&mut d, -10.0 * n.limits.torque_max, &mut c).0, -max);
+        assert_eq!(c, CommandCounters { invalid: 0, clipped: 1 });
+        assert_eq!(torque(&mut d, f64::NAN, &mut c).0, 0);
+        assert_eq!(c, CommandCounters { invalid: 1, clipped: 1 });
+        // Out of operation: no torque, the position where the axis is.
+        let v = d.command(Intent::QuickStop, &AxisCommand { torque: inside, position: 0.0 }, &mut c);
+        assert_eq!((v.get(PdoObject::TargetTorque), v.get(PdoObject::TargetPosition)), (0, 1234));
+        assert!((d.feedback(1e-3).position - 1234.0 / counts_per_rad).abs() < 1e-12);
+    }
+
+    #[test]
+    fn csp_positions_are_clipped_and_a_nan_holds_the_axis_where_it_is() {
+        let n = csp_node();
+        let counts_per_rad = n.gear_ratio * f64::from(n.counts_per_rev) / TAU;
+        let mut d = in_state(&n, DriveState::OperationEnabled, -5000);
+        let mut c = CommandCounters::default();
+        let mut position = |x: f64| {
+            d.command(Intent::Enabled, &AxisCommand { torque: 0.0, position: x }, &mut c).get(PdoObject::TargetPosition)
+        };
+        assert_eq!(position(0.5), (0.5 * counts_per_rad).round() as i64);
+        assert_eq!(position(100.0), (n.limits.position_max * counts_per_rad).round() as i64);
+        assert_eq!(position(f64::NAN), -5000);
+        assert_eq!(c, CommandCounters { invalid: 1, clipped: 1 });
+    }
+
+    #[test]
+    fn feedback_in_si_with_a_finite_difference_when_no_velocity_is_mapped() {
+        let n = cst_node();
+        let counts_per_rad = n.gear_ratio * f64::from(n.counts_per_rev) / TAU;
+        let mut d = Cia402Drive::new(&n);
+        let sw = DriveState::OperationEnabled.statusword_bits();
+        assert!(tpdo(&mut d, &n, sw, 1000, 0, 0, 10));
+        assert!(tpdo(&mut d, &n, sw, 3000, 0, 0, 12));
+        let f = d.feedback(1e-3);
+        // 2000 counts in two cycles of 1 ms.
+        assert!((f.velocity - 2000.0 / counts_per_rad / 2e-3).abs() < 1e-9, "{}", f.velocity);
+        assert_eq!((f.torque, f.state, f.statusword), (0.0, Some(DriveState::OperationEnabled), sw));
+        // Mapped velocity (counts/s) and torque (per mille) are taken as such.
+        let m = csp_node();
+        let mut d = Cia402Drive::new(&m);
+        assert!(tpdo(&mut d, &m, sw, 0, 8192, -100, 1));
+        let f = d.feedback(1e-3);
+        let counts_per_rad = m.gear_ratio * f64::from(m.counts_per_rev) / TAU;
+        assert!((f.velocity - 8192.0 / counts_per_rad).abs() < 1e-12);
+        assert!((f.torque + 100.0 * m.gear_ratio * m.rated_torque / 1000.0).abs() < 1e-12);
+        // A statusword that is no state: nothing taken.
+        assert!(!tpdo(&mut d, &m, 0x0009, 5, 5, 5, 2));
+        assert_eq!(d.feedback(1e-3), f);
+    }
+
+    #[test]
+    fn the_objects_it_needs_follow_the_mode_and_the_identity_comes_first() {
+        let (cst, csp) = (Cia402Drive::new(&cst_node()), Cia402Drive::new(&csp_node()));
+        assert_eq!(cst.required_objects().0, [PdoObject::Controlword, PdoObject::TargetTorque]);
+        assert_eq!(csp.required_objects().0, [PdoObject::Controlword, PdoObject::TargetPosition]);
+        assert_eq!(cst.required_objects().1, [PdoObject::Statusword, PdoObject::PositionActual]);
+        let steps = csp.configuration(&csp_node());
+        assert!(matches!(steps.identity[0], Step::Check { index: 0x1000, mask: 0xFFFF, expect: 402, .. }));
+        // CSP is mode 8 (0x6060), read back from 0x6061.
+        assert!(steps.parameters.contains(&Step::Write { index: 0x6060, sub: 0, value: 8, len: 1 }));
+        assert!(matches!(steps.verification[..], [Step::Check { index: 0x6061, expect: 8, .. }]));
+    }
+}
