@@ -21,6 +21,7 @@ use serde_json::json;
 use std::io::{BufRead, BufReader, Write};
 use std::process::ExitCode;
 use teleop_core::guidance::WallSpecList;
+use teleop_core::mapping::OrientationMode;
 use teleop_core::{Controller, TickInputs, TickOutputs};
 
 /// One input line.
@@ -77,8 +78,9 @@ fn apply_settings(ctl: &mut Controller, line: &Line) -> Result<(), String> {
         if let Some(gr) = line.gr {
             p.gr = gr;
         }
-        if let Some(mode) = line.orientation_mode {
-            p.orientation_mode = mode;
+        if let Some(code) = line.orientation_mode {
+            p.orientation_mode =
+                OrientationMode::from_code(code).ok_or(format!("orientation_mode {code}: not a code"))?;
         }
         ctl.set_params(p).map_err(|e| format!("settings refused: {e}"))?;
     }

@@ -5,9 +5,11 @@ use crate::TeleopController;
 use modeldescription::{Declarations, Description, Model};
 use std::path::Path;
 use std::sync::OnceLock;
+use teleop_core::codes::{CodeList, Coded};
 use teleop_core::controller::ControllerParams;
-use teleop_core::guidance::WallSpec;
+use teleop_core::guidance::{ShapeKind, WallSpec};
 use teleop_core::kinematics::{Chula3, Chula3Params, MasterArm, MasterArmParams};
+use teleop_core::mapping::OrientationMode;
 use teleop_core::params::{self, defaults};
 use teleop_core::Controller;
 
@@ -38,7 +40,7 @@ pub struct Parameters {
     pub gp: f64,
     pub gr: f64,
     pub gr_follows_gp: bool,
-    pub orientation_mode: i32,
+    pub orientation_mode: OrientationMode,
     pub ts: f64,
     pub wall_shape: i32,
     pub wall_center: [f64; 3],
@@ -59,7 +61,7 @@ impl Default for Parameters {
             gp: 1.0,
             gr: 1.0,
             gr_follows_gp: true,
-            orientation_mode: 2,
+            orientation_mode: OrientationMode::So3,
             ts: 0.001,
             wall_shape: 0,
             wall_center: [0.357, 0.0, 0.182],
@@ -133,13 +135,13 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .tunable()
         .start(d.gr_follows_gp)
         .describe("orientation gain equals G_p, as in the paper");
-    t.integer("orientation_mode", |m| &mut m.parameters().orientation_mode)
+    t.coded("orientation_mode", |m| &mut m.parameters().orientation_mode)
         .parameter()
         .tunable()
-        .start(d.orientation_mode)
-        .min(1.0)
-        .max(2.0)
-        .describe("1 the paper's Z-Y-Z Euler scaling (singular at sin(beta) = 0), 2 SO(3) exp/log");
+        .start(d.orientation_mode.code())
+        .min(f64::from(OrientationMode::min_code()))
+        .max(f64::from(OrientationMode::max_code()))
+        .describe(&format!("the orientation mapping: {}", CodeList::<OrientationMode>::new()));
     t.real("Ts", |m| &mut m.parameters().ts)
         .parameter()
         .start(d.ts)
@@ -151,9 +153,13 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .parameter()
         .tunable()
         .start(d.wall_shape)
-        .min(0.0)
-        .max(5.0)
-        .describe("0 none, 1 cylinder (inside allowed), 2 circular area in a plane, 3 sphere, 4 half-space, 5 box");
+        .min(f64::from(ShapeKind::NONE_CODE))
+        .max(f64::from(ShapeKind::max_code()))
+        .describe(&format!(
+            "{} none, {} (all but the half-space allow their inside)",
+            ShapeKind::NONE_CODE,
+            CodeList::<ShapeKind>::new()
+        ));
     t.real_array("wall.center", |m| &mut m.parameters().wall_center)
         .parameter()
         .tunable()

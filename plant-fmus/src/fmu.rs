@@ -2,6 +2,7 @@
 
 use crate::models::{Integration, Integrator};
 use modeldescription::Declarations;
+use teleop_core::codes::{CodeList, Coded};
 
 /// The most internal steps one `fmi2DoStep` of a plant FMU takes: 10 s at the default 1 ms
 /// (about 0.6 s of computing for the Chula III, more while ROS2 splits steps in an end stop).
@@ -48,7 +49,7 @@ pub fn declare_integration<M: 'static>(
     t.integer("integrator", integrator)
         .parameter()
         .start(defaults.integrator.code())
-        .min(1.0)
-        .max(2.0)
-        .describe(Integrator::DESCRIPTION);
+        .min(f64::from(Integrator::min_code()))
+        .max(f64::from(Integrator::max_code()))
+        .describe(&format!("how the internal steps integrate: {}", CodeList::<Integrator>::meanings()));
 }

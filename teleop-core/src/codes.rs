@@ -98,13 +98,22 @@ impl fmt::Display for UnknownCode {
     }
 }
 
-/// The codes of `T` as a description reads them: `0 disabled, 1 enabled, 2 clutched`.
-pub struct CodeList<T>(PhantomData<T>);
+/// The codes of `T` as a description reads them: with their names (`0 disabled, 1 enabled,
+/// 2 clutched`, [`CodeList::new`]) or their meanings ([`CodeList::meanings`]).
+pub struct CodeList<T> {
+    meanings: bool,
+    of: PhantomData<T>,
+}
 
 impl<T> CodeList<T> {
-    /// The list of `T`'s codes.
+    /// Codes and names.
     pub fn new() -> Self {
-        CodeList(PhantomData)
+        CodeList { meanings: false, of: PhantomData }
+    }
+
+    /// Codes and meanings.
+    pub fn meanings() -> Self {
+        CodeList { meanings: true, of: PhantomData }
     }
 }
 
@@ -117,10 +126,13 @@ impl<T> Default for CodeList<T> {
 impl<T: Coded> fmt::Display for CodeList<T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         for (k, c) in T::TABLE.iter().enumerate() {
-            let sep = if k == 0 { "" } else { ", " };
-            write!(f, "{sep}{} ", c.code)?;
-            for ch in c.name.chars() {
-                f.write_char(if ch == '_' { ' ' } else { ch })?;
+            write!(f, "{}{} ", if k == 0 { "" } else { ", " }, c.code)?;
+            if self.meanings {
+                f.write_str(c.meaning)?;
+            } else {
+                for ch in c.name.chars() {
+                    f.write_char(if ch == '_' { ' ' } else { ch })?;
+                }
             }
         }
         Ok(())

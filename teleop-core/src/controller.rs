@@ -50,8 +50,8 @@ pub struct ControllerParams {
     pub gp: f64,
     /// Orientation gain `G_r`; `null` follows `G_p` as in the paper.
     pub gr: Option<f64>,
-    /// 1 paper Z-Y-Z, 2 SO(3).
-    pub orientation_mode: i32,
+    /// The orientation mapping (its code in the file: 1 paper Z-Y-Z, 2 SO(3)).
+    pub orientation_mode: OrientationMode,
     /// One PID per slave actuator.
     pub slave_pid: [PidGains; 6],
     /// Master friction compensation.
@@ -72,6 +72,7 @@ impl crate::params::DataFile for ControllerParams {
             range("ts", 1e-5, 1.0),
             range("gp", 0.01, 100.0),
             range("gr", -100.0, 100.0),
+            // The codes of OrientationMode (a test holds them to its table).
             range("orientation_mode", 1.0, 2.0),
             range("kp", 0.0, 1e6),
             range("ki", 0.0, 1e7),
@@ -156,8 +157,7 @@ fn all_finite(xs: &[f64]) -> bool {
 
 /// Checks settings; returns the orientation mode they name.
 fn validate(p: &ControllerParams) -> Result<OrientationMode, ParamError> {
-    let mode = OrientationMode::from_code(p.orientation_mode)
-        .ok_or(ParamError::Invalid("orientation_mode must be 1 (Z-Y-Z) or 2 (SO(3))"))?;
+    let mode = p.orientation_mode;
     if !(p.ts.is_finite() && p.ts > 0.0) {
         return Err(ParamError::Invalid("ts must be finite and > 0"));
     }

@@ -37,7 +37,10 @@ use crate::controller::StateVisitor;
 use crate::math::{so3_exp, so3_log, wrap_angle, EulerZyz, Mat3, Pose, Rot3, Vec3};
 
 crate::coded! {
-    /// The orientation mapping in use (FMU parameter `orientation_mode`).
+    /// The orientation mapping in use (FMU parameter `orientation_mode`, `controller.json`'s
+    /// `orientation_mode`: read as its code).
+    #[derive(serde::Deserialize)]
+    #[serde(try_from = "i32")]
     pub enum OrientationMode {
         PaperZyz = 1, "paper_zyz", "the paper's Z-Y-Z Euler-angle scaling (singular at sin(beta) = 0)";
         So3 = 2, "so3", "scaling on SO(3) through exp/log (the default)";

@@ -78,3 +78,23 @@ fn load_names_the_path() {
     assert!(e.starts_with(&format!("{}: field `torque_limit[0]` = -1", path.display())), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn orientation_mode_is_read_as_a_code_of_its_table() {
+    use teleop_core::codes::Coded;
+    use teleop_core::mapping::OrientationMode;
+    // The file's range is the table's codes.
+    let r = params::range_of::<ControllerParams>("orientation_mode");
+    assert_eq!((r.min, r.max), (f64::from(OrientationMode::min_code()), f64::from(OrientationMode::max_code())));
+    for row in OrientationMode::TABLE {
+        let text = edited(CONTROLLER_JSON, "/orientation_mode", serde_json::json!(row.code));
+        let p: ControllerParams = serde_json::from_str(&text).unwrap();
+        assert_eq!(p.orientation_mode, row.value);
+    }
+    // A number inside the range that is not a code would be refused by the conversion too.
+    let e =
+        serde_json::from_str::<ControllerParams>(&edited(CONTROLLER_JSON, "/orientation_mode", serde_json::json!(3)))
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("3 is not a code of OrientationMode"), "{e}");
+}

@@ -74,7 +74,7 @@ impl Chula3Fmu {
             self.plant = Chula3Plant::new(self.geometry, self.data, payload).map_err(|e| e.to_string())?;
             self.plant.set_state(state);
         }
-        let integrator = Integrator::from_code(self.integrator)?;
+        let integrator = Integrator::from_fmu(self.integrator)?;
         self.plant.set_integration(integrator, self.h_internal).map_err(|e| e.to_string())
     }
 }
@@ -192,7 +192,7 @@ impl Model for Chula3Fmu {
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepError> {
         // A restored FMU state rebuilt the plant for its payload already; h_internal is kept
         // within its min/max by the layer, so this neither allocates nor fails here.
-        let integrator = Integrator::from_code(self.integrator).map_err(StepError::Discard)?;
+        let integrator = Integrator::from_fmu(self.integrator).map_err(StepError::Discard)?;
         self.plant.set_integration(integrator, self.h_internal).map_err(|e| StepError::Discard(e.to_string()))?;
         self.plant.advance(&self.tau, h).map_err(|e| StepError::Discard(e.to_string()))?;
         self.publish();

@@ -59,7 +59,7 @@ impl MasterArmFmu {
 
     fn apply_parameters(&mut self) -> Result<(), String> {
         self.plant.set_counterbalance(self.counterbalance).map_err(|e| e.to_string())?;
-        let integrator = Integrator::from_code(self.integrator)?;
+        let integrator = Integrator::from_fmu(self.integrator)?;
         self.plant.set_integration(integrator, self.h_internal).map_err(|e| e.to_string())
     }
 }

@@ -29,7 +29,8 @@
 use modeldescription::codec::{Reader, Record, Writer};
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
-use plant_fmus::models::{defaults, HandWrench, Operator, OperatorData, StickState};
+use plant_fmus::models::{defaults, HandWrench, Operator, OperatorData, StickState, Task};
+use teleop_core::codes::Coded;
 use teleop_core::kinematics::MasterArm;
 use teleop_core::math::{rot_from_row_major, rot_to_row_major, Pose, Vec3};
 
@@ -219,9 +220,12 @@ impl Model for OperatorFmu {
             .start(0.0)
             .unit("rad/s")
             .describe("stick angular velocity (master_arm.w)");
-        t.integer("task", |m| &mut m.task).parameter().start(d.task).min(0.0).max(3.0).describe(
-            "0 hold, 1 general motion (Lissajous with rotations), 2 push along direction, 3 circle about axis",
-        );
+        t.integer("task", |m| &mut m.task)
+            .parameter()
+            .start(d.task)
+            .min(f64::from(Task::min_code()))
+            .max(f64::from(Task::max_code()))
+            .describe(&teleop_core::codes::CodeList::<Task>::meanings().to_string());
         t.real("amplitude", |m| &mut m.amplitude)
             .parameter()
             .start(d.amplitude)

@@ -100,40 +100,27 @@ pub(crate) fn positive(what: &str, value: f64) -> Result<f64, ModelError> {
     }
 }
 
-/// How a plant integrates over a communication step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Integrator {
-    /// The linearly implicit ROS2 ([`ros2_advance`]): friction near rest and the end stops
-    /// implicit, second order, L-stable; 1 ms steps (the default).
-    #[default]
-    Rosenbrock2,
-    /// Classical RK4 ([`rk4_advance`]), fully explicit, fourth order: needs steps of about
-    /// 0.25 ms for the stiff joint effects; the reference the tests hold ROS2 against.
-    Rk4,
+teleop_core::coded! {
+    /// How a plant integrates over a communication step ([`ros2_advance`]: the linearly
+    /// implicit ROS2, friction near rest and the end stops implicit, second order, L-stable;
+    /// [`rk4_advance`]: classical RK4, fully explicit, fourth order, the reference the tests
+    /// hold ROS2 against).
+    #[derive(Default, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum Integrator {
+        #[default]
+        Rosenbrock2 = 1, "rosenbrock2",
+            "linearly implicit ROS2 (friction near rest and end stops implicit; 1 ms steps, h_contact in the stops)";
+        Rk4 = 2, "rk4", "explicit RK4 (needs h_internal of about 0.25 ms)";
+    }
 }
 
 impl Integrator {
-    /// What the plant FMUs' `integrator` parameter says.
-    pub const DESCRIPTION: &'static str = "how the internal steps integrate: 1 linearly implicit ROS2 (friction near \
-         rest and end stops implicit; 1 ms steps, h_contact in the stops), 2 explicit RK4 (needs h_internal of about \
-         0.25 ms)";
-
-    /// The FMUs' `integrator` parameter: 1 ROS2, 2 RK4.
-    pub fn from_code(code: i32) -> Result<Integrator, String> {
-        match code {
-            1 => Ok(Integrator::Rosenbrock2),
-            2 => Ok(Integrator::Rk4),
-            _ => Err(format!("integrator must be 1 (ROS2) or 2 (RK4), got {code}")),
-        }
-    }
-
-    /// The inverse of [`from_code`](Self::from_code).
-    pub fn code(self) -> i32 {
-        match self {
-            Integrator::Rosenbrock2 => 1,
-            Integrator::Rk4 => 2,
-        }
+    /// The FMUs' `integrator` parameter, or why it is none.
+    pub fn from_fmu(code: i32) -> Result<Integrator, String> {
+        Integrator::from_code(code).ok_or_else(|| {
+            format!("integrator must be one of {}, got {code}", teleop_core::codes::CodeList::<Integrator>::new())
+        })
     }
 }
 

@@ -20,29 +20,14 @@ use super::ModelError;
 use serde::Deserialize;
 use teleop_core::math::{so3_exp, so3_log, Pose, Rot3, Vec3};
 
-/// What the hand does.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Task {
-    /// Hold the start pose.
-    Hold,
-    /// A smooth 3-D motion with orientation changes (the paper's Fig. 11 experiment).
-    GeneralMotion,
-    /// Push steadily along `direction`.
-    Push,
-    /// Follow a circle of radius `amplitude`.
-    Circle,
-}
-
-impl Task {
-    /// From the FMU's `task` code: 0 hold, 1 general motion, 2 push, 3 circle.
-    pub fn from_code(code: i32) -> Option<Task> {
-        match code {
-            0 => Some(Task::Hold),
-            1 => Some(Task::GeneralMotion),
-            2 => Some(Task::Push),
-            3 => Some(Task::Circle),
-            _ => None,
-        }
+teleop_core::coded! {
+    /// What the hand does (the `task` of operator.json and of the operator FMU).
+    pub enum Task {
+        Hold = 0, "hold", "hold the start pose";
+        GeneralMotion = 1, "general_motion",
+            "a smooth 3-D motion with orientation changes (Lissajous with rotations; the paper's Fig. 11 experiment)";
+        Push = 2, "push", "push steadily along direction";
+        Circle = 3, "circle", "follow a circle of radius amplitude about axis";
     }
 }
 
@@ -142,8 +127,13 @@ fn fade(t: f64, ramp: f64) -> (f64, f64) {
 impl Operator {
     /// A hand following `data`'s script from `start`.
     pub fn new(data: OperatorData, start: Pose) -> Result<Self, ModelError> {
-        let task = Task::from_code(data.task)
-            .ok_or_else(|| ModelError::Data(format!("task must be 0, 1, 2 or 3, got {}", data.task)))?;
+        let task = Task::from_code(data.task).ok_or_else(|| {
+            ModelError::Data(format!(
+                "task must be one of {}, got {}",
+                teleop_core::codes::CodeList::<Task>::new(),
+                data.task
+            ))
+        })?;
         for (what, v) in [
             ("amplitude", data.amplitude),
             ("amplitude_rot", data.amplitude_rot),

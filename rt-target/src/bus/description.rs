@@ -68,14 +68,59 @@ pub struct FdConfig {
     pub data_bitrate: u32,
 }
 
-/// Which arm a drive belongs to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Arm {
-    /// The operator's master arm.
-    Master,
-    /// The Chula III slave arm.
-    Slave,
+teleop_core::coded! {
+    /// Which arm a drive belongs to (the bus description's `arm`, telemetry's `arm`).
+    #[derive(Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    pub enum Arm {
+        Master = 0, "master", "the operator's master arm";
+        Slave = 1, "slave", "the Chula III slave arm";
+    }
+}
+
+impl Arm {
+    /// Both arms, master first.
+    pub const BOTH: [Arm; 2] = [Arm::Master, Arm::Slave];
+}
+
+/// One value per arm, indexed by [`Arm`] (never by a bare 0 or 1).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PerArm<T> {
+    /// The master's.
+    pub master: T,
+    /// The slave's.
+    pub slave: T,
+}
+
+impl<T> PerArm<T> {
+    /// The value `f` gives for each arm.
+    pub fn new(mut f: impl FnMut(Arm) -> T) -> PerArm<T> {
+        PerArm { master: f(Arm::Master), slave: f(Arm::Slave) }
+    }
+
+    /// Both, with their arms, master first.
+    pub fn iter(&self) -> impl Iterator<Item = (Arm, &T)> {
+        [(Arm::Master, &self.master), (Arm::Slave, &self.slave)].into_iter()
+    }
+}
+
+impl<T> core::ops::Index<Arm> for PerArm<T> {
+    type Output = T;
+    fn index(&self, arm: Arm) -> &T {
+        match arm {
+            Arm::Master => &self.master,
+            Arm::Slave => &self.slave,
+        }
+    }
+}
+
+impl<T> core::ops::IndexMut<Arm> for PerArm<T> {
+    fn index_mut(&mut self, arm: Arm) -> &mut T {
+        match arm {
+            Arm::Master => &mut self.master,
+            Arm::Slave => &mut self.slave,
+        }
+    }
 }
 
 /// Revolute (rad, N·m) or prismatic (m, N) joint.

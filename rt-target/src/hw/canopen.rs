@@ -4,7 +4,7 @@
 
 use super::faulty::FaultyBus;
 use super::{ArmFeedback, Hardware, HwCommands, HwFeedback, HwHealth};
-use crate::bus::description::{Arm, BusDescription};
+use crate::bus::description::{Arm, BusDescription, PerArm};
 use crate::bus::CanBus;
 use crate::canopen::cia402::DriveState;
 use crate::canopen::{BootProgress, CanopenMaster, Commands, Feedback, NodeSet};
@@ -37,19 +37,12 @@ enum Boot {
 pub struct CanopenHardware<B> {
     links: Vec<Link<B>>,
     /// `map[arm][joint - 1]` = (bus, axis index on it).
-    map: [[(u8, u8); 6]; 2],
+    map: PerArm<[(u8, u8); 6]>,
     boot: Boot,
     boot_requested: bool,
     boot_error: Option<crate::canopen::BootError>,
     peer: Option<Box<dyn Peer + Send>>,
     now_us: u64,
-}
-
-fn arm_index(arm: Arm) -> usize {
-    match arm {
-        Arm::Master => 0,
-        Arm::Slave => 1,
-    }
 }
 
 impl<B: CanBus> CanopenHardware<B> {
@@ -61,13 +54,13 @@ impl<B: CanBus> CanopenHardware<B> {
             return Err(format!("{} buses given for a description of {}", buses.len(), desc.buses.len()));
         }
         crate::bus::load::check_load(desc).map_err(|e| e.to_string())?;
-        let mut map = [[(u8::MAX, u8::MAX); 6]; 2];
+        let mut found: PerArm<[Option<(u8, u8)>; 6]> = PerArm::default();
         let mut links = Vec::with_capacity(buses.len());
         for (i, bus) in buses.into_iter().enumerate() {
             let master = CanopenMaster::new(desc, i).map_err(|e| e.to_string())?;
             for n in &desc.buses[i].nodes {
                 let axis = master.axis_index(n.arm, n.joint).expect("node of this bus");
-                map[arm_index(n.arm)][usize::from(n.joint - 1)] = (i as u8, axis as u8);
+                found[n.arm][usize::from(n.joint - 1)] = Some((i as u8, axis as u8));
             }
             links.push(Link {
                 master,
@@ -77,11 +70,12 @@ impl<B: CanBus> CanopenHardware<B> {
                 ready: false,
             });
         }
-        for (arm, name) in [(0, "master"), (1, "slave")] {
-            if let Some(j) = map[arm].iter().position(|m| m.0 == u8::MAX) {
-                return Err(format!("the bus description drives no {name} joint {}", j + 1));
+        for (arm, joints) in found.iter() {
+            if let Some(j) = joints.iter().position(Option::is_none) {
+                return Err(format!("the bus description drives no {} joint {}", arm.name(), j + 1));
             }
         }
+        let map = PerArm::new(|arm| found[arm].map(|m| m.expect("checked above")));
         Ok(CanopenHardware {
             links,
             map,
@@ -135,7 +129,7 @@ impl<B: CanBus> CanopenHardware<B> {
         }
     }
 
-    fn fill(&self, arm: usize, out: &mut ArmFeedback) {
+    fn fill(&self, arm: Arm, out: &mut ArmFeedback) {
         for j in 0..6 {
             let (b, i) = self.map[arm][j];
             let a = &self.links[usize::from(b)].feedback.axes()[usize::from(i)];
@@ -198,22 +192,20 @@ impl<B: CanBus> Hardware for CanopenHardware<B> {
             h.rx_lost += r.bus.rx_lost;
         }
         (h.silent, h.faulted, h.nmt_problem) = (silent, faulted, nmt);
-        self.fill(0, &mut fb.master);
-        self.fill(1, &mut fb.slave);
+        self.fill(Arm::Master, &mut fb.master);
+        self.fill(Arm::Slave, &mut fb.slave);
         fb.health = h;
     }
 
     fn write(&mut self, cmd: &HwCommands) {
         if self.boot == Boot::Done {
-            for arm in 0..2 {
+            let tau = PerArm { master: &cmd.master_tau, slave: &cmd.slave_tau };
+            let position = PerArm { master: &cmd.master_position, slave: &cmd.slave_position };
+            for arm in Arm::BOTH {
                 for j in 0..6 {
                     let (b, i) = self.map[arm][j];
                     let c = &mut self.links[usize::from(b)].commands.axes[usize::from(i)];
-                    (c.torque, c.position) = if arm == 0 {
-                        (cmd.master_tau[j], cmd.master_position[j])
-                    } else {
-                        (cmd.slave_tau[j], cmd.slave_position[j])
-                    };
+                    (c.torque, c.position) = (tau[arm][j], position[arm][j]);
                 }
             }
             for l in &mut self.links {

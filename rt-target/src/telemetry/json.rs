@@ -22,7 +22,7 @@ pub fn fault(f: &Fault) -> Value {
     json!({
         "kind": f.kind.name(),
         "detail": f.to_string(),
-        "arm": f.arm.map(|a| if a == Arm::Master { "master" } else { "slave" }),
+        "arm": f.arm.map(Arm::name),
         "joint": f.joint,
         "node": f.node,
         "value": finite_or_null(f.value),

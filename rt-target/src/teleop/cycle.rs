@@ -17,7 +17,7 @@ use super::hold::{Hold, TrustedFeedback};
 use super::input::{Command, Injection, OperatorInputs, OperatorScript};
 use super::safety::{Fault, SafetyMonitor};
 use super::state::{StateInputs, StateMachine, TeleopState};
-use crate::bus::description::{Arm, BusDescription};
+use crate::bus::description::{Arm, BusDescription, PerArm};
 use crate::hw::{Hardware, HwCommands, HwFeedback};
 use crate::rt::{Consumer, Control, CycleTask, LoopTiming, Producer};
 use crate::telemetry::{Event, EventKind, Sample, TimingSample};
@@ -85,6 +85,14 @@ pub struct RunRecord {
     pub furthest: TeleopState,
 }
 
+/// Switches set by stdin commands, each overriding the script's until the run ends.
+#[derive(Clone, Copy, Debug, Default)]
+struct Overrides {
+    enable: Option<bool>,
+    deadman: Option<bool>,
+    clutch: Option<bool>,
+}
+
 /// The rig's cycle over hardware `H`.
 pub struct Teleop<H> {
     hw: H,
@@ -108,10 +116,10 @@ pub struct Teleop<H> {
     alpha: f64,
     fb: HwFeedback,
     cmd: HwCommands,
-    qd: [[f64; 6]; 2],
+    qd: PerArm<[f64; 6]>,
     out: TickOutputs,
     inputs: OperatorInputs,
-    overrides: [Option<bool>; 3],
+    overrides: Overrides,
     script: Option<OperatorScript>,
     outlets: Outlets,
     schedule: Vec<(u64, Injection)>,
@@ -182,10 +190,10 @@ impl<H: Hardware> Teleop<H> {
             alpha: if fc > 0.0 { 1.0 - (-std::f64::consts::TAU * fc * period).exp() } else { 1.0 },
             fb: HwFeedback::default(),
             cmd: HwCommands::default(),
-            qd: [[0.0; 6]; 2],
+            qd: PerArm::default(),
             out: idle,
             inputs: OperatorInputs::default(),
-            overrides: [None; 3],
+            overrides: Overrides::default(),
             script: options.script.then(|| OperatorScript::new(cfg.operator)),
             outlets,
             schedule,
@@ -244,9 +252,9 @@ impl<H: Hardware> Teleop<H> {
     /// Applies a command now (as one from the command ring would be).
     pub fn command(&mut self, c: Command) {
         match c {
-            Command::Enable(on) => self.overrides[0] = Some(on),
-            Command::Deadman(on) => self.overrides[1] = Some(on),
-            Command::Clutch(on) => self.overrides[2] = Some(on),
+            Command::Enable(on) => self.overrides.enable = Some(on),
+            Command::Deadman(on) => self.overrides.deadman = Some(on),
+            Command::Clutch(on) => self.overrides.clutch = Some(on),
             Command::Reset => {
                 self.pending_reset = true;
                 self.event(EventKind::Reset);
@@ -308,7 +316,7 @@ impl<H: Hardware> Teleop<H> {
         self.hold = None;
         if self.slave_stop == SlaveStop::Hold && fault.is_some_and(|f| f.kind.feedback_trusted()) {
             match self.trusted.target(self.feedback_timeout) {
-                Ok(target) => self.hold = Some(Hold::new(target, &self.hold_gains, &self.qd[1])),
+                Ok(target) => self.hold = Some(Hold::new(target, &self.hold_gains, &self.qd.slave)),
                 Err(joint) => self.event(EventKind::HoldLost { joint }),
             }
         }
@@ -329,7 +337,7 @@ impl<H: Hardware> Teleop<H> {
         }
         match &mut self.hold {
             Some(h) => {
-                self.cmd.slave_tau = h.torques(&self.fb.slave.q, &self.qd[1], self.period_s);
+                self.cmd.slave_tau = h.torques(&self.fb.slave.q, &self.qd.slave, self.period_s);
                 self.cmd.slave_position = *h.target();
             }
             None => {
@@ -382,15 +390,15 @@ impl<H: Hardware> Teleop<H> {
         };
         let pick = |o: Option<bool>, s: bool| o.unwrap_or(s);
         OperatorInputs {
-            enable: pick(self.overrides[0], scripted.enable) && self.stopping.is_none(),
-            deadman: pick(self.overrides[1], scripted.deadman),
-            clutch: pick(self.overrides[2], scripted.clutch),
+            enable: pick(self.overrides.enable, scripted.enable) && self.stopping.is_none(),
+            deadman: pick(self.overrides.deadman, scripted.deadman),
+            clutch: pick(self.overrides.clutch, scripted.clutch),
         }
     }
 
     fn filter_velocities(&mut self) {
         let a = self.alpha;
-        for (f, arm) in self.qd.iter_mut().zip([&self.fb.master, &self.fb.slave]) {
+        for (f, arm) in [(&mut self.qd.master, &self.fb.master), (&mut self.qd.slave, &self.fb.slave)] {
             for j in 0..6 {
                 // A non-finite reading is passed through, so the NaN guard sees it.
                 f[j] =
@@ -411,9 +419,9 @@ impl<H: Hardware> Teleop<H> {
             clutch: self.inputs.clutch,
             fault: self.sm.fault(),
             master_q: fb.master.q,
-            master_qd: self.qd[0],
+            master_qd: self.qd.master,
             slave_theta: fb.slave.q,
-            slave_thetad: self.qd[1],
+            slave_thetad: self.qd.slave,
             slave_tau: cmd.slave_tau,
             master_tau: cmd.master_tau,
             out: *out,
@@ -464,9 +472,9 @@ impl<H: Hardware> CycleTask for Teleop<H> {
         };
         let tick = TickInputs {
             master_q: self.fb.master.q,
-            master_qd: self.qd[0],
+            master_qd: self.qd.master,
             slave_theta: self.fb.slave.q,
-            slave_thetad: self.qd[1],
+            slave_thetad: self.qd.slave,
             enable,
             clutch,
         };

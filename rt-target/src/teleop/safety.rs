@@ -4,7 +4,7 @@
 
 use super::config::SafetySettings;
 use super::state::TeleopState;
-use crate::bus::description::{Arm, BusDescription};
+use crate::bus::description::{Arm, BusDescription, PerArm};
 use crate::hw::{HwCommands, HwFeedback};
 use crate::rt::LoopTiming;
 
@@ -108,7 +108,7 @@ impl core::fmt::Display for Fault {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(f, "{}", self.kind.name())?;
         if let Some(arm) = self.arm {
-            write!(f, " {} joint {}", if arm == Arm::Master { "master" } else { "slave" }, self.joint)?;
+            write!(f, " {} joint {}", arm.name(), self.joint)?;
         }
         if self.node != 0 {
             write!(f, " (node {})", self.node)?;
@@ -136,46 +136,38 @@ struct ArmLimits {
 #[derive(Clone, Debug)]
 pub struct SafetyMonitor {
     settings: SafetySettings,
-    limits: [ArmLimits; 2],
-    missed: [[u32; 6]; 2],
-    saturated: [[u32; 6]; 2],
-}
-
-fn arm_at(a: usize) -> Arm {
-    if a == 0 {
-        Arm::Master
-    } else {
-        Arm::Slave
-    }
+    limits: PerArm<ArmLimits>,
+    missed: PerArm<[u32; 6]>,
+    saturated: PerArm<[u32; 6]>,
 }
 
 impl SafetyMonitor {
     /// A monitor with these settings and the joint limits of `desc`.
     pub fn new(settings: SafetySettings, desc: &BusDescription) -> SafetyMonitor {
         let blank = ArmLimits { position_min: [f64::MIN; 6], position_max: [f64::MAX; 6], torque_max: [f64::MAX; 6] };
-        let mut limits = [blank; 2];
+        let mut limits = PerArm { master: blank, slave: blank };
         for n in desc.buses.iter().flat_map(|b| &b.nodes) {
-            let l = &mut limits[if n.arm == Arm::Master { 0 } else { 1 }];
+            let l = &mut limits[n.arm];
             let j = usize::from(n.joint - 1);
             (l.position_min[j], l.position_max[j], l.torque_max[j]) =
                 (n.limits.position_min, n.limits.position_max, n.limits.torque_max);
         }
-        SafetyMonitor { settings, limits, missed: [[0; 6]; 2], saturated: [[0; 6]; 2] }
+        SafetyMonitor { settings, limits, missed: PerArm::default(), saturated: PerArm::default() }
     }
 
     /// Forgets the counters (after a reset).
     pub fn clear(&mut self) {
-        self.missed = [[0; 6]; 2];
-        self.saturated = [[0; 6]; 2];
+        self.missed = PerArm::default();
+        self.saturated = PerArm::default();
     }
 
     /// True when every drive is enabled and its feedback is fresh, finite and within limits:
     /// what "aligned" waits for.
     pub fn drives_ready(&self, fb: &HwFeedback) -> bool {
         fb.health.running
-            && [&fb.master, &fb.slave].iter().enumerate().all(|(a, arm)| {
+            && Arm::BOTH.iter().all(|&a| {
+                let (arm, l) = (fb.arm(a), &self.limits[a]);
                 (0..6).all(|j| {
-                    let l = &self.limits[a];
                     arm.enabled[j]
                         && arm.fresh[j]
                         && arm.q[j].is_finite()
@@ -208,7 +200,7 @@ impl SafetyMonitor {
             return Some(f);
         }
         if state == TeleopState::Disabled {
-            self.missed = [[0; 6]; 2];
+            self.missed = PerArm::default();
             return None;
         }
         let h = &fb.health;
@@ -220,7 +212,7 @@ impl SafetyMonitor {
             return Some(f);
         }
         if !h.running {
-            self.missed = [[0; 6]; 2];
+            self.missed = PerArm::default();
             return None;
         }
         if let Some(bus) = h.bus_off {
@@ -229,28 +221,28 @@ impl SafetyMonitor {
             return Some(f);
         }
         let live = matches!(state, TeleopState::Aligned | TeleopState::Enabled);
-        let arms = [&fb.master, &fb.slave];
-        for (a, arm) in arms.iter().enumerate() {
+        for a in Arm::BOTH {
+            let arm = fb.arm(a);
             for j in 0..6 {
                 let node = arm.node[j];
                 self.missed[a][j] = if arm.fresh[j] { 0 } else { self.missed[a][j] + 1 };
                 if self.missed[a][j] > s.feedback_timeout_cycles {
                     let (v, l) = (f64::from(self.missed[a][j]), f64::from(s.feedback_timeout_cycles));
-                    return Some(Fault::at(FaultKind::FeedbackLost, cycle, arm_at(a), j, node, v, l));
+                    return Some(Fault::at(FaultKind::FeedbackLost, cycle, a, j, node, v, l));
                 }
                 if h.silent.contains(node) {
-                    return Some(Fault::at(FaultKind::HeartbeatLost, cycle, arm_at(a), j, node, 0.0, 0.0));
+                    return Some(Fault::at(FaultKind::HeartbeatLost, cycle, a, j, node, 0.0, 0.0));
                 }
                 if h.faulted.contains(node) {
-                    let mut f = Fault::at(FaultKind::DriveFault, cycle, arm_at(a), j, node, 0.0, 0.0);
+                    let mut f = Fault::at(FaultKind::DriveFault, cycle, a, j, node, 0.0, 0.0);
                     f.code = h.emcy.filter(|(n, _)| *n == node).map_or(0, |(_, e)| u32::from(e.code));
                     return Some(f);
                 }
                 if h.nmt_problem.contains(node) {
-                    return Some(Fault::at(FaultKind::NmtLost, cycle, arm_at(a), j, node, 0.0, 0.0));
+                    return Some(Fault::at(FaultKind::NmtLost, cycle, a, j, node, 0.0, 0.0));
                 }
                 if live && !arm.enabled[j] {
-                    return Some(Fault::at(FaultKind::DriveNotEnabled, cycle, arm_at(a), j, node, 0.0, 0.0));
+                    return Some(Fault::at(FaultKind::DriveNotEnabled, cycle, a, j, node, 0.0, 0.0));
                 }
             }
         }
@@ -259,38 +251,30 @@ impl SafetyMonitor {
         }
         let finite = |xs: &[f64; 6]| xs.iter().all(|x| x.is_finite());
         if core_non_finite
-            || !arms.iter().all(|a| finite(&a.q) && finite(&a.qd))
+            || !Arm::BOTH.iter().all(|&a| finite(&fb.arm(a).q) && finite(&fb.arm(a).qd))
             || !finite(&commands.master_tau)
             || !finite(&commands.slave_tau)
             || !finite(&commands.slave_position)
         {
             return Some(Fault::new(FaultKind::NonFinite, cycle));
         }
-        let vmax = [&s.master_velocity_max, &s.slave_velocity_max];
-        let taus = [&commands.master_tau, &commands.slave_tau];
-        for (a, arm) in arms.iter().enumerate() {
-            let l = &self.limits[a];
+        let vmax = PerArm { master: &s.master_velocity_max, slave: &s.slave_velocity_max };
+        let taus = PerArm { master: &commands.master_tau, slave: &commands.slave_tau };
+        for a in Arm::BOTH {
+            let (arm, l) = (fb.arm(a), &self.limits[a]);
             for j in 0..6 {
                 let (q, node) = (arm.q[j], arm.node[j]);
                 if q < l.position_min[j] || q > l.position_max[j] {
                     let limit = if q < l.position_min[j] { l.position_min[j] } else { l.position_max[j] };
-                    return Some(Fault::at(FaultKind::PositionLimit, cycle, arm_at(a), j, node, q, limit));
+                    return Some(Fault::at(FaultKind::PositionLimit, cycle, a, j, node, q, limit));
                 }
                 if arm.qd[j].abs() > vmax[a][j] {
-                    return Some(Fault::at(FaultKind::VelocityLimit, cycle, arm_at(a), j, node, arm.qd[j], vmax[a][j]));
+                    return Some(Fault::at(FaultKind::VelocityLimit, cycle, a, j, node, arm.qd[j], vmax[a][j]));
                 }
                 let at_limit = taus[a][j].abs() >= l.torque_max[j];
                 self.saturated[a][j] = if at_limit { self.saturated[a][j] + 1 } else { 0 };
                 if self.saturated[a][j] > s.torque_saturation_cycles {
-                    return Some(Fault::at(
-                        FaultKind::TorqueLimit,
-                        cycle,
-                        arm_at(a),
-                        j,
-                        node,
-                        taus[a][j],
-                        l.torque_max[j],
-                    ));
+                    return Some(Fault::at(FaultKind::TorqueLimit, cycle, a, j, node, taus[a][j], l.torque_max[j]));
                 }
             }
         }
