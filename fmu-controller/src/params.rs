@@ -141,7 +141,7 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .start(d.orientation_mode.code())
         .min(f64::from(OrientationMode::min_code()))
         .max(f64::from(OrientationMode::max_code()))
-        .describe(&format!("the orientation mapping: {}", CodeList::<OrientationMode>::new()));
+        .describe(&format!("the orientation mapping: {}", CodeList::<OrientationMode>::meanings()));
     t.real("Ts", |m| &mut m.parameters().ts)
         .parameter()
         .start(d.ts)
