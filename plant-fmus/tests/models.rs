@@ -43,7 +43,8 @@ fn energy_is_conserved_without_losses() {
     for setting in INTEGRATORS {
         let mut rng = Rng::new(41);
         let mut master = master_with(|d| {
-            d.gravity = [0.0; 3];
+            // Counterweights carrying all of gravity leave the chain none.
+            d.counterbalance = 1.0;
             d.friction = lossless_friction();
             d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
             (d.integration.integrator, d.integration.h_internal) = (setting.0, setting.1);
@@ -51,10 +52,13 @@ fn energy_is_conserved_without_losses() {
         let home = master.arm().params.home;
         master.set_state(JointState { q: home, qd: [0.8, -0.6, 0.05, 1.5, -1.2, 2.0] });
         let mut slave = Chula3Plant::new(
-            teleop_core::params::defaults::chula3(),
+            {
+                let mut geometry = teleop_core::params::defaults::chula3();
+                geometry.dynamics.gravity = [0.0; 3];
+                geometry
+            },
             {
                 let mut d = defaults::chula3();
-                d.gravity = [0.0; 3];
                 d.friction = lossless_friction();
                 d.end_stops.iter_mut().for_each(|s| (s.stiffness, s.damping) = (0.0, 0.0));
                 (d.integration.integrator, d.integration.h_internal) = (setting.0, setting.1);
@@ -117,7 +121,7 @@ fn partly_counterbalanced_master_conserves_energy_with_gravity() {
 #[test]
 fn master_gravity_torque_at_home_is_the_weight_times_the_lever() {
     let master = master_with(|d| d.counterbalance = 0.0);
-    let d = defaults::master_arm();
+    let d = master.arm().params.dynamics;
     let rod = master.arm().params.home[2];
     let levers = [rod + d.links[2].com[2], rod + d.links[3].com[2], rod, rod - d.links[5].com[2]];
     let expected: f64 = (2..6).map(|i| d.links[i].mass * G * levers[i - 2]).sum();

@@ -44,6 +44,7 @@
 pub mod codes;
 pub mod control;
 pub mod controller;
+pub mod dynamics;
 pub mod guidance;
 pub mod kinematics;
 pub mod mapping;

@@ -56,6 +56,22 @@ pub const fn range(field: &'static str, min: f64, max: f64) -> FieldRange {
     FieldRange { field, min, max }
 }
 
+/// The ranges `a` followed by those of `b`, for a data file whose objects declare their own
+/// (`C` must be `A + B`; a wrong `C` does not compile).
+pub const fn join<const A: usize, const B: usize, const C: usize>(
+    a: [FieldRange; A],
+    b: [FieldRange; B],
+) -> [FieldRange; C] {
+    assert!(A + B == C, "join: C must be A + B");
+    let mut out = [range("", 0.0, 0.0); C];
+    let mut i = 0;
+    while i < C {
+        out[i] = if i < A { a[i] } else { b[i - A] };
+        i += 1;
+    }
+    out
+}
+
 /// A data file: the range of every number in it, and the checks that relate its fields.
 /// [`parse`] and [`load`] apply both, so no file reaches a model unchecked (no clamp with
 /// `min > max`, no NaN from a length of 1e308).

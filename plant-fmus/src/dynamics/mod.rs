@@ -1,45 +1,17 @@
-//! Rigid-body dynamics of serial chains in modified (Craig) DH form, the physics under the plant
-//! FMUs.
+//! The plants' physics: `teleop-core`'s rigid-body dynamics of serial chains
+//! ([`teleop_core::dynamics`], re-exported here: the controller's model of the arms uses the
+//! same code) and the fixed-step integrators that advance a plant's state:
 //!
-//! A [`Chain<N>`] joins `teleop-core`'s [`DhChain<N>`](teleop_core::kinematics::dh::DhChain)
-//! with one [`LinkInertia`] per link, one armature per joint and gravity ([`ChainDynamics`]),
-//! read from JSON ([`params`]). On it:
-//!
-//! - [`Chain::rnea`]: inverse dynamics `tau = M qdd + C qd + g - J^T w` (recursive Newton–Euler);
-//!   [`Chain::gravity_torques`] `g(q)` and [`Chain::bias_torques`] `C qd + g`;
-//! - [`Chain::forward_dynamics`]: `qdd` by the articulated-body algorithm, and
-//!   [`Chain::forward_dynamics_crba`] by `M(q)` and Cholesky;
-//! - [`Chain::mass_matrix`]: `M(q)` by the composite-rigid-body algorithm;
-//! - [`Chain::energy`]: kinetic and potential energy;
-//! - [`Chain::actuator_forward_dynamics`] / [`Chain::actuator_inverse_dynamics`]: the same seen
-//!   from actuators behind a constant linear [`Transmission`] `q = T a + c` (the Chula III's
-//!   five-bar), rotor inertias on the actuator side;
 //! - [`rk4`]: a fixed-step RK4 integrator over [`JointState`] (or any [`Integrable`] state),
-//!   driven by [`Chain::state_rate`]; [`rosenbrock`]: the linearly implicit ROS2, which treats
-//!   the stiff joint effects (friction near rest, end stops) implicitly and so takes 1 ms steps.
+//!   driven by [`Chain::state_rate`];
+//! - [`rosenbrock`]: the linearly implicit ROS2, which treats the stiff joint effects (friction
+//!   near rest, end stops) implicitly and so takes 1 ms steps.
 //!
-//! Conventions: link `i`'s body is rigid with DH frame `i`, and joint `i` turns about (or slides
-//! along) that frame's z axis. Spatial vectors follow Featherstone (angular part first). Every
-//! routine works on fixed-size stack arrays and never allocates. An external [`Wrench`] is the
-//! force and moment the environment applies **on** the tool, about the tool point, in base-frame
-//! coordinates; its joint-space effect is `+J^T [F; M]`.
+//! Every routine works on fixed-size stack arrays and never allocates.
 
-mod chain;
-mod energy;
-mod error;
-mod forward;
-mod inertia;
-mod inverse;
-mod mass_matrix;
-pub mod params;
 pub mod rk4;
 pub mod rosenbrock;
-mod spatial;
-mod transmission;
 
-pub use chain::{Chain, ChainDynamics, Energy, JointState, Wrench};
-pub use error::{DynamicsError, InertiaError};
-pub use inertia::LinkInertia;
 pub use rk4::{rk4_advance, rk4_step, Integrable};
 pub use rosenbrock::{ros2_advance, ros2_step, Linearization};
-pub use transmission::Transmission;
+pub use teleop_core::dynamics::*;

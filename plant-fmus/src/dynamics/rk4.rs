@@ -2,7 +2,7 @@
 //! models' internal steps (0.1–0.25 ms inside a 1 ms communication step). Nothing allocates:
 //! states and stage rates live on the stack.
 
-use super::chain::JointState;
+use teleop_core::dynamics::JointState;
 
 /// A state that can be advanced along a rate of the same shape: `x + h * rate`.
 pub trait Integrable: Copy {

@@ -34,8 +34,8 @@
 //! system reduces to the 6×6 `(M + g h D + g² h² K) x_v = M b_v - g h K b_q`,
 //! `x_q = b_q + g h x_v`.
 
-use super::chain::JointState;
 use nalgebra::{Cholesky, Const, SMatrix, SVector};
+use teleop_core::dynamics::JointState;
 
 /// The ROS2 parameter `gamma = 1 - 1/sqrt(2)` (L-stable, the smaller error constant).
 pub const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;

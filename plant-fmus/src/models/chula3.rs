@@ -15,8 +15,7 @@
 //! true state.
 
 use super::joint::{limit_bits, quantize, EndStop};
-use super::{advance_checked, chain_dynamics, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
-use crate::dynamics::params::BodyData;
+use super::{advance_checked, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
 use crate::dynamics::{Chain, Energy, JointState, Linearization, Transmission};
 use nalgebra::SMatrix;
 use serde::Deserialize;
@@ -29,12 +28,9 @@ use teleop_core::math::{rot_to_row_major, Vec3};
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActuatorData {
-    /// `"brushless"` or `"dc"`: what kind of motor (documentation).
+    /// `"brushless"` or `"dc"`: what kind of motor (documentation; its rotor inertia and gear
+    /// ratio are in `chula3.json`'s `dynamics.motors`).
     pub motor: MotorKind,
-    /// Rotor inertia `J_m`, kg·m².
-    pub rotor_inertia: f64,
-    /// Gear ratio `n`.
-    pub ratio: f64,
     /// Largest torque at the link side, N·m.
     pub torque_limit: f64,
 }
@@ -56,10 +52,6 @@ pub struct Chula3Data {
     /// Where the numbers come from.
     #[serde(default)]
     pub notes: serde::de::IgnoredAny,
-    /// Gravitational acceleration in the base frame, m/s².
-    pub gravity: [f64; 3],
-    /// Link bodies in their DH frames (payload not included).
-    pub links: [BodyData; 6],
     /// The six drives.
     pub actuators: [ActuatorData; 6],
     /// Friction at each actuator's output.
@@ -110,25 +102,19 @@ impl Chula3Plant {
             return Err(ModelError::Data(format!("payload must be finite and >= 0 kg, got {payload}")));
         }
         let kin = Chula3::new(geometry);
+        let nominal = &geometry.dynamics;
         // Every rotor sits behind the actuator coordinates, none on the DH joints.
-        let mut chain = Chain::new(*kin.chain(), chain_dynamics(&data.links, [0.0; 6], data.gravity)?)?;
+        let mut chain = Chain::new(*kin.chain(), nominal.chain_dynamics([0.0; 6])?)?;
         if payload > 0.0 {
             chain.add_payload(payload, &Vec3::zeros())?;
         }
         for (i, a) in data.actuators.iter().enumerate() {
             let what = |f: &str| format!("actuators[{}].{f}", i + 1);
-            positive(&what("ratio"), a.ratio)?;
             positive(&what("torque_limit"), a.torque_limit)?;
-            if !(a.rotor_inertia.is_finite() && a.rotor_inertia >= 0.0) {
-                return Err(ModelError::Data(format!("{} must be finite and >= 0", what("rotor_inertia"))));
-            }
             positive(&format!("encoder_counts[{}]", i + 1), data.encoder_counts[i])?;
         }
         data.integration.checked()?;
-        let transmission = Transmission {
-            t: kin.five_bar().jacobian(),
-            rotor: data.actuators.map(|a| a.ratio * a.ratio * a.rotor_inertia),
-        };
+        let transmission = Transmission { t: kin.five_bar().jacobian(), rotor: nominal.reflected_inertias() };
         let home = kin.home_joints().map_err(|e| ModelError::Data(format!("chula3.json home pose: {e:?}")))?;
         let state = JointState { q: kin.five_bar().actuators_from_joints(&home.q), qd: [0.0; 6] };
         Ok(Chula3Plant { kin, chain, transmission, data, payload, state })

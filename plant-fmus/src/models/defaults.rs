@@ -11,15 +11,9 @@ pub const CHULA3_DYNAMICS_JSON: &str = include_str!("../../data/chula3_dynamics.
 /// `plant-fmus/data/operator.json`.
 pub const OPERATOR_JSON: &str = include_str!("../../data/operator.json");
 
-/// Ranges shared by the dynamics files: gravity, bodies, motors, friction, stops, encoders
-/// and the integration (a number outside is refused when the file is read).
-const DYNAMICS_RANGES: [FieldRange; 15] = [
-    range("gravity", -100.0, 100.0),
-    range("mass", 1e-6, 1e3),
-    range("com", -2.0, 2.0),
-    range("inertia", -1e2, 1e2),
-    range("rotor_inertia", 0.0, 1.0),
-    range("ratio", 1e-3, 1e4),
+/// Ranges shared by the plants' files: friction, stops, encoders and the integration (a number
+/// outside is refused when the file is read).
+const DYNAMICS_RANGES: [FieldRange; 9] = [
     range("coulomb", 0.0, 1e3),
     range("viscous", 0.0, 1e3),
     range("smoothing_velocity", 0.0, 10.0),
@@ -34,7 +28,7 @@ const DYNAMICS_RANGES: [FieldRange; 15] = [
 
 impl DataFile for MasterArmData {
     const RANGES: &'static [FieldRange] = &{
-        let mut r = [range("counterbalance", 0.0, 1.5); 16];
+        let mut r = [range("counterbalance", 0.0, 1.5); 10];
         let mut i = 0;
         while i < DYNAMICS_RANGES.len() {
             r[i + 1] = DYNAMICS_RANGES[i];
@@ -46,7 +40,7 @@ impl DataFile for MasterArmData {
 
 impl DataFile for Chula3Data {
     const RANGES: &'static [FieldRange] = &{
-        let mut r = [range("payload", 0.0, 20.0); 16];
+        let mut r = [range("payload", 0.0, 20.0); 10];
         let mut i = 0;
         while i < DYNAMICS_RANGES.len() {
             r[i + 1] = DYNAMICS_RANGES[i];

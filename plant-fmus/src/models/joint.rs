@@ -1,27 +1,10 @@
-//! What happens at one joint besides the rigid-body dynamics: the motor's reflected inertia,
-//! end stops and encoder quantization. (Friction is `teleop-core`'s
+//! What happens at one joint besides the rigid-body dynamics (and the motors' reflected inertia,
+//! [`MotorData`](teleop_core::dynamics::params::MotorData)): end stops and encoder quantization. (Friction is `teleop-core`'s
 //! [`JointFriction`](teleop_core::control::JointFriction), the very model the controller
 //! compensates.)
 
 use serde::Deserialize;
 use teleop_core::kinematics::dh::JointKind;
-
-/// A motor behind a transmission of ratio `n` (motor rad per joint rad, or per joint metre).
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MotorData {
-    /// Rotor inertia `J_m`, kg·m².
-    pub rotor_inertia: f64,
-    /// Transmission ratio `n`, rad/rad (rad/m for a prismatic joint).
-    pub ratio: f64,
-}
-
-impl MotorData {
-    /// The rotor's inertia seen at the joint, `n^2 J_m` (kg·m², kg for a prismatic joint).
-    pub fn reflected_inertia(&self) -> f64 {
-        self.ratio * self.ratio * self.rotor_inertia
-    }
-}
 
 /// A one-sided spring-damper that acts only beyond a joint limit.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]

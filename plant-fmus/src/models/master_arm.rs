@@ -1,5 +1,6 @@
-//! The tendon-pulley master arm as a plant: Table 1 kinematics (`teleop-core`'s
-//! [`MasterArm`]) with assumed inertias ([`MasterArmData`]).
+//! The tendon-pulley master arm as a plant: Table 1 kinematics and the assumed inertias and
+//! motors of `teleop-core`'s [`MasterArm`] (`master_arm.json`, the file the controller's
+//! gravity compensation reads), with the joint effects of [`MasterArmData`].
 //!
 //! Joint torques on the arm: `tau_motor` (clamped at the motors' `torque_limit`) `- tau_f(qd)`
 //! (friction) `+ tau_stop(q, qd)` (end stops), and the operator's hand wrench at the stick
@@ -12,9 +13,8 @@
 //! velocity estimate gives at 1 kHz, without the noise of differencing counts); the stick's
 //! pose and twist from the true state, because the operator's hand holds the real stick.
 
-use super::joint::{limit_bits, quantize, EndStop, MotorData};
-use super::{advance_checked, chain_dynamics, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
-use crate::dynamics::params::BodyData;
+use super::joint::{limit_bits, quantize, EndStop};
+use super::{advance_checked, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
 use crate::dynamics::{Chain, Energy, JointState, Linearization, Wrench};
 use nalgebra::SMatrix;
 use serde::Deserialize;
@@ -29,12 +29,6 @@ pub struct MasterArmData {
     /// Where the numbers come from.
     #[serde(default)]
     pub notes: serde::de::IgnoredAny,
-    /// Gravitational acceleration in the base frame, m/s².
-    pub gravity: [f64; 3],
-    /// Link bodies in their DH frames.
-    pub links: [BodyData; 6],
-    /// Motors and pulley ratios.
-    pub motors: [MotorData; 6],
     /// Joint friction (the controller's `master_friction` model).
     pub friction: [JointFriction; 6],
     /// End stops beyond `joint_min` / `joint_max`.
@@ -90,8 +84,8 @@ impl MasterArmPlant {
     /// The arm of `arm` (kinematics, limits) with the dynamics of `data`, at rest at home.
     pub fn new(arm: MasterArmParams, data: MasterArmData) -> Result<Self, ModelError> {
         let kin = MasterArm::new(arm);
-        let armature = data.motors.map(|m| m.reflected_inertia());
-        let chain = Chain::new(*kin.chain(), chain_dynamics(&data.links, armature, data.gravity)?)?;
+        let nominal = &arm.dynamics;
+        let chain = Chain::new(*kin.chain(), nominal.chain_dynamics(nominal.reflected_inertias())?)?;
         for (i, c) in data.encoder_counts.iter().enumerate() {
             positive(&format!("encoder_counts[{}]", i + 1), *c)?;
         }
@@ -137,7 +131,7 @@ impl MasterArmPlant {
     /// Sets the counterbalanced fraction of gravity (0 none, 1 full; up to 1.5 allowed).
     pub fn set_counterbalance(&mut self, fraction: f64) -> Result<(), ModelError> {
         self.data.counterbalance = check_counterbalance(fraction)?;
-        let left = Vec3::from(self.data.gravity) * (1.0 - self.data.counterbalance);
+        let left = Vec3::from(self.arm.params.dynamics.gravity) * (1.0 - self.data.counterbalance);
         self.chain.set_gravity(left).map_err(ModelError::Dynamics)
     }
 

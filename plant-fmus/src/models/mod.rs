@@ -27,17 +27,16 @@ mod master_arm;
 mod operator;
 
 pub use chula3::{ActuatorData, Chula3Data, Chula3Outputs, Chula3Plant, MotorKind};
-pub use joint::{quantize, EndStop, MotorData};
+pub use joint::{quantize, EndStop};
 pub use master_arm::{MasterArmData, MasterArmPlant, MasterInputs, MasterOutputs};
 pub use operator::{HandWrench, Operator, OperatorData, StickState, Task};
+pub use teleop_core::dynamics::params::MotorData;
 
-use crate::dynamics::params::BodyData;
 use crate::dynamics::rk4::equal_steps;
 use crate::dynamics::rosenbrock::{ros2_advance_frozen, ros2_step};
-use crate::dynamics::{rk4_advance, ChainDynamics, DynamicsError, JointState, Linearization};
+use crate::dynamics::{rk4_advance, DynamicsError, JointState, Linearization};
 use core::fmt;
 use serde::Deserialize;
-use teleop_core::Vec3;
 
 /// Why a model could not be built from its data.
 #[derive(Clone, Debug, PartialEq)]
@@ -209,18 +208,4 @@ fn ros2_with_contact(
         };
     }
     Some(x)
-}
-
-/// The inertial half of a chain from the bodies of a data file.
-pub(crate) fn chain_dynamics(
-    bodies: &[BodyData; 6],
-    armature: [f64; 6],
-    gravity: [f64; 3],
-) -> Result<ChainDynamics<6>, ModelError> {
-    let mut links = [crate::dynamics::LinkInertia::new(1.0, Vec3::zeros(), teleop_core::Mat3::identity())
-        .expect("a unit body is valid"); 6];
-    for (i, body) in bodies.iter().enumerate() {
-        links[i] = body.to_inertia().map_err(|error| DynamicsError::Link { link: i + 1, error })?;
-    }
-    Ok(ChainDynamics { links, armature, gravity: Vec3::from(gravity) })
 }

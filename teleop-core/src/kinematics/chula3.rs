@@ -10,6 +10,7 @@
 use super::dh::{ChainFrames, DhChain, DhLink, JointKind};
 use super::five_bar::FiveBar;
 use super::Plausible;
+use crate::dynamics::params::ArmDynamics;
 use crate::math::real::{asin, atan2, sin, sqrt};
 use crate::math::{rot_from_row_major, wrap_angle, EulerZyz, Mat3, Pose, Rot3, Vec3, PI};
 use nalgebra::Matrix6;
@@ -56,6 +57,9 @@ pub struct Chula3Params {
     pub ik_weights: [f64; 6],
     /// Singularity flags.
     pub singularity: SingularityThresholds,
+    /// The nominal inertias (payload not included), actuator motors and gravity (the
+    /// controller's feed-forward; the plant's base).
+    pub dynamics: ArmDynamics,
     /// The envelope of measurements the arm can produce: DH joints (from the actuator angles)
     /// against the joint limits, actuator rates against `max_rate`.
     pub plausible: Plausible,
@@ -66,23 +70,26 @@ impl crate::params::DataFile for Chula3Params {
     const RANGES: &'static [crate::params::FieldRange] = {
         use crate::params::range;
         const TURN: f64 = 2.0 * PI;
-        &[
-            range("shoulder_height", 0.0, 2.0),
-            range("upper_arm", 1e-3, 2.0),
-            range("forearm", 1e-3, 2.0),
-            range("tool", 0.0, 1.0),
-            range("phi3_offset", -PI, PI),
-            range("home_position", -5.0, 5.0),
-            range("home_rotation", -1.0, 1.0),
-            range("joint_min", -TURN, TURN),
-            range("joint_max", -TURN, TURN),
-            range("ik_weights", 0.0, 1e3),
-            range("shoulder_radius", 0.0, 1.0),
-            range("elbow_cos", 0.0, 1.0),
-            range("wrist_sin", 0.0, 1.0),
-            range("position_margin", 0.0, 1.0),
-            range("max_rate", 1e-3, 1e3),
-        ]
+        &crate::params::join::<15, 6, 21>(
+            [
+                range("shoulder_height", 0.0, 2.0),
+                range("upper_arm", 1e-3, 2.0),
+                range("forearm", 1e-3, 2.0),
+                range("tool", 0.0, 1.0),
+                range("phi3_offset", -PI, PI),
+                range("home_position", -5.0, 5.0),
+                range("home_rotation", -1.0, 1.0),
+                range("joint_min", -TURN, TURN),
+                range("joint_max", -TURN, TURN),
+                range("ik_weights", 0.0, 1e3),
+                range("shoulder_radius", 0.0, 1.0),
+                range("elbow_cos", 0.0, 1.0),
+                range("wrist_sin", 0.0, 1.0),
+                range("position_margin", 0.0, 1.0),
+                range("max_rate", 1e-3, 1e3),
+            ],
+            ArmDynamics::RANGES,
+        )
     };
     fn check(&self) -> Result<(), String> {
         crate::params::check_limits(&self.joint_min, &self.joint_max, None)?;

@@ -7,6 +7,7 @@
 
 use super::dh::{DhChain, DhLink};
 use super::Plausible;
+use crate::dynamics::params::ArmDynamics;
 use crate::math::{Pose, Vec3};
 use nalgebra::{Matrix6, Vector6};
 use serde::Deserialize;
@@ -45,6 +46,8 @@ pub struct MasterArmParams {
     pub joint_max: [f64; 6],
     /// Motor torque limits at the joints, N·m (N for joint 3).
     pub torque_limit: [f64; 6],
+    /// The nominal inertias, motors and gravity (gravity compensation; the plant's base).
+    pub dynamics: ArmDynamics,
     /// The envelope of joint measurements the arm can produce.
     pub plausible: Plausible,
 }
@@ -57,20 +60,23 @@ const TURN: f64 = 2.0 * core::f64::consts::PI;
 impl crate::params::DataFile for MasterArmParams {
     const RANGES: &'static [crate::params::FieldRange] = {
         use crate::params::range;
-        &[
-            range("alpha", -TURN, TURN),
-            range("a", -2.0, 2.0),
-            range("d", -2.0, 2.0),
-            range("theta", -TURN, TURN),
-            // Joint values: rad, and m for the slider (well within a turn's number).
-            range("home", -TURN, TURN),
-            range("joint_min", -TURN, TURN),
-            range("joint_max", -TURN, TURN),
-            // Strictly positive: a clamp to [-limit, limit] needs limit > 0.
-            range("torque_limit", 1e-6, 1e4),
-            range("position_margin", 0.0, 1.0),
-            range("max_rate", 1e-3, 1e3),
-        ]
+        &crate::params::join::<10, 6, 16>(
+            [
+                range("alpha", -TURN, TURN),
+                range("a", -2.0, 2.0),
+                range("d", -2.0, 2.0),
+                range("theta", -TURN, TURN),
+                // Joint values: rad, and m for the slider (well within a turn's number).
+                range("home", -TURN, TURN),
+                range("joint_min", -TURN, TURN),
+                range("joint_max", -TURN, TURN),
+                // Strictly positive: a clamp to [-limit, limit] needs limit > 0.
+                range("torque_limit", 1e-6, 1e4),
+                range("position_margin", 0.0, 1.0),
+                range("max_rate", 1e-3, 1e3),
+            ],
+            ArmDynamics::RANGES,
+        )
     };
     fn check(&self) -> Result<(), String> {
         crate::params::check_limits(&self.joint_min, &self.joint_max, Some(&self.home))

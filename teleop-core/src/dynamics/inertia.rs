@@ -2,8 +2,8 @@
 
 use super::error::InertiaError;
 use super::spatial::SMat;
+use crate::math::{skew, Mat3, Vec3};
 use nalgebra::SymmetricEigen;
-use teleop_core::math::{skew, Mat3, Vec3};
 
 /// Relative tolerance on symmetry and on the triangle inequality: data files carry about nine
 /// significant digits, so a tighter test would refuse honest rounding.
@@ -40,7 +40,7 @@ impl LinkInertia {
         }
         let inertia = (inertia + inertia.transpose()) * 0.5;
         let mut e: [f64; 3] = SymmetricEigen::new(inertia).eigenvalues.into();
-        e.sort_by(f64::total_cmp);
+        e.sort_unstable_by(f64::total_cmp);
         if e[0] <= 0.0 {
             return Err(InertiaError::NotPositiveDefinite(e));
         }

@@ -44,6 +44,7 @@ impl fmt::Display for InertiaError {
 #[derive(Clone, Debug, PartialEq)]
 pub enum DynamicsError {
     /// The JSON text does not parse into the expected structure.
+    #[cfg(feature = "std")]
     Json(String),
     /// The file has a different number of links than the chain type `Chain<N>` expects.
     LinkCount {
@@ -78,6 +79,7 @@ pub enum DynamicsError {
 impl fmt::Display for DynamicsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            #[cfg(feature = "std")]
             DynamicsError::Json(e) => write!(f, "chain file: {e}"),
             DynamicsError::LinkCount { expected, found } => {
                 write!(f, "chain file has {found} links, this chain needs {expected}")
@@ -95,8 +97,10 @@ impl fmt::Display for DynamicsError {
     }
 }
 
+#[cfg(feature = "std")]
 impl std::error::Error for DynamicsError {}
 
+#[cfg(feature = "std")]
 impl From<serde_json::Error> for DynamicsError {
     fn from(e: serde_json::Error) -> Self {
         DynamicsError::Json(e.to_string())

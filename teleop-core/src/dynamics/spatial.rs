@@ -2,8 +2,8 @@
 //! motion vectors `[w; v]` and force vectors `[n; f]`, angular part first, each expressed in a
 //! link frame at that frame's origin.
 
+use crate::math::{skew, Mat3, Pose, Vec3};
 use nalgebra::{Matrix6, Vector6};
-use teleop_core::math::{skew, Mat3, Pose, Vec3};
 
 /// A spatial motion or force vector, `[angular; linear]`.
 pub(crate) type SVec = Vector6<f64>;
@@ -115,7 +115,7 @@ impl Xform {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use teleop_core::math::{rot_x, rot_z};
+    use crate::math::{rot_x, rot_z};
 
     fn pose() -> Pose {
         Pose { p: Vec3::new(0.3, -0.2, 0.5), r: rot_z(0.7) * rot_x(-1.1) }

@@ -8,7 +8,7 @@ impl<const N: usize> Chain<N> {
     /// `M(q)`, symmetric positive definite, armature on the diagonal (kg·m², kg, kg·m on the
     /// revolute–prismatic cross terms).
     pub fn mass_matrix(&self, q: &[f64; N]) -> SMatrix<f64, N, N> {
-        let mut x = [Xform::from_pose(&teleop_core::Pose::identity()); N];
+        let mut x = [Xform::from_pose(&crate::Pose::identity()); N];
         for (i, xi) in x.iter_mut().enumerate() {
             *xi = Xform::from_pose(&self.kinematics().links[i].transform(q[i]));
         }

@@ -4,8 +4,8 @@
 use super::error::{DynamicsError, InertiaError};
 use super::inertia::LinkInertia;
 use super::spatial::{cross_motion, sv, SMat, SVec, Xform};
-use teleop_core::kinematics::dh::{DhChain, JointKind};
-use teleop_core::math::{Mat3, Vec3};
+use crate::kinematics::dh::{DhChain, JointKind};
+use crate::math::{Mat3, Vec3};
 
 /// How far a tool rotation may be from orthonormal before it is refused.
 const ROTATION_TOL: f64 = 1e-9;
@@ -152,7 +152,7 @@ impl<const N: usize> Chain<N> {
     }
 
     /// `d/dt (q, qd) = (qd, qdd)` under joint torques `tau` and a tool wrench: the right-hand
-    /// side a plant model hands to [`rk4_step`](super::rk4::rk4_step).
+    /// side a plant model hands to an integrator (the plant models' RK4 and ROS2).
     pub fn state_rate(&self, x: &JointState<N>, tau: &[f64; N], wrench: Option<&Wrench>) -> JointState<N> {
         JointState { q: x.qd, qd: self.forward_dynamics(&x.q, &x.qd, tau, wrench) }
     }
@@ -184,7 +184,7 @@ impl<const N: usize> Chain<N> {
 
     /// Transforms, velocities and velocity-product accelerations at `(q, qd)`.
     pub(crate) fn pass(&self, q: &[f64; N], qd: &[f64; N]) -> Pass<N> {
-        let mut x = [Xform::from_pose(&teleop_core::Pose::identity()); N];
+        let mut x = [Xform::from_pose(&crate::Pose::identity()); N];
         let mut v = [SVec::zeros(); N];
         let mut c = [SVec::zeros(); N];
         let mut v_parent = SVec::zeros();
