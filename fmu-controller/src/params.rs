@@ -6,7 +6,7 @@ use modeldescription::{Declarations, Description, Model};
 use std::path::Path;
 use std::sync::OnceLock;
 use teleop_core::codes::{CodeList, Coded};
-use teleop_core::controller::ControllerParams;
+use teleop_core::controller::{ControllerParams, SlaveFeedForward};
 use teleop_core::guidance::{ShapeKind, WallSpec};
 use teleop_core::kinematics::{Chula3, Chula3Params, MasterArm, MasterArmParams};
 use teleop_core::mapping::OrientationMode;
@@ -53,6 +53,10 @@ pub struct Parameters {
     pub kd: [f64; 6],
     pub friction_fraction: f64,
     pub damping: f64,
+    pub gravity_compensation: bool,
+    pub counterbalance: f64,
+    pub feedforward: SlaveFeedForward,
+    pub payload: f64,
 }
 
 impl Default for Parameters {
@@ -74,6 +78,10 @@ impl Default for Parameters {
             kd: [0.0; 6],
             friction_fraction: 0.0,
             damping: 0.0,
+            gravity_compensation: true,
+            counterbalance: 1.0,
+            feedforward: SlaveFeedForward::Gravity,
+            payload: 0.0,
         }
     }
 }
@@ -241,6 +249,35 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .max(file("translational").max)
         .unit("N.s/m")
         .describe("free-space viscous damping at the stick");
+    t.boolean("master.gravity_compensation", |m| &mut m.parameters().gravity_compensation)
+        .parameter()
+        .tunable()
+        .start(c.master_gravity_compensation)
+        .describe(
+            "the master's torques include gravity compensation, (1 - master.counterbalance) g(q) of its nominal model",
+        );
+    t.real("master.counterbalance", |m| &mut m.parameters().counterbalance)
+        .parameter()
+        .tunable()
+        .start(c.master_counterbalance)
+        .min(file("master_counterbalance").min)
+        .max(file("master_counterbalance").max)
+        .describe("fraction of the master's gravity torque its counterweights already carry (1: fully; the compensation adds the rest)");
+    t.coded("slave.feedforward", |m| &mut m.parameters().feedforward)
+        .parameter()
+        .tunable()
+        .start(c.slave_feedforward.code())
+        .min(f64::from(SlaveFeedForward::min_code()))
+        .max(f64::from(SlaveFeedForward::max_code()))
+        .describe(&format!("the slave PIDs' feed-forward: {}", CodeList::<SlaveFeedForward>::meanings()));
+    t.real("slave.payload", |m| &mut m.parameters().payload)
+        .parameter()
+        .tunable()
+        .start(c.slave_payload)
+        .min(file("slave_payload").min)
+        .max(file("slave_payload").max)
+        .unit("kg")
+        .describe("payload the controller assumes at the slave's tool point (its gravity and inertia feed-forward)");
 }
 
 /// The data files: from the FMU's resources, or the compiled-in copies when the importer gives
@@ -286,6 +323,10 @@ fn controller_params(p: &Parameters, base: &ControllerParams) -> ControllerParam
     }
     c.master_friction.fraction = p.friction_fraction;
     c.master_damping.translational = p.damping;
+    c.master_gravity_compensation = p.gravity_compensation;
+    c.master_counterbalance = p.counterbalance;
+    c.slave_feedforward = p.feedforward;
+    c.slave_payload = p.payload;
     c
 }
 

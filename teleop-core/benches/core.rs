@@ -4,6 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
+use teleop_core::controller::SlaveFeedForward;
 use teleop_core::kinematics::{Chula3, MasterArm};
 use teleop_core::params::defaults;
 use teleop_core::{Controller, TickInputs};
@@ -23,25 +24,39 @@ fn kinematics(c: &mut Criterion) {
     c.bench_function("chula3_ik_nearest", |b| b.iter(|| slave.inverse(black_box(&target), black_box(&qs))));
 }
 
+/// The tick with the arms' dynamics as `name` says: none (no master gravity compensation, no
+/// slave feed-forward), the defaults (master gravity compensation, slave gravity), or the
+/// slave's inverse dynamics.
 fn tick(c: &mut Criterion) {
-    let mut ctl = Controller::from_defaults();
-    let qm = ctl.master().params.home;
-    let qs = ctl.slave().home_joints().unwrap().q;
-    let theta = ctl.slave().five_bar().actuators_from_joints(&qs);
-    let mut inp = TickInputs { master_q: qm, slave_theta: theta, enable: true, ..Default::default() };
-    ctl.step(&inp);
-    // A moving master, so every tick maps, solves IK and runs the PIDs on a fresh target.
-    let mut k = 0u32;
-    c.bench_function("controller_tick", |b| {
-        b.iter(|| {
-            k = k.wrapping_add(1);
-            let s = (k % 1000) as f64 * 1e-5;
-            inp.master_q[0] = qm[0] + s;
-            inp.master_q[2] = qm[2] + s;
-            inp.master_qd[0] = 0.01;
-            black_box(ctl.step(black_box(&inp)))
-        })
-    });
+    let cases = [
+        ("controller_tick_no_dynamics", false, SlaveFeedForward::None),
+        ("controller_tick", true, SlaveFeedForward::Gravity),
+        ("controller_tick_inverse_dynamics", true, SlaveFeedForward::InverseDynamics),
+    ];
+    for (name, gravity_compensation, feedforward) in cases {
+        let mut ctl = Controller::from_defaults();
+        let mut p = *ctl.params();
+        (p.master_gravity_compensation, p.master_counterbalance, p.slave_feedforward) =
+            (gravity_compensation, 0.0, feedforward);
+        ctl.set_params(p).unwrap();
+        let qm = ctl.master().params.home;
+        let qs = ctl.slave().home_joints().unwrap().q;
+        let theta = ctl.slave().five_bar().actuators_from_joints(&qs);
+        let mut inp = TickInputs { master_q: qm, slave_theta: theta, enable: true, ..Default::default() };
+        ctl.step(&inp);
+        // A moving master, so every tick maps, solves IK and runs the PIDs on a fresh target.
+        let mut k = 0u32;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                k = k.wrapping_add(1);
+                let s = (k % 1000) as f64 * 1e-5;
+                inp.master_q[0] = qm[0] + s;
+                inp.master_q[2] = qm[2] + s;
+                inp.master_qd[0] = 0.01;
+                black_box(ctl.step(black_box(&inp)))
+            })
+        });
+    }
 }
 
 criterion_group!(benches, kinematics, tick);

@@ -5,14 +5,27 @@
 //! Master path: virtual walls (`F = K1 dr n + K2 V n`) and free-space damping → `J^T F` →
 //! plus friction compensation → master joint torques.
 //!
-//! Teleoperation modes: `enable = false` is [`Mode::Disabled`] (all torques zero, PIDs reset);
-//! enabling re-anchors the mapping at the two arms' measured poses, so nothing moves; with
-//! `clutch = true` the slave holds its last target while the master moves freely, and releasing
-//! the clutch re-anchors at the held target. A gain or mode change re-anchors too, so `X_sd`
-//! never jumps. Non-finite inputs give zero torques, [`Status::NON_FINITE_INPUT`] and a
-//! re-anchor once the inputs are good again; so do measurements no arm can produce (outside
-//! its joint range plus margin, or faster than its largest rate), with
-//! [`Status::IMPLAUSIBLE_INPUT`].
+//! Gravity: the master's joint torques include `(1 - c) g(q)` of its nominal model (`c` the
+//! fraction its counterweights carry, `master_counterbalance`), and the slave's PIDs get a
+//! feed-forward of gravity (arm and payload) or the full inverse dynamics
+//! ([`SlaveFeedForward`]), both from the `dynamics` of the arms' data files ([`ArmModels`]).
+//!
+//! Teleoperation modes, and what each arm does in them:
+//! - [`Mode::Enabled`]: the slave follows the mapped master; the master renders walls, damping,
+//!   friction compensation and gravity compensation.
+//! - [`Mode::Clutched`] (`clutch = true`), or a target the slave cannot take (unreachable,
+//!   beyond a joint limit): the slave holds its last target; the master moves freely (no walls).
+//!   Releasing the clutch re-anchors at the held target.
+//! - [`Mode::Disabled`] (`enable = false`): the slave holds the pose it was measured at when the
+//!   controller was disabled (PID with feed-forward on that target); the master gets only its
+//!   gravity compensation and free-space damping, so the stick stays where the hand left it.
+//!   Enabling re-anchors the mapping at the held pose, so nothing moves.
+//!
+//! A gain or mode change re-anchors too, so `X_sd` never jumps. Non-finite inputs give zero
+//! torques on both arms, [`Status::NON_FINITE_INPUT`] and, once the inputs are good again, a
+//! hold at the pose then measured (a hold only ever holds a target taken from trusted
+//! feedback); so do measurements no arm can produce (outside its joint range plus margin, or
+//! faster than its largest rate), with [`Status::IMPLAUSIBLE_INPUT`].
 //!
 //! The tick allocates nothing, locks nothing and logs nothing.
 
@@ -24,7 +37,9 @@ use crate::math::{rot_to_row_major, rotation_angle, Pose, Vec3};
 pub use crate::tick::{Mode, Status, TickInputs, TickOutputs};
 use serde::Deserialize;
 
+mod dynamics;
 mod snapshot;
+pub use dynamics::{ArmModels, SlaveFeedForward};
 pub use snapshot::{Snapshot, StateVisitor};
 
 /// Master free-space damping.
@@ -62,6 +77,15 @@ pub struct ControllerParams {
     pub device_damping: f64,
     /// Damping of the least-squares solve for the slave's reference joint rates.
     pub reference_rate_damping: f64,
+    /// Whether the master's joint torques include its gravity compensation.
+    pub master_gravity_compensation: bool,
+    /// The fraction of the master's gravity torque its counterweights already carry (0..1):
+    /// the compensation adds the rest, `(1 - c) g(q)`.
+    pub master_counterbalance: f64,
+    /// The slave PIDs' feed-forward.
+    pub slave_feedforward: SlaveFeedForward,
+    /// The payload the controller assumes at the slave's tool point, kg.
+    pub slave_payload: f64,
 }
 
 #[cfg(feature = "std")]
@@ -91,27 +115,13 @@ impl crate::params::DataFile for ControllerParams {
             // A damping of the least-squares solve well above the Jacobian's singular values
             // (about 1 m, 1 rad) only slows the reference rates; a huge one overflows.
             range("reference_rate_damping", 0.0, 10.0),
+            range("master_counterbalance", 0.0, 1.0),
+            // The codes of SlaveFeedForward (a test holds them to its table).
+            range("slave_feedforward", 0.0, 2.0),
+            range("slave_payload", 0.0, 20.0),
         ]
     };
 }
-
-/// Feed-forward torques the caller can add (e.g. a gravity model of either arm).
-pub trait FeedForward {
-    /// Added to the slave's actuator torques, N·m.
-    fn slave_actuator_torques(&self, _theta: &[f64; 6], _theta_des: &[f64; 6]) -> [f64; 6] {
-        [0.0; 6]
-    }
-    /// Added to the master's joint torques (e.g. gravity compensation), N·m / N.
-    fn master_joint_torques(&self, _q: &[f64; 6]) -> [f64; 6] {
-        [0.0; 6]
-    }
-}
-
-/// No feed-forward.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct NoFeedForward;
-
-impl FeedForward for NoFeedForward {}
 
 /// Why a parameter change was refused.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -144,7 +154,14 @@ pub struct Controller {
     mode: Mode,
     reanchor: bool,
     walls_passive: bool,
+    /// The slave's target joint angles (the mapped target, or the pose held).
     q_des: [f64; 6],
+    /// Whether `q_des` is a target the PIDs hold: false until the first good tick, and after
+    /// a fault (the next good tick takes the measured pose).
+    holding: bool,
+    /// The reference actuator rates of the last tick (the inverse dynamics' accelerations).
+    thetad_des: [f64; 6],
+    models: ArmModels,
 }
 
 fn arr3(v: &Vec3) -> [f64; 3] {
@@ -175,6 +192,9 @@ fn validate(p: &ControllerParams) -> Result<OrientationMode, ParamError> {
     if !pid_ok {
         return Err(ParamError::Invalid("PID gains and limits must be finite and >= 0"));
     }
+    if !(p.master_counterbalance.is_finite() && (0.0..=1.0).contains(&p.master_counterbalance)) {
+        return Err(ParamError::Invalid("master counterbalance must be within [0, 1]"));
+    }
     let rest = [
         p.master_friction.fraction,
         p.master_damping.translational,
@@ -195,6 +215,7 @@ impl Controller {
         let mode = validate(&params)?;
         let gr = params.gr.unwrap_or(params.gp);
         let pids = params.slave_pid.map(Pid::new);
+        let models = ArmModels::new(&master, &slave, params.slave_payload)?;
         Ok(Controller {
             master,
             slave,
@@ -206,6 +227,9 @@ impl Controller {
             reanchor: true,
             walls_passive: true,
             q_des: [0.0; 6],
+            holding: false,
+            thetad_des: [0.0; 6],
+            models,
         })
     }
 
@@ -225,6 +249,9 @@ impl Controller {
         if params.orientation_mode != self.params.orientation_mode {
             self.mapping.set_mode(mode);
             self.reanchor = true;
+        }
+        if params.slave_payload != self.models.payload() {
+            self.models.set_payload(params.slave_payload)?;
         }
         for (pid, g) in self.pids.iter_mut().zip(&params.slave_pid) {
             pid.gains = *g;
@@ -255,6 +282,11 @@ impl Controller {
     /// The settings.
     pub fn params(&self) -> &ControllerParams {
         &self.params
+    }
+
+    /// The controller's model of the arms' dynamics.
+    pub fn models(&self) -> &ArmModels {
+        &self.models
     }
 
     /// The mapping (gains, mode, anchors).
@@ -298,13 +330,8 @@ impl Controller {
         &self.walls
     }
 
-    /// One tick without feed-forward.
-    pub fn step(&mut self, inp: &TickInputs) -> TickOutputs {
-        self.step_with(inp, &NoFeedForward)
-    }
-
     /// One tick of period `ts`.
-    pub fn step_with(&mut self, inp: &TickInputs, ff: &impl FeedForward) -> TickOutputs {
+    pub fn step(&mut self, inp: &TickInputs) -> TickOutputs {
         let finite = all_finite(&inp.master_q)
             && all_finite(&inp.master_qd)
             && all_finite(&inp.slave_theta)
@@ -338,25 +365,23 @@ impl Controller {
             out.status |= Status::WALL_NOT_PASSIVE;
         }
 
-        if mode == Mode::Disabled {
-            self.mode = Mode::Disabled;
-            self.reanchor = true;
-            out.x_sd = out.x_s;
-            out.r_sd = out.r_s;
-            out.slave_theta_des = inp.slave_theta;
-            out.slave_q_des = q_s;
-            return out;
-        }
-
-        let was_disabled = self.mode == Mode::Disabled;
-        if was_disabled {
-            // Bumpless enable: the target starts where the slave is.
+        let was = self.mode;
+        if !self.holding || (mode == Mode::Disabled && was != Mode::Disabled) {
+            // A new hold, where the slave is measured now: bumpless (the PIDs restart at the
+            // measured rates) when no target was held, keeping the PIDs' memories (the
+            // integrators carry what the feed-forward misses) when disabling.
             self.q_des = q_s;
-            for (pid, rate) in self.pids.iter_mut().zip(inp.slave_thetad) {
-                pid.reset(rate);
+            if !self.holding {
+                for (pid, rate) in self.pids.iter_mut().zip(inp.slave_thetad) {
+                    pid.reset(rate);
+                }
+                self.thetad_des = [0.0; 6];
             }
+            self.holding = true;
         }
-        if was_disabled || self.reanchor || (self.mode == Mode::Clutched && mode == Mode::Enabled) {
+        if mode == Mode::Disabled {
+            self.reanchor = true;
+        } else if was == Mode::Disabled || self.reanchor || (was == Mode::Clutched && mode == Mode::Enabled) {
             let held = self.slave.forward(&self.q_des);
             self.mapping.anchor(&ms.pose, &held);
             self.walls.reset_proxy();
@@ -404,8 +429,16 @@ impl Controller {
         let five_bar = *self.slave.five_bar();
         let theta_des = five_bar.actuators_from_joints(&self.q_des);
         let thetad_des = five_bar.actuator_rates(&qd_des);
-        let u_ff = ff.slave_actuator_torques(&inp.slave_theta, &theta_des);
         let ts = self.params.ts;
+        let u_ff = match self.params.slave_feedforward {
+            SlaveFeedForward::None => [0.0; 6],
+            SlaveFeedForward::Gravity => self.models.slave_gravity(&slave_frames),
+            SlaveFeedForward::InverseDynamics => {
+                let thetadd_des: [f64; 6] = core::array::from_fn(|i| (thetad_des[i] - self.thetad_des[i]) / ts);
+                self.models.slave_inverse_dynamics(&self.q_des, &qd_des, &thetadd_des)
+            }
+        };
+        self.thetad_des = thetad_des;
         for i in 0..6 {
             let o =
                 self.pids[i].update(theta_des[i], thetad_des[i], inp.slave_theta[i], inp.slave_thetad[i], u_ff[i], ts);
@@ -428,11 +461,18 @@ impl Controller {
             out.wall_penetration = contact.penetration;
         }
         let tau = self.master.joint_torques(&ms.jacobian, &force, &moment);
-        let fc = self.params.master_friction.torques(&inp.master_qd);
-        let m_ff = ff.master_joint_torques(&inp.master_q);
+        let fc = match mode {
+            // Disabled, the master's own friction helps the stick stay where it was left.
+            Mode::Disabled => [0.0; 6],
+            _ => self.params.master_friction.torques(&inp.master_qd),
+        };
+        let gravity = match self.params.master_gravity_compensation {
+            true => self.models.master_gravity(&inp.master_q).map(|g| g * (1.0 - self.params.master_counterbalance)),
+            false => [0.0; 6],
+        };
         let limits = &self.master.params.torque_limit;
         for i in 0..6 {
-            let t = tau[i] + fc[i] + m_ff[i];
+            let t = tau[i] + fc[i] + gravity[i];
             out.master_tau[i] = t.clamp(-limits[i], limits[i]);
             if out.master_tau[i] != t {
                 out.status |= Status::MASTER_SATURATED;
@@ -444,6 +484,9 @@ impl Controller {
     fn fault_outputs(&mut self, bits: Status) -> TickOutputs {
         self.mode = Mode::Disabled;
         self.reanchor = true;
+        // The target held so far was not checked against this feedback: the next good tick
+        // holds where the slave is then measured.
+        self.holding = false;
         TickOutputs { status: bits, ..TickOutputs::default() }
     }
 

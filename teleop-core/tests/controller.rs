@@ -4,7 +4,8 @@
 
 mod common;
 
-use teleop_core::controller::{Mode, StateVisitor, Status};
+use teleop_core::controller::{Mode, SlaveFeedForward, StateVisitor, Status};
+use teleop_core::dynamics::Chain;
 use teleop_core::guidance::WallSetSpec;
 use teleop_core::kinematics::{Chula3, MasterArm};
 use teleop_core::mapping::PositionGain;
@@ -47,6 +48,41 @@ fn v3(a: &[f64; 3]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
 }
 
+/// `dV/dq` by central differences of the potential energy (a sum of heights, not the RNEA
+/// the controller runs) of `chain`.
+fn gradient_of_potential(chain: &Chain<6>, q: &[f64; 6]) -> [f64; 6] {
+    let h = 1e-6;
+    core::array::from_fn(|i| {
+        let (mut a, mut b) = (*q, *q);
+        a[i] += h;
+        b[i] -= h;
+        (chain.potential_energy(&a) - chain.potential_energy(&b)) / (2.0 * h)
+    })
+}
+
+/// The slave's actuator torques against gravity with `payload` kg at the tool point, at
+/// actuator angles `theta`: `T^T dV/dq`.
+fn slave_gravity_reference(slave: &Chula3, theta: &[f64; 6], payload: f64) -> [f64; 6] {
+    let d = &slave.params.dynamics;
+    let mut chain = Chain::new(*slave.chain(), d.chain_dynamics([0.0; 6]).unwrap()).unwrap();
+    if payload > 0.0 {
+        chain.add_payload(payload, &Vec3::zeros()).unwrap();
+    }
+    let q = slave.five_bar().joints_from_actuators(theta);
+    slave.five_bar().actuator_torques(&gradient_of_potential(&chain, &q))
+}
+
+/// The master's joint torques against gravity at `q`: `dV/dq`.
+fn master_gravity_reference(master: &MasterArm, q: &[f64; 6]) -> [f64; 6] {
+    let d = &master.params.dynamics;
+    let chain = Chain::new(*master.chain(), d.chain_dynamics([0.0; 6]).unwrap()).unwrap();
+    gradient_of_potential(&chain, q)
+}
+
+fn close(a: &[f64; 6], b: &[f64; 6], tol: f64) -> bool {
+    (0..6).all(|i| (a[i] - b[i]).abs() <= tol)
+}
+
 #[test]
 fn enabling_at_rest_moves_nothing() {
     let mut rig = Rig::at_home();
@@ -55,7 +91,12 @@ fn enabling_at_rest_moves_nothing() {
     assert_eq!(out.status, Status::empty(), "{:?}", out.status);
     assert!((v3(&out.x_sd) - Vec3::new(0.357, 0.0, 0.182)).norm() < 1e-12);
     assert!(out.err_pos < 1e-12 && out.err_rot < 1e-9);
-    assert!(out.slave_tau.iter().all(|t| t.abs() < 1e-6), "{:?}", out.slave_tau);
+    // The PIDs add nothing: the slave's torques are its gravity (arm and the 2 kg payload).
+    let payload = rig.ctl.params().slave_payload;
+    let gravity = slave_gravity_reference(&rig.slave, &rig.inp.slave_theta, payload);
+    assert!(gravity[1].abs() > 5.0, "the payload's weight is felt: {gravity:?}");
+    assert!(close(&out.slave_tau, &gravity, 1e-5), "{:?} vs {gravity:?}", out.slave_tau);
+    // The shipped settings say the counterweights carry all of the master's gravity.
     assert!(out.master_tau.iter().all(|t| t.abs() < 1e-12));
     assert!((v3(&out.x_m) - Vec3::new(0.425, 0.010, 0.0)).norm() < 1e-12);
 }
@@ -160,7 +201,8 @@ fn non_finite_inputs_give_zero_torques_then_a_clean_restart() {
     let out = rig.tick();
     assert!(!out.status.contains(Status::NON_FINITE_INPUT));
     assert!((v3(&out.x_sd) - v3(&out.x_s)).norm() < 1e-12);
-    assert!(out.slave_tau.iter().all(|t| t.abs() < 1e-6));
+    let gravity = slave_gravity_reference(&rig.slave, &rig.inp.slave_theta, rig.ctl.params().slave_payload);
+    assert!(close(&out.slave_tau, &gravity, 1e-5), "only gravity: {:?}", out.slave_tau);
     assert!((v3(&good.x_sd) - v3(&out.x_s)).norm() > 5e-3, "the test did move the master");
     let x_mr = rig.master_pos();
     rig.inp.master_q[2] += 0.01;
@@ -193,15 +235,81 @@ fn an_unreachable_target_holds_the_last_valid_one() {
     assert!(held.slave_tau.iter().all(|t| t.is_finite()));
 }
 
+/// Disabled, the slave holds the pose measured when it was disabled (PID plus gravity on that
+/// target), and the master gets its gravity compensation and damping only (no friction
+/// compensation, no walls).
 #[test]
-fn disabled_means_no_torque() {
+fn disabled_holds_the_slave_where_it_was_and_the_master_against_gravity() {
     let mut rig = Rig::at_home();
+    let mut p = *rig.ctl.params();
+    p.master_counterbalance = 0.25;
+    rig.ctl.set_params(p).unwrap();
     rig.inp.enable = false;
     rig.inp.master_qd = [0.3; 6];
     rig.inp.slave_theta[1] += 0.1;
     let out = rig.tick();
     assert_eq!(out.mode, Mode::Disabled);
-    assert!(out.master_tau.iter().chain(out.slave_tau.iter()).all(|t| *t == 0.0));
+    assert_eq!(out.slave_theta_des, rig.inp.slave_theta, "the hold is where the slave was measured");
+    let gravity = slave_gravity_reference(&rig.slave, &rig.inp.slave_theta, p.slave_payload);
+    assert!(close(&out.slave_tau, &gravity, 1e-5), "{:?} vs {gravity:?}", out.slave_tau);
+    // The master: 75 % of its gravity torque and J^T (-b v, -b_r w).
+    let s = rig.master.state(&rig.inp.master_q, &rig.inp.master_qd);
+    let damping = rig.master.joint_torques(
+        &s.jacobian,
+        &(-s.v * p.master_damping.translational),
+        &(-s.w * p.master_damping.rotational),
+    );
+    let g = master_gravity_reference(&rig.master, &rig.inp.master_q);
+    let want: [f64; 6] = core::array::from_fn(|i| 0.75 * g[i] + damping[i]);
+    assert!(g[1].abs() > 0.5, "the master's own weight is felt: {g:?}");
+    assert!(close(&out.master_tau, &want, 1e-5), "{:?} vs {want:?}", out.master_tau);
+    // Still disabled a tick later with the slave pushed off: the PID pulls it back to the hold.
+    let held = out.slave_theta_des;
+    rig.inp.slave_theta[1] += 0.01;
+    let out = rig.tick();
+    assert_eq!(out.slave_theta_des, held);
+    assert!(out.slave_tau[1] < gravity[1] - 10.0, "a restoring torque: {:?}", out.slave_tau);
+    // Gravity compensation off: the master gets the damping alone.
+    p.master_gravity_compensation = false;
+    rig.ctl.set_params(p).unwrap();
+    let out = rig.tick();
+    let s = rig.master.state(&rig.inp.master_q, &rig.inp.master_qd);
+    let damping = rig.master.joint_torques(
+        &s.jacobian,
+        &(-s.v * p.master_damping.translational),
+        &(-s.w * p.master_damping.rotational),
+    );
+    assert!(close(&out.master_tau, &damping.into(), 1e-9));
+}
+
+/// The slave's feed-forward modes: none leaves the PID alone (zero torque at rest on target);
+/// inverse dynamics at rest is gravity; the payload scales the payload's share.
+#[test]
+fn slave_feedforward_is_none_gravity_or_inverse_dynamics() {
+    let mut rig = Rig::at_home();
+    let theta = rig.inp.slave_theta;
+    for (ff, payload) in [
+        (SlaveFeedForward::None, 2.0),
+        (SlaveFeedForward::Gravity, 0.0),
+        (SlaveFeedForward::Gravity, 5.0),
+        (SlaveFeedForward::InverseDynamics, 2.0),
+    ] {
+        let mut p = *rig.ctl.params();
+        (p.slave_feedforward, p.slave_payload) = (ff, payload);
+        rig.ctl.set_params(p).unwrap();
+        let out = rig.tick();
+        let want = match ff {
+            SlaveFeedForward::None => [0.0; 6],
+            _ => slave_gravity_reference(&rig.slave, &theta, payload),
+        };
+        assert!(close(&out.slave_tau, &want, 1e-5), "{ff:?} {payload} kg: {:?} vs {want:?}", out.slave_tau);
+    }
+    let mut p = *rig.ctl.params();
+    p.slave_payload = -1.0;
+    assert!(rig.ctl.set_params(p).is_err(), "a negative payload is refused");
+    p.slave_payload = 2.0;
+    p.master_counterbalance = 1.5;
+    assert!(rig.ctl.set_params(p).is_err(), "counterweights carry at most all of gravity");
 }
 
 /// Master torques = J^T (F_wall - b v) + friction compensation, with J, v from the master's
@@ -372,7 +480,8 @@ fn impossible_measurements_give_zero_torques_and_a_status_bit_then_a_clean_resta
     let out = rig.tick();
     assert!(!out.status.intersects(Status::IMPLAUSIBLE_INPUT | Status::NON_FINITE_INPUT));
     assert!((v3(&out.x_sd) - v3(&out.x_s)).norm() < 1e-12);
-    assert!(out.slave_tau.iter().all(|t| t.abs() < 1e-6));
+    let gravity = slave_gravity_reference(&rig.slave, &rig.inp.slave_theta, rig.ctl.params().slave_payload);
+    assert!(close(&out.slave_tau, &gravity, 1e-5), "only gravity: {:?}", out.slave_tau);
     let x_mr = rig.master_pos();
     rig.inp.master_q[2] += 0.01;
     let out = rig.tick();

@@ -36,12 +36,16 @@ pub struct Snapshot {
     pub mapping: Mapping,
     /// The wall proxy.
     pub proxy: ProxyState,
+    /// Whether `q_des` is a target the PIDs hold.
+    pub holding: bool,
+    /// The reference actuator rates of the last tick, rad/s.
+    pub thetad_des: [f64; 6],
 }
 
 impl Snapshot {
     /// The layout of [`Snapshot::visit`]'s values: bumped whenever a field is added, removed
     /// or changes size, so a saved snapshot of another layout is refused (a test pins it).
-    pub const LAYOUT: u16 = 1;
+    pub const LAYOUT: u16 = 2;
 
     /// Walks every value, in a fixed order.
     pub fn visit(&mut self, v: &mut impl StateVisitor) {
@@ -56,6 +60,8 @@ impl Snapshot {
         self.mapping.visit(v);
         v.reals("proxy.position", self.proxy.position.as_mut_slice());
         v.flag("proxy.valid", &mut self.proxy.valid);
+        v.flag("holding", &mut self.holding);
+        v.reals("thetad_des", &mut self.thetad_des);
     }
 
     /// Whether every Real value is finite.
@@ -85,6 +91,8 @@ impl Controller {
             pids: self.pids.map(|p| p.memory()),
             mapping: self.mapping,
             proxy: self.walls.proxy_state(),
+            holding: self.holding,
+            thetad_des: self.thetad_des,
         }
     }
 
@@ -103,8 +111,13 @@ impl Controller {
         }
         let rates = snap.pids.map(|p| p.rate_filtered);
         let integrals_ok = (0..6).all(|i| snap.pids[i].integral.abs() <= self.pids[i].gains.integral_limit);
-        if !integrals_ok || !self.slave.params.plausible.rates_within(&rates) {
-            return bad("controller snapshot: a PID memory is beyond its integral limit or the plausible rates");
+        if !integrals_ok
+            || !self.slave.params.plausible.rates_within(&rates)
+            || !self.slave.params.plausible.rates_within(&snap.thetad_des)
+        {
+            return bad(
+                "controller snapshot: a PID memory is beyond its integral limit, or a rate beyond the plausible rates",
+            );
         }
         let (master_reach, slave_reach) = (self.master.reach(), self.slave.reach());
         if !snap.mapping.consistent_with(&self.mapping, master_reach, slave_reach) {
@@ -123,6 +136,8 @@ impl Controller {
         }
         self.mapping = snap.mapping;
         self.walls.set_proxy_state(snap.proxy);
+        self.holding = snap.holding;
+        self.thetad_des = snap.thetad_des;
         Ok(())
     }
 }
@@ -170,8 +185,10 @@ mod tests {
             ("mapping.last_alpha_m", 1),
             ("proxy.position", 3),
             ("proxy.valid", 1),
+            ("holding", 1),
+            ("thetad_des", 6),
         ];
-        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (1, &want[..]));
+        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (2, &want[..]));
     }
 
     #[test]
