@@ -55,6 +55,7 @@ pub struct Parameters {
     pub damping: f64,
     pub gravity_compensation: bool,
     pub counterbalance: f64,
+    pub stiction: bool,
     pub feedforward: SlaveFeedForward,
     pub payload: f64,
 }
@@ -80,6 +81,7 @@ impl Default for Parameters {
             damping: 0.0,
             gravity_compensation: true,
             counterbalance: 1.0,
+            stiction: true,
             feedforward: SlaveFeedForward::Gravity,
             payload: 0.0,
         }
@@ -263,6 +265,11 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .min(file("master_counterbalance").min)
         .max(file("master_counterbalance").max)
         .describe("fraction of the master's gravity torque its counterweights already carry (1: fully; the compensation adds the rest)");
+    t.boolean("master.stiction", |m| &mut m.parameters().stiction)
+        .parameter()
+        .tunable()
+        .start(c.master_stiction.enabled)
+        .describe("virtual static friction on the master's joints: near rest each joint is held, up to a breakaway torque, against what the gravity model misses");
     t.coded("slave.feedforward", |m| &mut m.parameters().feedforward)
         .parameter()
         .tunable()
@@ -325,6 +332,7 @@ fn controller_params(p: &Parameters, base: &ControllerParams) -> ControllerParam
     c.master_damping.translational = p.damping;
     c.master_gravity_compensation = p.gravity_compensation;
     c.master_counterbalance = p.counterbalance;
+    c.master_stiction.enabled = p.stiction;
     c.slave_feedforward = p.feedforward;
     c.slave_payload = p.payload;
     c

@@ -18,7 +18,11 @@
 //!   Releasing the clutch re-anchors at the held target.
 //! - [`Mode::Disabled`] (`enable = false`): the slave holds the pose it was measured at when the
 //!   controller was disabled (PID with feed-forward on that target); the master gets only its
-//!   gravity compensation and free-space damping, so the stick stays where the hand left it.
+//!   gravity compensation, free-space damping and static friction, so the stick stays where the
+//!   hand left it.
+//!
+//! In every mode the master's virtual static friction ([`Stiction`], `master_stiction`) holds
+//! each joint near rest against what the gravity model misses, up to a breakaway torque.
 //!   Enabling re-anchors the mapping at the held pose, so nothing moves.
 //!
 //! A gain or mode change re-anchors too, so `X_sd` never jumps. Non-finite inputs give zero
@@ -29,7 +33,7 @@
 //!
 //! The tick allocates nothing, locks nothing and logs nothing.
 
-use crate::control::{FrictionCompensation, Pid, PidGains};
+use crate::control::{FrictionCompensation, Pid, PidGains, Stiction, StictionSettings};
 use crate::guidance::{WallError, WallSet, WallSpec};
 use crate::kinematics::{Chula3, IkError, MasterArm, MasterState};
 use crate::mapping::{Mapping, OrientationMode, PositionGain};
@@ -71,6 +75,9 @@ pub struct ControllerParams {
     pub slave_pid: [PidGains; 6],
     /// Master friction compensation.
     pub master_friction: FrictionCompensation,
+    /// The master's virtual static friction (holds the stick against what the gravity model
+    /// misses).
+    pub master_stiction: StictionSettings,
     /// Master free-space damping.
     pub master_damping: MasterDamping,
     /// Physical damping of the master at the stick, N·s/m, for the walls' passivity check.
@@ -109,6 +116,9 @@ impl crate::params::DataFile for ControllerParams {
             range("coulomb", 0.0, 100.0),
             range("viscous", 0.0, 100.0),
             range("smoothing_velocity", 0.0, 10.0),
+            range("stiffness", 0.0, 1e5),
+            range("damping", 0.0, 1e3),
+            range("breakaway", 0.0, 100.0),
             range("translational", 0.0, 1e4),
             range("rotational", 0.0, 1e3),
             range("device_damping", 0.0, 1e4),
@@ -162,6 +172,7 @@ pub struct Controller {
     /// The reference actuator rates of the last tick (the inverse dynamics' accelerations).
     thetad_des: [f64; 6],
     models: ArmModels,
+    stiction: Stiction,
 }
 
 fn arr3(v: &Vec3) -> [f64; 3] {
@@ -191,6 +202,9 @@ fn validate(p: &ControllerParams) -> Result<OrientationMode, ParamError> {
     });
     if !pid_ok {
         return Err(ParamError::Invalid("PID gains and limits must be finite and >= 0"));
+    }
+    if !p.master_stiction.valid() {
+        return Err(ParamError::Invalid("master stiction numbers must be finite and >= 0"));
     }
     if !(p.master_counterbalance.is_finite() && (0.0..=1.0).contains(&p.master_counterbalance)) {
         return Err(ParamError::Invalid("master counterbalance must be within [0, 1]"));
@@ -230,6 +244,7 @@ impl Controller {
             holding: false,
             thetad_des: [0.0; 6],
             models,
+            stiction: Stiction::default(),
         })
     }
 
@@ -470,9 +485,16 @@ impl Controller {
             true => self.models.master_gravity(&inp.master_q).map(|g| g * (1.0 - self.params.master_counterbalance)),
             false => [0.0; 6],
         };
+        let hold = match self.params.master_stiction.enabled {
+            true => self.stiction.torques(&self.params.master_stiction.joints, &inp.master_q, &inp.master_qd),
+            false => {
+                self.stiction.release();
+                [0.0; 6]
+            }
+        };
         let limits = &self.master.params.torque_limit;
         for i in 0..6 {
-            let t = tau[i] + fc[i] + gravity[i];
+            let t = tau[i] + fc[i] + gravity[i] + hold[i];
             out.master_tau[i] = t.clamp(-limits[i], limits[i]);
             if out.master_tau[i] != t {
                 out.status |= Status::MASTER_SATURATED;
@@ -487,7 +509,21 @@ impl Controller {
         // The target held so far was not checked against this feedback: the next good tick
         // holds where the slave is then measured.
         self.holding = false;
+        self.stiction.release();
         TickOutputs { status: bits, ..TickOutputs::default() }
+    }
+
+    /// The feed-forward of a slave held at rest at actuator angles `theta`: its gravity (arm
+    /// and assumed payload) unless the feed-forward is off. For holds outside the tick (the
+    /// real-time target's safe stop), so they hold as the controller's own holds do.
+    pub fn slave_hold_feedforward(&self, theta: &[f64; 6]) -> [f64; 6] {
+        match self.params.slave_feedforward {
+            SlaveFeedForward::None => [0.0; 6],
+            _ => {
+                let q = self.slave.five_bar().joints_from_actuators(theta);
+                self.models.slave_gravity(&self.slave.chain().frames(&q))
+            }
+        }
     }
 
     /// The master's Cartesian state at `q`, `qd` (for reports and tests).

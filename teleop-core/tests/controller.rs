@@ -243,6 +243,8 @@ fn disabled_holds_the_slave_where_it_was_and_the_master_against_gravity() {
     let mut rig = Rig::at_home();
     let mut p = *rig.ctl.params();
     p.master_counterbalance = 0.25;
+    // The static friction's hold is checked on its own (control::stiction, plant-fmus holding).
+    p.master_stiction.enabled = false;
     rig.ctl.set_params(p).unwrap();
     rig.inp.enable = false;
     rig.inp.master_qd = [0.3; 6];
@@ -317,6 +319,10 @@ fn slave_feedforward_is_none_gravity_or_inverse_dynamics() {
 #[test]
 fn beyond_a_wall_the_master_feels_j_transpose_f() {
     let mut rig = Rig::at_home();
+    // The wall law alone: no static-friction hold on top (it has tests of its own).
+    let mut p = *rig.ctl.params();
+    p.master_stiction.enabled = false;
+    rig.ctl.set_params(p).unwrap();
     let spec = WallSetSpec::from_json(include_str!("../data/walls/paper_cylinder.json")).unwrap();
     rig.ctl.set_walls(spec.walls.as_slice()).unwrap();
     rig.tick();

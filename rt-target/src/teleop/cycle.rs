@@ -337,7 +337,8 @@ impl<H: Hardware> Teleop<H> {
         }
         match &mut self.hold {
             Some(h) => {
-                self.cmd.slave_tau = h.torques(&self.fb.slave.q, &self.qd.slave, self.period_s);
+                let ff = self.controller.slave_hold_feedforward(h.target());
+                self.cmd.slave_tau = h.torques(&self.fb.slave.q, &self.qd.slave, &ff, self.period_s);
                 self.cmd.slave_position = *h.target();
             }
             None => {

@@ -2,7 +2,8 @@
 //! last position that came from fresh, finite feedback of that joint's drive. Never a default,
 //! never the controller's target (after a following error that is where the slave could not
 //! go): with no such position, or once it is older than the feedback timeout, the hold gives
-//! way to the quick stop. Allocation-free.
+//! way to the quick stop. Its feed-forward is the controller's (gravity of the arm and payload at
+//! the held target), as in the controller's own holds. Allocation-free.
 
 use teleop_core::control::{Pid, PidGains};
 
@@ -70,11 +71,13 @@ impl Hold {
         &self.target
     }
 
-    /// The torques that hold the slave at the target, from its positions and rates `q`, `qd`.
-    pub fn torques(&mut self, q: &[f64; 6], qd: &[f64; 6], dt: f64) -> [f64; 6] {
+    /// The torques that hold the slave at the target, from its positions and rates `q`, `qd`,
+    /// with feed-forward `ff` (the controller's gravity at the target, so the hold does not sag
+    /// until the integrators catch up).
+    pub fn torques(&mut self, q: &[f64; 6], qd: &[f64; 6], ff: &[f64; 6], dt: f64) -> [f64; 6] {
         let mut tau = [0.0; 6];
         for j in 0..6 {
-            tau[j] = self.pids[j].update(self.target[j], 0.0, q[j], qd[j], 0.0, dt).u;
+            tau[j] = self.pids[j].update(self.target[j], 0.0, q[j], qd[j], ff[j], dt).u;
         }
         tau
     }

@@ -4,7 +4,7 @@
 
 use super::{Controller, Mode, ParamError};
 use crate::codes::Coded;
-use crate::control::PidMemory;
+use crate::control::{PidMemory, Stiction};
 use crate::guidance::ProxyState;
 use crate::mapping::Mapping;
 
@@ -40,6 +40,8 @@ pub struct Snapshot {
     pub holding: bool,
     /// The reference actuator rates of the last tick, rad/s.
     pub thetad_des: [f64; 6],
+    /// The master's static-friction holds.
+    pub stiction: Stiction,
 }
 
 impl Snapshot {
@@ -62,6 +64,8 @@ impl Snapshot {
         v.flag("proxy.valid", &mut self.proxy.valid);
         v.flag("holding", &mut self.holding);
         v.reals("thetad_des", &mut self.thetad_des);
+        v.reals("stiction.anchor", &mut self.stiction.anchor);
+        v.flag("stiction.engaged", &mut self.stiction.engaged);
     }
 
     /// Whether every Real value is finite.
@@ -93,6 +97,7 @@ impl Controller {
             proxy: self.walls.proxy_state(),
             holding: self.holding,
             thetad_des: self.thetad_des,
+            stiction: self.stiction,
         }
     }
 
@@ -119,6 +124,9 @@ impl Controller {
                 "controller snapshot: a PID memory is beyond its integral limit, or a rate beyond the plausible rates",
             );
         }
+        if !self.master.plausible(&snap.stiction.anchor, &[0.0; 6]) {
+            return bad("controller snapshot: a master stiction anchor is outside the master's plausible joint range");
+        }
         let (master_reach, slave_reach) = (self.master.reach(), self.slave.reach());
         if !snap.mapping.consistent_with(&self.mapping, master_reach, slave_reach) {
             return bad("controller snapshot: the mapping is not one of these gains and arms");
@@ -138,6 +146,7 @@ impl Controller {
         self.walls.set_proxy_state(snap.proxy);
         self.holding = snap.holding;
         self.thetad_des = snap.thetad_des;
+        self.stiction = snap.stiction;
         Ok(())
     }
 }
@@ -187,6 +196,8 @@ mod tests {
             ("proxy.valid", 1),
             ("holding", 1),
             ("thetad_des", 6),
+            ("stiction.anchor", 6),
+            ("stiction.engaged", 1),
         ];
         assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (2, &want[..]));
     }
