@@ -19,7 +19,7 @@
 use crate::control::{FrictionCompensation, Pid, PidGains};
 use crate::guidance::{WallError, WallSet, WallSpec};
 use crate::kinematics::{Chula3, IkError, MasterArm, MasterState};
-use crate::mapping::{Mapping, OrientationMode, PositionGain};
+use crate::mapping::{Mapping, MappingFrames, OrientationMode, PositionGain};
 use crate::math::{rot_to_row_major, rotation_angle, Pose, Vec3};
 pub use crate::tick::{Mode, Status, TickInputs, TickOutputs};
 use serde::Deserialize;
@@ -62,6 +62,9 @@ pub struct ControllerParams {
     pub device_damping: f64,
     /// Damping of the least-squares solve for the slave's reference joint rates.
     pub reference_rate_damping: f64,
+    /// The mapping frames of the Z-Y-Z orientation mode (absent: identity, the paper's angles).
+    #[serde(default)]
+    pub mapping: MappingFrames,
 }
 
 #[cfg(feature = "std")]
@@ -91,6 +94,9 @@ impl crate::params::DataFile for ControllerParams {
             // A damping of the least-squares solve well above the Jacobian's singular values
             // (about 1 m, 1 rad) only slows the reference rates; a huge one overflows.
             range("reference_rate_damping", 0.0, 10.0),
+            // Entries of rotation matrices (MappingFrame checks that they are one).
+            range("frame_m", -1.0, 1.0),
+            range("frame_s", -1.0, 1.0),
         ]
     };
 }
@@ -195,11 +201,13 @@ impl Controller {
         let mode = validate(&params)?;
         let gr = params.gr.unwrap_or(params.gp);
         let pids = params.slave_pid.map(Pid::new);
+        let mut mapping = Mapping::new(PositionGain::scalar(params.gp), gr, mode);
+        mapping.set_frames(&params.mapping);
         Ok(Controller {
             master,
             slave,
             params,
-            mapping: Mapping::new(PositionGain::scalar(params.gp), gr, mode),
+            mapping,
             walls: WallSet::new(),
             pids,
             mode: Mode::Disabled,
@@ -224,6 +232,10 @@ impl Controller {
         }
         if params.orientation_mode != self.params.orientation_mode {
             self.mapping.set_mode(mode);
+            self.reanchor = true;
+        }
+        if !params.mapping.same_as(&self.params.mapping) {
+            self.mapping.set_frames(&params.mapping);
             self.reanchor = true;
         }
         for (pid, g) in self.pids.iter_mut().zip(&params.slave_pid) {
@@ -376,7 +388,9 @@ impl Controller {
                     self.q_des = sol.q;
                     out.near = sol.near;
                     let v = self.mapping.affine().velocity_to_slave(&ms.v);
-                    let w = ms.w * self.mapping.gr();
+                    // The target's own angular velocity (not G_r w_m: in the Z-Y-Z mode the two
+                    // differ, and the PIDs' rate term would fight the target).
+                    let w = mapped.angular_rate * ms.w;
                     ref_twist = Some((v, w));
                 }
                 Err(IkError::JointLimits) => out.status |= Status::JOINT_LIMIT,

@@ -182,6 +182,35 @@ pub fn so3_log(r: &Rot3) -> Vec3 {
     axis.normalize() * theta
 }
 
+/// The left Jacobian of SO(3), `J(w)`: `d/dt so3_exp(w) = [J(w) w']x so3_exp(w)`, the
+/// angular velocity (base frame) of `so3_exp(w(t))`. `J = I + (1 - cos t)/t^2 W +
+/// (t - sin t)/t^3 W^2`, `W = [w]x`, `t = |w|`.
+pub fn so3_left_jacobian(w: &Vec3) -> Mat3 {
+    let t = sqrt(w.dot(w));
+    let (a, b) = if t < 1e-4 {
+        // Taylor series; the next terms are below 1e-18.
+        (0.5 - t * t / 24.0, 1.0 / 6.0 - t * t / 120.0)
+    } else {
+        ((1.0 - cos(t)) / (t * t), (t - sin(t)) / (t * t * t))
+    };
+    let k = skew(w);
+    Mat3::identity() + k * a + k * k * b
+}
+
+/// The inverse of [`so3_left_jacobian`]: `I - W/2 + (1/t^2 - cot(t/2)/(2 t)) W^2`. Finite for
+/// `|w| < 2 pi`, so for every rotation vector [`so3_log`] returns (`|w| <= pi`).
+pub fn so3_left_jacobian_inverse(w: &Vec3) -> Mat3 {
+    let t = sqrt(w.dot(w));
+    let c = if t < 1e-4 {
+        1.0 / 12.0 + t * t / 720.0
+    } else {
+        let half = 0.5 * t;
+        1.0 / (t * t) - cos(half) / (sin(half) * 2.0 * t)
+    };
+    let k = skew(w);
+    Mat3::identity() - k * 0.5 + k * k * c
+}
+
 /// The rotation angle between two orientations, rad in `[0, pi]`.
 pub fn rotation_angle(a: &Rot3, b: &Rot3) -> f64 {
     so3_log(&(a * b.inverse())).norm()
@@ -200,6 +229,11 @@ pub struct EulerZyz {
 
 /// Below this `sin(beta)` the Z-Y-Z decomposition is treated as degenerate.
 pub const ZYZ_DEGENERATE_SIN: f64 = 1e-9;
+
+/// Below this `|sin(beta)|` the Z-Y-Z angle rates of an angular velocity are damped
+/// ([`EulerZyz::rate_inverse`]): within about 5.7° of the singularity, where the exact rates
+/// exceed 10 rad/s per rad/s and the angles themselves are ill-defined.
+pub const ZYZ_RATE_MIN_SIN: f64 = 0.1;
 
 impl EulerZyz {
     /// The Z-Y-Z angles of `r` as the paper (after Craig) gives them, with `atan2`:
@@ -252,6 +286,33 @@ impl EulerZyz {
             sb * sg,
             cb,
         ))
+    }
+
+    /// The matrix `E` with `w = E [alpha_dot, beta_dot, gamma_dot]`: the angular velocity of
+    /// [`to_rotation`](Self::to_rotation) in the frame the rotation is expressed in (its
+    /// columns are the three rotation axes, `z`, `RotZ(alpha) y`, `RotZ(alpha) RotY(beta) z`).
+    /// It depends on `alpha` and `beta` only; `det E = -sin(beta)`.
+    pub fn rate_matrix(&self) -> Mat3 {
+        let (sa, ca) = (sin(self.alpha), cos(self.alpha));
+        let (sb, cb) = (sin(self.beta), cos(self.beta));
+        Mat3::new(0.0, -sa, ca * sb, 0.0, ca, sa * sb, 1.0, 0.0, cb)
+    }
+
+    /// A bounded inverse of [`rate_matrix`](Self::rate_matrix): the angle rates of an angular
+    /// velocity. It is the exact inverse while `|sin(beta)| >= min_sin`; below, where the
+    /// exact one grows as `1 / sin(beta)` and is infinite at the singularity, `1 / sin(beta)`
+    /// is replaced by `sin(beta) / min_sin^2`, so every entry stays below `1 / min_sin` (plus
+    /// one) and the rate about the lost axis fades to zero at `sin(beta) = 0`.
+    pub fn rate_inverse(&self, min_sin: f64) -> Mat3 {
+        let (sa, ca) = (sin(self.alpha), cos(self.alpha));
+        let (sb, cb) = (sin(self.beta), cos(self.beta));
+        let floor = min_sin * min_sin;
+        let k = sb / if sb * sb > floor { sb * sb } else { floor };
+        // N(beta)^-1 RotZ(-alpha), with E = RotZ(alpha) N(beta),
+        // N = [[0, 0, sb], [0, 1, 0], [1, 0, cb]].
+        let n_inv = Mat3::new(-cb * k, 0.0, 1.0, 0.0, 1.0, 0.0, k, 0.0, 0.0);
+        let rz_t = Mat3::new(ca, sa, 0.0, -sa, ca, 0.0, 0.0, 0.0, 1.0);
+        n_inv * rz_t
     }
 
     /// As `[alpha, beta, gamma]`.
