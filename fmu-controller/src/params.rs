@@ -9,7 +9,8 @@ use teleop_core::codes::{CodeList, Coded};
 use teleop_core::controller::ControllerParams;
 use teleop_core::guidance::{ShapeKind, WallSpec};
 use teleop_core::kinematics::{Chula3, Chula3Params, MasterArm, MasterArmParams};
-use teleop_core::mapping::OrientationMode;
+use teleop_core::mapping::{MappingFrame, OrientationMode};
+use teleop_core::math::rot_to_row_major;
 use teleop_core::params::{self, defaults};
 use teleop_core::Controller;
 
@@ -53,6 +54,8 @@ pub struct Parameters {
     pub kd: [f64; 6],
     pub friction_fraction: f64,
     pub damping: f64,
+    pub frame_m: [f64; 9],
+    pub frame_s: [f64; 9],
 }
 
 impl Default for Parameters {
@@ -74,6 +77,8 @@ impl Default for Parameters {
             kd: [0.0; 6],
             friction_fraction: 0.0,
             damping: 0.0,
+            frame_m: rot_to_row_major(MappingFrame::identity().rotation()),
+            frame_s: rot_to_row_major(MappingFrame::identity().rotation()),
         }
     }
 }
@@ -241,6 +246,20 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .max(file("translational").max)
         .unit("N.s/m")
         .describe("free-space viscous damping at the stick");
+    let frames: [(&str, fn(&mut M) -> &mut [f64; 9], _, &str); 2] = [
+        ("mapping.frame_m", |m| &mut m.parameters().frame_m, c.mapping.frame_m, "stick: the angles are those of R_m F"),
+        ("mapping.frame_s", |m| &mut m.parameters().frame_s, c.mapping.frame_s, "tool: the angles are those of R_s F"),
+    ];
+    // Fixed, not tunable: a rotation set one element at a time would pass through matrices
+    // that are none and be refused midway.
+    for (name, field, start, what) in frames {
+        t.real_array(name, field)
+            .parameter()
+            .start_each(&rot_to_row_major(start.rotation()))
+            .min(-1.0)
+            .max(1.0)
+            .describe(&format!("orientation_mode 1's mapping frame F, a rotation (row-major) fixed to the {what}"));
+    }
 }
 
 /// The data files: from the FMU's resources, or the compiled-in copies when the importer gives
@@ -272,9 +291,15 @@ impl Data {
     }
 }
 
-/// The controller's settings for the parameters `p` on the data file's `base`.
-fn controller_params(p: &Parameters, base: &ControllerParams) -> ControllerParams {
+/// The controller's settings for the parameters `p` on the data file's `base`, or why they
+/// cannot be.
+fn controller_params(p: &Parameters, base: &ControllerParams) -> Result<ControllerParams, String> {
+    let frame = |name: &str, r: &[f64; 9]| {
+        MappingFrame::from_row_major(r).map_err(|e| format!("controller parameters: {name} = {r:?}: {e}"))
+    };
     let mut c = *base;
+    c.mapping.frame_m = frame("mapping.frame_m", &p.frame_m)?;
+    c.mapping.frame_s = frame("mapping.frame_s", &p.frame_s)?;
     c.ts = p.ts;
     c.gp = p.gp;
     c.gr = if p.gr_follows_gp { None } else { Some(p.gr) };
@@ -286,7 +311,7 @@ fn controller_params(p: &Parameters, base: &ControllerParams) -> ControllerParam
     }
     c.master_friction.fraction = p.friction_fraction;
     c.master_damping.translational = p.damping;
-    c
+    Ok(c)
 }
 
 fn wall(p: &Parameters) -> Result<Option<WallSpec>, String> {
@@ -304,7 +329,7 @@ fn set_walls(ctl: &mut Controller, applied: &Parameters) -> Result<(), String> {
 
 /// A controller with the parameters `applied` on the data files.
 pub fn rebuild(data: &Data, applied: &Parameters) -> Result<Controller, String> {
-    let cp = controller_params(applied, &data.controller);
+    let cp = controller_params(applied, &data.controller)?;
     let mut ctl = Controller::new(MasterArm::new(data.master), Chula3::new(data.slave), cp)
         .map_err(|e| format!("controller parameters: {e}"))?;
     set_walls(&mut ctl, applied)?;
@@ -319,7 +344,7 @@ pub fn build(data: &Data, p: &Parameters) -> Result<(Controller, Parameters), St
 /// The controller with the parameters `p` applied to `ctl`'s state, or why they are refused.
 fn with_parameters(ctl: &Controller, p: &Parameters) -> Result<(Controller, Parameters), String> {
     let mut trial = ctl.clone();
-    trial.set_params(controller_params(p, ctl.params())).map_err(|e| format!("controller parameters: {e}"))?;
+    trial.set_params(controller_params(p, ctl.params())?).map_err(|e| format!("controller parameters: {e}"))?;
     set_walls(&mut trial, p)?;
     Ok((trial, *p))
 }

@@ -95,3 +95,34 @@ fn its_data_files_are_used_or_refused_never_ignored() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_mapping_frame_that_is_not_a_rotation_is_refused_with_a_log_line() {
+    let mirror = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0];
+    let sheared = [1.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+    for name in ["mapping.frame_m", "mapping.frame_s"] {
+        for bad in [mirror, sheared] {
+            let fmu = Fmu::<TeleopController>::new(api());
+            fmu.set_array(name, &bad);
+            assert_eq!(fmu.try_initialize(), FMI2_ERROR, "{name} = {bad:?}");
+            let log = fmu.messages();
+            assert!(log.iter().any(|m| m.contains(name) && m.contains("must be a rotation")), "{log:?}");
+        }
+    }
+    // A rotation is taken: the shipped slave frame turned about its own z axis by 0.6 rad
+    // (F_s RotZ(0.6): only gamma moves) keeps the home off the singularity in mode 1.
+    let fmu = Fmu::<TeleopController>::new(api());
+    fmu.set_integer("orientation_mode", 1);
+    let (c, s) = (0.6f64.cos(), 0.6f64.sin());
+    fmu.set_array("mapping.frame_s", &[0.0, 0.0, 1.0, -s, -c, 0.0, c, -s, 0.0]);
+    assert_eq!(fmu.try_initialize(), FMI2_OK, "{:?}", fmu.messages());
+    fmu.run(0.0, TS, 3);
+    assert_eq!(fmu.get_integer("status") & i32::from(Status::EULER_DEGENERATE), 0);
+    // And it is the one used: the identity puts the tool's home on the singularity.
+    let fmu = Fmu::<TeleopController>::new(api());
+    fmu.set_integer("orientation_mode", 1);
+    fmu.set_array("mapping.frame_s", &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]);
+    assert_eq!(fmu.try_initialize(), FMI2_OK, "{:?}", fmu.messages());
+    fmu.run(0.0, TS, 3);
+    assert_ne!(fmu.get_integer("status") & i32::from(Status::EULER_DEGENERATE), 0);
+}

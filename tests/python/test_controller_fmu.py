@@ -69,6 +69,10 @@ def _contract():
     add("wall.F", "output", "Real", "N", n=3)
     add("wall.contact", "output", "Boolean")
     add("status", "output", "Integer")
+    add("mapping.frame_m", "parameter", "Real", None,
+        ["-1.0", "0.0", "0.0", "0.0", "1.0", "0.0", "0.0", "0.0", "-1.0"], n=9)
+    add("mapping.frame_s", "parameter", "Real", None,
+        ["0.0", "0.0", "1.0", "0.0", "-1.0", "0.0", "1.0", "0.0", "0.0"], n=9)
     return rows
 
 
