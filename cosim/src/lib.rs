@@ -18,6 +18,7 @@ pub mod sweep;
 pub mod system;
 pub mod table;
 pub mod trace;
+pub mod truth;
 
 pub use component::{Component, Kind, Value, Variable};
 pub use error::{Error, Result};

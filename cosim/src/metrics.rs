@@ -1,16 +1,18 @@
-//! The paper's figures of merit, from the controller's FMI outputs only: tracking errors
-//! (`err.pos` = |x_sd - x_s|, `err.rot`) and the virtual boundary (`wall.penetration`,
-//! `wall.contact`, and `x_sd` against the boundary's geometry as the scenario sets it).
+//! The paper's figures of merit: tracking errors (`|x_sd - x_s|` and the angle between `R_sd`
+//! and `R_s`) from the plants' true poses ([`crate::truth`]), and the virtual boundary from the
+//! controller's outputs (`wall.penetration`, `wall.contact`, and `x_sd` against the
+//! boundary's geometry as the scenario sets it).
 
 use crate::error::{Error, Result};
 use crate::scenario::{BoundarySpec, MetricsSpec, Scenario, TrackingSpec};
 use crate::trace::Trace;
+use crate::truth::{self, Errors};
 
 /// Column names of the controller's outputs the metrics read.
 pub mod signals {
-    /// Translation error |x_sd - x_s|, m.
+    /// The controller's own translation error |x_sd - x_s| (from its encoders), m.
     pub const ERR_POS: &str = "controller.err.pos";
-    /// Orientation error, rad.
+    /// The controller's own orientation error, rad.
     pub const ERR_ROT: &str = "controller.err.rot";
     /// Deepest wall penetration, slave workspace, m.
     pub const PENETRATION: &str = "controller.wall.penetration";
@@ -131,17 +133,22 @@ fn max_from(v: &[f64], from: usize) -> (f64, usize) {
     v.iter().enumerate().skip(from).fold((0.0, from), |(m, i), (k, &x)| if x > m { (x, k) } else { (m, i) })
 }
 
-/// Tracking metrics after `settle` seconds.
-pub fn tracking(trace: &Trace, settle: f64, spec: &TrackingSpec) -> Result<Tracking> {
-    let time = trace.column("time")?;
-    let pos = trace.column(signals::ERR_POS)?;
-    let rot = trace.column(signals::ERR_ROT)?;
-    let start = after(&time, time.first().copied().unwrap_or(0.0) + settle);
+/// Tracking metrics of the errors `e` after `settle` seconds.
+pub fn tracking(e: &Errors, settle: f64, spec: &TrackingSpec) -> Result<Tracking> {
+    let (time, pos, rot) = (&e.time, &e.pos, &e.rot);
+    let t0 = time.first().copied().unwrap_or(0.0);
+    let start = after(time, t0 + settle);
     if start >= time.len() {
         return Err(Error::Spec(format!("the run is shorter than the settling time {settle} s")));
     }
-    let (max_pos, ip) = max_from(&pos, start);
-    let (max_rot, ir) = max_from(&rot, start);
+    if e.anchored_at > t0 + settle {
+        return Err(Error::Spec(format!(
+            "the mapping anchors at {} s, after the settling time {settle} s",
+            e.anchored_at
+        )));
+    }
+    let (max_pos, ip) = max_from(pos, start);
+    let (max_rot, ir) = max_from(rot, start);
     let finite = pos[start..].iter().chain(&rot[start..]).all(|x| x.is_finite());
     Ok(Tracking {
         max_pos,
@@ -191,7 +198,10 @@ pub fn boundary(trace: &Trace, settle: f64, region: &Region, spec: &BoundarySpec
 /// Every metric the scenario asks for.
 pub fn evaluate(trace: &Trace, scenario: &Scenario) -> Result<Outcome> {
     let m: &MetricsSpec = &scenario.metrics;
-    let tracking = m.tracking.as_ref().map(|t| tracking(trace, m.settle, t)).transpose()?;
+    let tracking = match &m.tracking {
+        None => None,
+        Some(t) => Some(tracking(&truth::errors(trace, scenario)?, m.settle, t)?),
+    };
     let boundary = match &m.boundary {
         None => None,
         Some(b) => Some(boundary(trace, m.settle, &Region::of(scenario)?, b)?),

@@ -14,6 +14,7 @@ use crate::scenario::{PlotKind, Scenario};
 use crate::system::System;
 use crate::table;
 use crate::trace::Trace;
+use crate::truth;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -94,8 +95,9 @@ pub fn header() -> Vec<String> {
         "scenario",
         "paper",
         "G_p",
-        "max err.pos (mm)",
-        "max err.rot (deg)",
+        "orientation",
+        "max pos. error (mm)",
+        "max rot. error (deg)",
         "bound",
         "boundary reached (s)",
         "kept",
@@ -109,6 +111,8 @@ pub fn header() -> Vec<String> {
 /// One row of the table.
 pub fn row(s: &Scenario, o: &Outcome) -> Vec<String> {
     let gp = s.real("controller", "Gp").map_or("1 (default)".into(), |g| format!("{g}"));
+    // The orientation mapping by its name (so3, paper_zyz).
+    let orientation = truth::mapping(s).map_or_else(|e| e.to_string(), |m| m.mode().name().to_owned());
     let (pos, rot, bound) = match (o.tracking, s.metrics.tracking) {
         (Some(t), Some(b)) => (
             format!("{:.2}", t.max_pos * 1e3),
@@ -129,6 +133,7 @@ pub fn row(s: &Scenario, o: &Outcome) -> Vec<String> {
         s.name.clone(),
         s.figure.clone().unwrap_or_default(),
         gp,
+        orientation,
         pos,
         rot,
         bound,

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use cosim::metrics::{self, signals, Region};
-use cosim::{paper, Init, Record, Scenario, Simulation, System, Trace};
+use cosim::{paper, truth, Init, Record, Scenario, Simulation, System, Trace};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -28,13 +28,33 @@ fn scenarios() -> Vec<Scenario> {
 #[test]
 fn every_paper_scenario_meets_the_papers_bounds() {
     let dist = dist();
-    for s in scenarios() {
+    // The general-motion runs at every G_p of the paper, in both orientation modes.
+    let list = scenarios();
+    for gp in [0.5, 1.0, 2.0, 3.0] {
+        for mode in ["so3", "paper_zyz"] {
+            let runs = list.iter().filter(|s| {
+                let row = paper::row(s, &cosim::Outcome { tracking: None, boundary: None });
+                s.metrics.boundary.is_none() && row[2] == format!("{gp}") && row[3] == mode
+            });
+            assert_eq!(runs.count(), 1, "G_p {gp}, {mode}");
+        }
+    }
+    for s in list {
         let (trace, o) = paper::run(&s, &dist, false).unwrap_or_else(|e| panic!("{}: {e}", s.name));
         assert_eq!(trace.len(), s.grid.steps().unwrap() + 1);
         // §7: "the maximum error in translation and orientation are less than 5 mm and 5 degrees".
         let t = o.tracking.expect("tracking");
         assert!(t.max_pos < 0.005, "{}: max err.pos {} m at {} s", s.name, t.max_pos, t.max_pos_at);
         assert!(t.max_rot < 5f64.to_radians(), "{}: max err.rot {} rad at {} s", s.name, t.max_rot, t.max_rot_at);
+        // The errors are those of the plants' true poses; the controller's own, from its
+        // encoders, differ only by the encoders' resolution (a mapping other than the
+        // controller's, a wrong gain, mode or frame, would differ by far more).
+        let true_errors = truth::errors(&trace, &s).unwrap();
+        let own = [signals::ERR_POS, signals::ERR_ROT].map(|n| trace.column(n).unwrap());
+        let worst = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let (dp, dr) = (worst(&true_errors.pos, &own[0]), worst(&true_errors.rot, &own[1]));
+        // Measured: up to 0.20 mm and 0.09 deg (G_p = 3).
+        assert!(dp < 0.5e-3 && dr < 0.25f64.to_radians(), "{}: {dp} m, {dr} rad from the controller's own", s.name);
         // err.pos is |x_sd - x_s| of the controller's own position outputs.
         let e = trace.column(signals::ERR_POS).unwrap();
         let d: Vec<Vec<f64>> = (0..3)

@@ -67,11 +67,29 @@ fn real(s: &Scenario, c: &str, v: &str) -> f64 {
 fn the_paper_scenarios_carry_the_papers_numbers() {
     let files = paper::scenario_files(&data("paper.json")).unwrap();
     let all: Vec<Scenario> = files.iter().map(|f| Scenario::load(f).unwrap()).collect();
-    assert_eq!(all.len(), 6);
-    // §7: general motion at G_p = 0.5, 1, 2, 3 with a 2 kg object; bounds 5 mm and 5 deg.
+    assert_eq!(all.len(), 10);
+    // §7: general motion at G_p = 0.5, 1, 2, 3 with a 2 kg object; bounds 5 mm and 5 deg. Each
+    // in the SO(3) mode (the controller's default) and in the paper's Z-Y-Z mode.
     let general: Vec<&Scenario> = all.iter().filter(|s| s.metrics.boundary.is_none()).collect();
     let gains: Vec<f64> = general.iter().map(|s| real(s, "controller", "Gp")).collect();
-    assert_eq!(gains, [0.5, 1.0, 2.0, 3.0]);
+    assert_eq!(gains, [0.5, 1.0, 2.0, 3.0, 0.5, 1.0, 2.0, 3.0]);
+    let modes: Vec<Option<Value>> = general.iter().map(|s| s.setting("controller", "orientation_mode")).collect();
+    assert_eq!(modes, [[None; 4], [Some(Value::Integer(1)); 4]].concat());
+    // The Z-Y-Z runs are the SO(3) runs with the mode alone changed.
+    for (so3, zyz) in general[..4].iter().zip(&general[4..]) {
+        let others = |s: &Scenario| {
+            let mut v: Vec<String> = s
+                .settings
+                .iter()
+                .filter(|x| x.variable != "orientation_mode")
+                .map(|x| format!("{}.{}={:?}", x.component, x.variable, x.value))
+                .collect();
+            v.sort();
+            v
+        };
+        assert_eq!(others(so3), others(zyz), "{}", zyz.name);
+        assert_eq!((so3.grid, so3.init, so3.metrics), (zyz.grid, zyz.init, zyz.metrics), "{}", zyz.name);
+    }
     for s in &all {
         assert_eq!(real(s, "chula3", "payload"), 2.0, "{}", s.name);
         let t = s.metrics.tracking.expect("tracking bounds");

@@ -3,6 +3,7 @@
 
 use cosim::metrics::{boundary, signals, tracking, Region};
 use cosim::scenario::{BoundarySpec, TrackingSpec};
+use cosim::truth::Errors;
 use cosim::Trace;
 
 fn trace(n: usize, dt: f64, f: impl Fn(f64) -> Vec<(&'static str, f64)>) -> Trace {
@@ -18,14 +19,21 @@ fn trace(n: usize, dt: f64, f: impl Fn(f64) -> Vec<(&'static str, f64)>) -> Trac
 
 const SPEC: TrackingSpec = TrackingSpec { max_pos: 0.005, max_rot_deg: 5.0 };
 
+/// Errors `f(t) = (pos, rot)` on `n` rows of `dt`, anchored at 0.
+fn errors(n: usize, dt: f64, f: impl Fn(f64) -> (f64, f64)) -> Errors {
+    let time: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+    let (pos, rot) = time.iter().map(|&t| f(t)).unzip();
+    Errors { time, pos, rot, anchored_at: 0.0 }
+}
+
 #[test]
 fn tracking_ignores_the_settling_time_and_finds_the_peak() {
     // A start spike of 20 mm at t < 0.5 s, then 3 mm x |sin(2 pi t)| with a peak at 0.25 s
     // phases, and a rotation error of 4 deg peaking at t = 1.7 s.
-    let tr = trace(3001, 1e-3, |t| {
+    let tr = errors(3001, 1e-3, |t| {
         let pos = if t < 0.5 { 0.020 } else { 0.003 * (std::f64::consts::TAU * t).sin().abs() };
         let rot = (4.0f64).to_radians() * (-((t - 1.7) / 0.1).powi(2)).exp();
-        vec![(signals::ERR_POS, pos), (signals::ERR_ROT, rot)]
+        (pos, rot)
     });
     let m = tracking(&tr, 0.5, &SPEC).unwrap();
     assert!((m.max_pos - 0.003).abs() < 1e-9, "{}", m.max_pos);
@@ -40,9 +48,11 @@ fn tracking_ignores_the_settling_time_and_finds_the_peak() {
     // Without the settling time the start spike counts.
     assert!(!tracking(&tr, 0.0, &SPEC).unwrap().pass);
     // A NaN after settling fails.
-    let bad =
-        trace(1001, 1e-3, |t| vec![(signals::ERR_POS, if t > 0.8 { f64::NAN } else { 0.0 }), (signals::ERR_ROT, 0.0)]);
+    let bad = errors(1001, 1e-3, |t| (if t > 0.8 { f64::NAN } else { 0.0 }, 0.0));
     assert!(!tracking(&bad, 0.5, &SPEC).unwrap().pass);
+    // A mapping anchored after the settling time leaves part of the run unmeasured.
+    let late = Errors { anchored_at: 0.6, ..errors(1001, 1e-3, |_| (0.0, 0.0)) };
+    assert!(tracking(&late, 0.5, &SPEC).is_err());
 }
 
 const CYL: Region = Region { shape: 1, center: [0.357, 0.0, 0.182], axis: [0.0, 0.0, 1.0], radius: 0.010 };
@@ -109,4 +119,96 @@ fn boundary_reached_at_the_analytic_time_and_kept() {
     // Starting inside is not the paper's experiment.
     let inside = boundary(&decay(0.2, 0.0004, None), 0.5, &CYL, &spec).unwrap();
     assert!(!inside.pass);
+}
+
+/// A scenario with these controller settings and the paper's tracking bounds.
+fn scenario(settings: &[(&str, cosim::Value)]) -> cosim::Scenario {
+    cosim::Scenario {
+        name: "synthetic".into(),
+        title: String::new(),
+        figure: None,
+        system: "system.json".into(),
+        grid: cosim::Grid { start: 0.0, stop: 1.0, step: 1e-3 },
+        init: cosim::Init::Propagate,
+        settings: settings
+            .iter()
+            .map(|(v, x)| cosim::Setting { component: "controller".into(), variable: (*v).into(), value: *x })
+            .collect(),
+        metrics: cosim::scenario::MetricsSpec { settle: 0.5, tracking: Some(SPEC), boundary: None },
+        plots: Vec::new(),
+    }
+}
+
+/// Rz(a) as row-major entries.
+fn rz(a: f64) -> [f64; 9] {
+    let (s, c) = a.sin_cos();
+    [c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]
+}
+
+fn mul(a: &[f64; 9], b: &[f64; 9]) -> [f64; 9] {
+    std::array::from_fn(|k| (0..3).map(|j| a[(k / 3) * 3 + j] * b[j * 3 + k % 3]).sum())
+}
+
+/// Plants whose stick slides along x and turns about the base z at 0.3 rad/s, and a slave that
+/// sits 2 mm along y and 0.01 rad about its own x from the closed-form target
+/// `x_sr + G_p (x_m - x_mr)`, `Rz(G_r theta) R_sr` (both orientation modes give that target for
+/// a turn about the base z), the controller enabled from row 3 (`mode` as given after).
+fn plants(gp: f64, mode_after: impl Fn(usize) -> f64) -> Trace {
+    let mut names = vec!["controller.mode".to_owned()];
+    for (c, n) in [("master_arm", 3), ("master_arm", 9), ("chula3", 3), ("chula3", 9)] {
+        let v = if n == 3 { "x" } else { "R" };
+        names.extend((1..=n).map(|i| format!("{c}.{v}[{i}]")));
+    }
+    let mut t = Trace::with_capacity(std::iter::once("time".to_owned()).chain(names).collect(), 1001);
+    // The homes' orientations: the stick along -x (RotY(-90 deg)), the tool down (RotX(180 deg)).
+    let rm0 = [0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0];
+    let rs0 = [1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0];
+    let (s, c) = 0.01f64.sin_cos();
+    let tilt = [1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c];
+    let (xm0, xs0) = ([0.425, 0.010, 0.0], [0.357, 0.0, 0.182]);
+    for k in 0..1001 {
+        let time = k as f64 * 1e-3;
+        let off = (k as f64 - 2.0).max(0.0) * 1e-3;
+        let mode = if k < 3 { 0.0 } else { mode_after(k) };
+        let xm = [xm0[0] + 0.01 * off, xm0[1], xm0[2]];
+        let rm = mul(&rz(0.3 * off), &rm0);
+        let (xs, rs) = if k <= 2 {
+            (xs0, rs0)
+        } else {
+            ([xs0[0] + gp * 0.01 * off, xs0[1] + 0.002, xs0[2]], mul(&mul(&rz(gp * 0.3 * off), &rs0), &tilt))
+        };
+        let row: Vec<f64> = [time, mode].into_iter().chain(xm).chain(rm).chain(xs).chain(rs).collect();
+        t.push(row);
+    }
+    t
+}
+
+#[test]
+fn true_pose_errors_map_the_stick_as_the_controller_does_in_both_modes() {
+    use cosim::Value;
+    for gp in [0.5, 2.0] {
+        for mode in [None, Some(1), Some(2)] {
+            let mut settings = vec![("Gp", Value::Real(gp))];
+            settings.extend(mode.map(|m| ("orientation_mode", Value::Integer(m))));
+            let s = scenario(&settings);
+            let e = cosim::truth::errors(&plants(gp, |_| 1.0), &s).unwrap();
+            assert_eq!(e.anchored_at, 0.002, "the poses the first enabled tick read");
+            assert!(e.pos[..3].iter().chain(&e.rot[..3]).all(|&x| x == 0.0), "nothing before the anchor");
+            for k in 3..e.time.len() {
+                assert!((e.pos[k] - 0.002).abs() < 1e-12, "G_p {gp}, mode {mode:?}, row {k}: {}", e.pos[k]);
+                assert!((e.rot[k] - 0.01).abs() < 1e-9, "G_p {gp}, mode {mode:?}, row {k}: {}", e.rot[k]);
+            }
+            let m = tracking(&e, 0.5, &SPEC).unwrap();
+            assert!((m.max_pos - 0.002).abs() < 1e-12 && m.pass);
+        }
+    }
+    // A controller that leaves enabled mode re-anchors: refused, not mis-measured.
+    let s = scenario(&[("Gp", Value::Real(2.0))]);
+    let err = cosim::truth::errors(&plants(2.0, |k| if k > 600 { 2.0 } else { 1.0 }), &s).unwrap_err();
+    assert!(err.to_string().contains("leaves enabled mode"), "{err}");
+    // A G_r set apart from G_p is the one used.
+    let s = scenario(&[("Gp", Value::Real(2.0)), ("Gr_follows_Gp", Value::Boolean(false)), ("Gr", Value::Real(1.0))]);
+    let e = cosim::truth::errors(&plants(2.0, |_| 1.0), &s).unwrap();
+    // Off by the missing turn, (G_p - G_r) 0.3 rad/s over 0.998 s (and the 0.01 rad tilt).
+    assert!((e.rot[1000] - 0.3 * 0.998).abs() < 1e-3, "{}", e.rot[1000]);
 }

@@ -246,20 +246,31 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .max(file("translational").max)
         .unit("N.s/m")
         .describe("free-space viscous damping at the stick");
-    let frames: [(&str, fn(&mut M) -> &mut [f64; 9], _, &str); 2] = [
-        ("mapping.frame_m", |m| &mut m.parameters().frame_m, c.mapping.frame_m, "stick: the angles are those of R_m F"),
-        ("mapping.frame_s", |m| &mut m.parameters().frame_s, c.mapping.frame_s, "tool: the angles are those of R_s F"),
-    ];
     // Fixed, not tunable: a rotation set one element at a time would pass through matrices
     // that are none and be refused midway.
-    for (name, field, start, what) in frames {
-        t.real_array(name, field)
-            .parameter()
-            .start_each(&rot_to_row_major(start.rotation()))
-            .min(-1.0)
-            .max(1.0)
-            .describe(&format!("orientation_mode 1's mapping frame F, a rotation (row-major) fixed to the {what}"));
-    }
+    let frame =
+        |t: &mut Declarations<M>, name: &str, field: fn(&mut M) -> &mut [f64; 9], start: &MappingFrame, what| {
+            t.real_array(name, field)
+                .parameter()
+                .start_each(&rot_to_row_major(start.rotation()))
+                .min(-1.0)
+                .max(1.0)
+                .describe(&format!("orientation_mode 1's mapping frame F, a rotation (row-major) fixed to the {what}"));
+        };
+    frame(
+        t,
+        "mapping.frame_m",
+        |m| &mut m.parameters().frame_m,
+        &c.mapping.frame_m,
+        "stick: the angles are those of R_m F",
+    );
+    frame(
+        t,
+        "mapping.frame_s",
+        |m| &mut m.parameters().frame_s,
+        &c.mapping.frame_s,
+        "tool: the angles are those of R_s F",
+    );
 }
 
 /// The data files: from the FMU's resources, or the compiled-in copies when the importer gives
