@@ -286,17 +286,130 @@ def column(names, rows, name):
     return rows[:, names.index(name)]
 
 
+# --- the mapping of the master's true pose, written here again from the paper's formulas (for
+# tracking errors from the plants' true poses, as cosim/src/truth.rs computes them) ---
+
+CONTROLLER_JSON = ROOT / "teleop-core" / "data" / "controller.json"
+
+
+def _skew(w):
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _exp(w):
+    t = np.linalg.norm(w)
+    if t < 1e-12:
+        return np.eye(3) + _skew(w)
+    k = _skew(w / t)
+    return np.eye(3) + math.sin(t) * k + (1.0 - math.cos(t)) * k @ k
+
+
+def _log(r):
+    """Rotation vector of r, angle in [0, pi]: axis from the eigenvector of eigenvalue 1."""
+    c = min(1.0, max(-1.0, 0.5 * (np.trace(r) - 1.0)))
+    t = math.acos(c)
+    if t < 1e-9:
+        return 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    vals, vecs = np.linalg.eig(r)
+    axis = np.real(vecs[:, np.argmin(np.abs(vals - 1.0))])
+    axis /= np.linalg.norm(axis)
+    # The sign that turns by +t about the axis.
+    if np.linalg.norm(_exp(axis * t) - r) > np.linalg.norm(_exp(-axis * t) - r):
+        axis = -axis
+    return axis * t
+
+
+def _angle(a, b):
+    return float(np.linalg.norm(_log(a @ b.T)))
+
+
+def _rz(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _ry(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _zyz(r, alpha_hint):
+    """Craig's Z-Y-Z angles; at sin(beta) = 0 alpha keeps the hint."""
+    sb = math.hypot(r[2, 0], r[2, 1])
+    beta = math.atan2(sb, r[2, 2])
+    if sb > 1e-9:
+        return math.atan2(r[1, 2], r[0, 2]), beta, math.atan2(r[2, 1], -r[2, 0])
+    if r[2, 2] > 0:
+        return alpha_hint, 0.0, math.atan2(-r[0, 1], r[0, 0]) - alpha_hint
+    return alpha_hint, math.pi, math.atan2(r[0, 1], -r[0, 0]) + alpha_hint
+
+
+class TrueMapping:
+    """X_sd = X_sr + G_p (X_m - X_mr); R_sd by the SO(3) scaling (mode 2) or the paper's Z-Y-Z
+    differences (mode 1) in the mapping frames F_m, F_s (angles of R F, target R(e) F_s^T)."""
+
+    def __init__(self, scenario):
+        c = json.loads(CONTROLLER_JSON.read_text())
+        v = lambda name, default: default if scenario.value("controller", name) is None else scenario.value("controller", name)
+        self.gp = float(v("Gp", c["gp"]))
+        follows = v("Gr_follows_Gp", c["gr"] is None)
+        self.gr = self.gp if follows else float(v("Gr", c["gr"]))
+        self.mode = int(v("orientation_mode", c["orientation_mode"]))
+        frame = lambda key: np.array([[v(f"mapping.{key}[{3 * i + j + 1}]", c["mapping"][key][i][j]) for j in range(3)] for i in range(3)], float)
+        self.fm, self.fs = frame("frame_m"), frame("frame_s")
+
+    def anchor(self, xm, rm, xs, rs):
+        self.xm0, self.rm0, self.xs0, self.rs0 = xm, rm, xs, rs
+        self.em0 = _zyz(rm @ self.fm, 0.0)
+        self.es0 = _zyz(rs @ self.fs, 0.0)
+        self.alpha = self.em0[0]
+
+    def target(self, xm, rm):
+        x = self.xs0 + self.gp * (xm - self.xm0)
+        if self.mode == 2:
+            return x, _exp(self.gr * _log(rm @ self.rm0.T)) @ self.rs0
+        e = _zyz(rm @ self.fm, self.alpha)
+        self.alpha = e[0]
+        d = (_wrap(e[0] - self.em0[0]), e[1] - self.em0[1], _wrap(e[2] - self.em0[2]))
+        a, b, g = (self.es0[i] + self.gr * d[i] for i in range(3))
+        return x, _rz(a) @ _ry(b) @ _rz(g) @ self.fs.T
+
+
+def true_errors(scenario, names, rows):
+    """|x_sd - x_s| and the angle between R_sd and R_s per row, from master_arm.x/R and
+    chula3.x/R, the mapping anchored on the poses the controller's first enabled tick read."""
+    mode = column(names, rows, "controller.mode")
+    first = int(np.argmax(mode == 1))
+    assert mode[first] == 1 and np.all(mode[first:] == 1), "one anchor: enabled from then on"
+    vec = lambda comp, var, n: np.stack([column(names, rows, f"{comp}.{var}[{i}]") for i in range(1, n + 1)], axis=1)
+    xm, rm = vec("master_arm", "x", 3), vec("master_arm", "R", 9).reshape(-1, 3, 3)
+    xs, rs = vec("chula3", "x", 3), vec("chula3", "R", 9).reshape(-1, 3, 3)
+    k0 = max(first - 1, 0)
+    mapping = TrueMapping(scenario)
+    mapping.anchor(xm[k0], rm[k0], xs[k0], rs[k0])
+    pos, rot = np.zeros(len(rows)), np.zeros(len(rows))
+    for k in range(first, len(rows)):
+        x, r = mapping.target(xm[k], rm[k])
+        pos[k] = np.linalg.norm(x - xs[k])
+        rot[k] = _angle(r, rs[k])
+    return pos, rot
+
+
 def metrics(scenario, names, rows):
-    """The paper's metrics, computed here independently of the Rust code: max err.pos and
-    err.rot after the settling time; boundary reached (penetration within tolerance) and
-    kept (stays within until the end)."""
+    """The paper's metrics, computed here independently of the Rust code: max translation and
+    orientation errors after the settling time, from the plants' true poses (true_errors);
+    boundary reached (penetration within tolerance) and kept (stays within until the end)."""
     m = scenario.metrics
     t = column(names, rows, "time")
     out = {}
     after = t >= t[0] + m["settle"] - 1e-12
     if "tracking" in m and m["tracking"] is not None:
-        pos = column(names, rows, "controller.err.pos")[after]
-        rot = column(names, rows, "controller.err.rot")[after]
+        pos, rot = true_errors(scenario, names, rows)
+        pos, rot = pos[after], rot[after]
         b = m["tracking"]
         out["max_pos"] = float(np.max(pos))
         out["max_rot"] = float(np.max(rot))

@@ -53,6 +53,11 @@ def test_paper_scenario_meets_the_papers_bounds_through_fmpy(path):
     # Section 7: "the maximum error in translation and orientation are less than 5 mm and 5 degrees".
     assert m["max_pos"] < 0.005, m
     assert m["max_rot"] < math.radians(5.0), m
+    # The errors from the plants' true poses, mapped here in numpy, against the controller's
+    # own from its encoders: they differ by the encoders' resolution (measured 0.2 mm, 0.09 deg).
+    pos, rot = fmpy_cosim.true_errors(s, names, rows)
+    assert np.max(np.abs(pos - fmpy_cosim.column(names, rows, "controller.err.pos"))) < 0.5e-3
+    assert np.max(np.abs(rot - fmpy_cosim.column(names, rows, "controller.err.rot"))) < math.radians(0.25)
     t = fmpy_cosim.column(names, rows, "time")
     status = fmpy_cosim.column(names, rows, "controller.status").astype(int)
     assert not np.any(status & 1), "no non-finite inputs reached the controller"
