@@ -54,7 +54,7 @@ crate::coded! {
     #[derive(serde::Deserialize)]
     #[serde(try_from = "i32")]
     pub enum OrientationMode {
-        PaperZyz = 1, "paper_zyz", "the paper's Z-Y-Z Euler-angle scaling (singular at sin(beta) = 0)";
+        PaperZyz = 1, "paper_zyz", "the paper's Z-Y-Z Euler-angle scaling in the mapping frames mapping.frame_m, mapping.frame_s (singular at sin(beta) = 0, which the shipped frames keep off both homes)";
         So3 = 2, "so3", "scaling on SO(3) through exp/log (the default)";
     }
 }
