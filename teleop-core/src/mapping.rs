@@ -358,8 +358,9 @@ impl Mapping {
     }
 
     /// Whether this mapping can be one a controller with these gains and mode reached: the
-    /// same gains, mode and frames, anchors within the arms' reach (`master_reach`, `slave_reach`, m)
-    /// with orthonormal orientations, anchor angles within a turn. For restored states.
+    /// same gains, mode and frames, anchors within the arms' reach (`master_reach`,
+    /// `slave_reach`, m) with orthonormal orientations, anchor angles within a turn. For
+    /// restored states.
     pub fn consistent_with(&self, other: &Mapping, master_reach: f64, slave_reach: f64) -> bool {
         let rotation = |r: &Rot3| {
             let m = r.matrix();
