@@ -36,7 +36,7 @@
 use crate::control::{FrictionCompensation, Pid, PidGains, Stiction, StictionSettings};
 use crate::guidance::{WallError, WallSet, WallSpec};
 use crate::kinematics::{Chula3, IkError, MasterArm, MasterState};
-use crate::mapping::{Mapping, OrientationMode, PositionGain};
+use crate::mapping::{Mapping, MappingFrames, OrientationMode, PositionGain};
 use crate::math::{rot_to_row_major, rotation_angle, Pose, Vec3};
 pub use crate::tick::{Mode, Status, TickInputs, TickOutputs};
 use serde::Deserialize;
@@ -93,6 +93,9 @@ pub struct ControllerParams {
     pub slave_feedforward: SlaveFeedForward,
     /// The payload the controller assumes at the slave's tool point, kg.
     pub slave_payload: f64,
+    /// The mapping frames of the Z-Y-Z orientation mode (absent: identity, the paper's angles).
+    #[serde(default)]
+    pub mapping: MappingFrames,
 }
 
 #[cfg(feature = "std")]
@@ -129,6 +132,9 @@ impl crate::params::DataFile for ControllerParams {
             // The codes of SlaveFeedForward (a test holds them to its table).
             range("slave_feedforward", 0.0, 2.0),
             range("slave_payload", 0.0, 20.0),
+            // Entries of rotation matrices (MappingFrame checks that they are one).
+            range("frame_m", -1.0, 1.0),
+            range("frame_s", -1.0, 1.0),
         ]
     };
 }
@@ -230,11 +236,13 @@ impl Controller {
         let gr = params.gr.unwrap_or(params.gp);
         let pids = params.slave_pid.map(Pid::new);
         let models = ArmModels::new(&master, &slave, params.slave_payload)?;
+        let mut mapping = Mapping::new(PositionGain::scalar(params.gp), gr, mode);
+        mapping.set_frames(&params.mapping);
         Ok(Controller {
             master,
             slave,
             params,
-            mapping: Mapping::new(PositionGain::scalar(params.gp), gr, mode),
+            mapping,
             walls: WallSet::new(),
             pids,
             mode: Mode::Disabled,
@@ -267,6 +275,10 @@ impl Controller {
         }
         if params.slave_payload != self.models.payload() {
             self.models.set_payload(params.slave_payload)?;
+        }
+        if !params.mapping.same_as(&self.params.mapping) {
+            self.mapping.set_frames(&params.mapping);
+            self.reanchor = true;
         }
         for (pid, g) in self.pids.iter_mut().zip(&params.slave_pid) {
             pid.gains = *g;
@@ -416,7 +428,9 @@ impl Controller {
                     self.q_des = sol.q;
                     out.near = sol.near;
                     let v = self.mapping.affine().velocity_to_slave(&ms.v);
-                    let w = ms.w * self.mapping.gr();
+                    // The target's own angular velocity (not G_r w_m: in the Z-Y-Z mode the two
+                    // differ, and the PIDs' rate term would fight the target).
+                    let w = mapped.angular_rate * ms.w;
                     ref_twist = Some((v, w));
                 }
                 Err(IkError::JointLimits) => out.status |= Status::JOINT_LIMIT,
