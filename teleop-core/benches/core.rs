@@ -44,5 +44,30 @@ fn tick(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, kinematics, tick);
+/// The tick with the paper's cylinder in force and the stick pressed into it: the walls, their
+/// passivity check at the current pose and the energy observer run every tick.
+fn tick_in_contact(c: &mut Criterion) {
+    use teleop_core::guidance::spec::{WallSetSpec, PAPER_CYLINDER_JSON};
+    let mut ctl = Controller::from_defaults();
+    let walls = WallSetSpec::from_json(PAPER_CYLINDER_JSON).unwrap();
+    ctl.set_walls(walls.walls.as_slice()).unwrap();
+    let qm = ctl.master().params.home;
+    let qs = ctl.slave().home_joints().unwrap().q;
+    let theta = ctl.slave().five_bar().actuators_from_joints(&qs);
+    let mut inp = TickInputs { master_q: qm, slave_theta: theta, enable: true, ..Default::default() };
+    ctl.step(&inp);
+    let mut k = 0u32;
+    c.bench_function("controller_tick_wall_contact", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let s = (k % 1000) as f64 * 1e-5;
+            // d3 along x: 12-22 mm out, 2-12 mm beyond the 10 mm cylinder.
+            inp.master_q[2] = qm[2] + 0.012 + s;
+            inp.master_qd[2] = 0.01;
+            black_box(ctl.step(black_box(&inp)))
+        })
+    });
+}
+
+criterion_group!(benches, kinematics, tick, tick_in_contact);
 criterion_main!(benches);
