@@ -17,7 +17,7 @@
 //! The tick allocates nothing, locks nothing and logs nothing.
 
 use crate::control::{FrictionCompensation, Pid, PidGains};
-use crate::guidance::{WallError, WallSet, WallSpec};
+use crate::guidance::{stick_damping, PassivityReport, WallEnergy, WallError, WallSet, WallSpec};
 use crate::kinematics::{Chula3, IkError, MasterArm, MasterState};
 use crate::mapping::{Mapping, OrientationMode, PositionGain};
 use crate::math::{rot_to_row_major, rotation_angle, Pose, Vec3};
@@ -58,7 +58,9 @@ pub struct ControllerParams {
     pub master_friction: FrictionCompensation,
     /// Master free-space damping.
     pub master_damping: MasterDamping,
-    /// Physical damping of the master at the stick, N·s/m, for the walls' passivity check.
+    /// Physical damping at the stick that the joint friction model (`master_friction`) does
+    /// not hold (a damper on the handle, say), N·s/m; added to the joints' damping mapped to
+    /// the stick for the walls' passivity check. 0 when the model holds all there is.
     pub device_damping: f64,
     /// Damping of the least-squares solve for the slave's reference joint rates.
     pub reference_rate_damping: f64,
@@ -143,7 +145,9 @@ pub struct Controller {
     pids: [Pid; 6],
     mode: Mode,
     reanchor: bool,
-    walls_passive: bool,
+    /// The damping the walls and the free-space damper need, `K1 T / 2 + |K2| + B`, N·s/m.
+    wall_damping_needed: f64,
+    wall_energy: WallEnergy,
     q_des: [f64; 6],
 }
 
@@ -204,7 +208,8 @@ impl Controller {
             pids,
             mode: Mode::Disabled,
             reanchor: true,
-            walls_passive: true,
+            wall_damping_needed: 0.0,
+            wall_energy: WallEnergy::RESET,
             q_des: [0.0; 6],
         })
     }
@@ -230,7 +235,7 @@ impl Controller {
             pid.gains = *g;
         }
         self.params = params;
-        self.walls_passive = !self.walls.passivity(params.ts, params.device_damping).violated();
+        self.wall_damping_needed = self.damping_needed();
         Ok(())
     }
 
@@ -289,8 +294,27 @@ impl Controller {
     /// Replaces the virtual walls (slave workspace).
     pub fn set_walls(&mut self, walls: &[WallSpec]) -> Result<(), ParamError> {
         self.walls = WallSet::from_specs(walls).map_err(ParamError::Wall)?;
-        self.walls_passive = !self.walls.passivity(self.params.ts, self.params.device_damping).violated();
+        self.wall_damping_needed = self.damping_needed();
+        // New walls, a new energy account.
+        let stick = self.wall_energy.stick;
+        self.wall_energy.reset(&stick);
         Ok(())
+    }
+
+    /// The damping the walls' bound needs: theirs ([`WallSet::passivity`]) plus the
+    /// free-space damper's, a sampled virtual damper on the same velocity as `K2`
+    /// ([`crate::guidance::passivity`]).
+    fn damping_needed(&self) -> f64 {
+        self.walls.passivity(self.params.ts, 0.0).required + self.params.master_damping.translational
+    }
+
+    /// The walls' passivity at the master configuration with Jacobian `jacobian`: the bound's
+    /// `b` is the joints' viscous damping left after friction compensation, mapped to the stick
+    /// ([`stick_damping`], its smallest over directions), plus `device_damping`.
+    pub fn wall_passivity(&self, jacobian: &nalgebra::Matrix6<f64>) -> PassivityReport {
+        let b = stick_damping(jacobian, &self.params.master_friction.net_viscous()) + self.params.device_damping;
+        let required = self.wall_damping_needed;
+        PassivityReport { required, available: b, margin: b - required }
     }
 
     /// The walls in force.
@@ -334,7 +358,9 @@ impl Controller {
             r_s: rot_to_row_major(&slave_pose.r),
             ..TickOutputs::default()
         };
-        if !self.walls_passive {
+        // Walls only: without one nothing renders a force (and the free-space damper alone is
+        // no wall).
+        if !self.walls.is_empty() && self.wall_passivity(&ms.jacobian).violated() {
             out.status |= Status::WALL_NOT_PASSIVE;
         }
 
@@ -345,6 +371,7 @@ impl Controller {
             out.r_sd = out.r_s;
             out.slave_theta_des = inp.slave_theta;
             out.slave_q_des = q_s;
+            out.wall_energy = self.wall_energy.update(&ms.pose.p, &Vec3::zeros());
             return out;
         }
 
@@ -360,6 +387,8 @@ impl Controller {
             let held = self.slave.forward(&self.q_des);
             self.mapping.anchor(&ms.pose, &held);
             self.walls.reset_proxy();
+            // The walls' master-side surfaces moved: a new energy account.
+            self.wall_energy.reset(&ms.pose.p);
             self.reanchor = false;
         }
         self.mode = mode;
@@ -420,13 +449,16 @@ impl Controller {
         // Master: walls (only while the mapping is live), damping, friction compensation.
         let mut force = -ms.v * self.params.master_damping.translational;
         let moment = -ms.w * self.params.master_damping.rotational;
+        let mut wall_force = Vec3::zeros();
         if mode == Mode::Enabled {
             let contact = self.walls.evaluate(&ms.pose.p, &ms.v, &self.mapping.affine());
             force += contact.force;
+            wall_force = contact.force;
             out.wall_f = arr3(&contact.force);
             out.wall_contact = contact.contact;
             out.wall_penetration = contact.penetration;
         }
+        out.wall_energy = self.wall_energy.update(&ms.pose.p, &wall_force);
         let tau = self.master.joint_torques(&ms.jacobian, &force, &moment);
         let fc = self.params.master_friction.torques(&inp.master_qd);
         let m_ff = ff.master_joint_torques(&inp.master_q);
@@ -444,7 +476,8 @@ impl Controller {
     fn fault_outputs(&mut self, bits: Status) -> TickOutputs {
         self.mode = Mode::Disabled;
         self.reanchor = true;
-        TickOutputs { status: bits, ..TickOutputs::default() }
+        self.wall_energy.release();
+        TickOutputs { status: bits, wall_energy: self.wall_energy.energy, ..TickOutputs::default() }
     }
 
     /// The master's Cartesian state at `q`, `qd` (for reports and tests).

@@ -121,6 +121,9 @@ pub struct TickOutputs {
     pub wall_contact: bool,
     /// Deepest penetration of a wall, in the slave's workspace, m.
     pub wall_penetration: f64,
+    /// Energy the walls have given the stick since the walls were set or the mapping
+    /// anchored, J (> 0: the walls were active; [`crate::guidance::observer`]).
+    pub wall_energy: f64,
     /// Teleoperation mode.
     pub mode: Mode,
     /// Singularities the slave target is near.
@@ -148,6 +151,7 @@ impl Default for TickOutputs {
             wall_f: [0.0; 3],
             wall_contact: false,
             wall_penetration: 0.0,
+            wall_energy: 0.0,
             mode: Mode::Disabled,
             near: Singularities::default(),
             status: Status::empty(),
@@ -302,6 +306,12 @@ pub const OUTPUTS: &[Output] = &[
         "deepest wall penetration, slave workspace",
     )
     .unit("m", "mm"),
+    Output::reals(
+        "wall.energy",
+        |o| core::slice::from_mut(&mut o.wall_energy),
+        "energy the walls gave the stick since they were set or the mapping anchored (> 0: active)",
+    )
+    .unit("J", ""),
     Output::new("mode", Field::Mode(|o| &mut o.mode), "teleoperation mode"),
     Output::new("status", Field::Status(|o| &mut o.status), "0 ok"),
 ];

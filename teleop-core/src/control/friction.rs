@@ -84,6 +84,14 @@ impl FrictionCompensation {
         }
         t
     }
+
+    /// The viscous damping left at each joint, N·m·s/rad (N·s/m for joint 3): the model's,
+    /// less the share [`torques`](Self::torques) cancels, `(1 - fraction) viscous` (negative
+    /// when over-compensated). The Coulomb part left, `(1 - fraction) coulomb`, dissipates too
+    /// but is no viscous damping and is not counted.
+    pub fn net_viscous(&self) -> [f64; 6] {
+        self.joints.map(|j| (1.0 - self.fraction) * j.viscous)
+    }
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 use super::{Controller, Mode, ParamError};
 use crate::codes::Coded;
 use crate::control::PidMemory;
-use crate::guidance::ProxyState;
+use crate::guidance::{ProxyState, WallEnergy};
 use crate::mapping::Mapping;
 
 /// Visits the named values of a [`Snapshot`] ([`Snapshot::visit`]). A saver reads each value;
@@ -36,12 +36,14 @@ pub struct Snapshot {
     pub mapping: Mapping,
     /// The wall proxy.
     pub proxy: ProxyState,
+    /// The walls' energy account (the force held since the last tick included).
+    pub wall_energy: WallEnergy,
 }
 
 impl Snapshot {
     /// The layout of [`Snapshot::visit`]'s values: bumped whenever a field is added, removed
     /// or changes size, so a saved snapshot of another layout is refused (a test pins it).
-    pub const LAYOUT: u16 = 1;
+    pub const LAYOUT: u16 = 2;
 
     /// Walks every value, in a fixed order.
     pub fn visit(&mut self, v: &mut impl StateVisitor) {
@@ -56,6 +58,9 @@ impl Snapshot {
         self.mapping.visit(v);
         v.reals("proxy.position", self.proxy.position.as_mut_slice());
         v.flag("proxy.valid", &mut self.proxy.valid);
+        v.reals("wall.energy", core::slice::from_mut(&mut self.wall_energy.energy));
+        v.reals("wall.energy.force", self.wall_energy.force.as_mut_slice());
+        v.reals("wall.energy.stick", self.wall_energy.stick.as_mut_slice());
     }
 
     /// Whether every Real value is finite.
@@ -85,6 +90,7 @@ impl Controller {
             pids: self.pids.map(|p| p.memory()),
             mapping: self.mapping,
             proxy: self.walls.proxy_state(),
+            wall_energy: self.wall_energy,
         }
     }
 
@@ -92,7 +98,8 @@ impl Controller {
     /// refuses numbers that cannot be one, changing nothing: a value that is not finite, a
     /// target beyond the slave's plausible envelope, PID memories beyond their limits or the
     /// plausible rates, a mapping with other gains, anchors out of reach, a wall proxy
-    /// farther than the mapping can reach.
+    /// farther than the mapping can reach, a held wall force or stick point the walls and the
+    /// master cannot give.
     pub fn restore(&mut self, snap: &Snapshot) -> Result<(), ParamError> {
         let bad = |why| Err(ParamError::Invalid(why));
         if !snap.all_finite() {
@@ -115,6 +122,12 @@ impl Controller {
         if snap.proxy.position.norm() > slave_reach + 2.0 * snap.mapping.gp().0.norm() * master_reach {
             return bad("controller snapshot: the wall proxy is out of reach");
         }
+        if snap.wall_energy.stick.norm() > master_reach {
+            return bad("controller snapshot: the wall energy's stick point is beyond the master's reach");
+        }
+        if snap.wall_energy.force.norm() > self.wall_force_bound(&snap.mapping) {
+            return bad("controller snapshot: the held wall force is beyond what the walls can give");
+        }
         self.mode = snap.mode;
         self.reanchor = snap.reanchor;
         self.q_des = snap.q_des;
@@ -123,7 +136,23 @@ impl Controller {
         }
         self.mapping = snap.mapping;
         self.walls.set_proxy_state(snap.proxy);
+        self.wall_energy = snap.wall_energy;
         Ok(())
+    }
+
+    /// A bound of the wall force on a stick within the master's reach, N (loose: for checks
+    /// of restored states): every wall's `K1` times the largest master-side depth the map
+    /// allows (the slave's reach plus the mapped master workspace, back through `G_p^-1`) plus
+    /// its `K2` times the fastest stick (every joint at its plausible rate, a lever of the
+    /// reach, or 1 for the slider).
+    fn wall_force_bound(&self, mapping: &Mapping) -> f64 {
+        let (master_reach, slave_reach) = (self.master.reach(), self.slave.reach());
+        let gp = mapping.gp().0;
+        let gp_inv = gp.try_inverse().map_or(f64::INFINITY, |m| m.norm());
+        let depth = gp_inv * (slave_reach + 2.0 * gp.norm() * master_reach) + 2.0 * master_reach;
+        let speed = (1.0 + master_reach) * self.master.params.plausible.max_rate.iter().sum::<f64>();
+        let (k1, k2) = self.walls.iter().fold((0.0, 0.0), |(a, b), w| (a + w.gains.k1, b + w.gains.k2));
+        k1 * depth + k2 * speed
     }
 }
 
@@ -170,8 +199,11 @@ mod tests {
             ("mapping.last_alpha_m", 1),
             ("proxy.position", 3),
             ("proxy.valid", 1),
+            ("wall.energy", 1),
+            ("wall.energy.force", 3),
+            ("wall.energy.stick", 3),
         ];
-        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (1, &want[..]));
+        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (2, &want[..]));
     }
 
     #[test]

@@ -10,7 +10,8 @@
 //!   `grad_m phi = G_p^T grad_s phi` and the master's velocity.
 //! - [`set`]: up to [`MAX_WALLS`] walls; total force, contact, deepest penetration.
 //! - [`proxy`]: the god-object variant that does not pop through thin walls.
-//! - [`passivity`]: the Colgate–Schenkel bound `b > K1 T/2 + |K2|`.
+//! - [`passivity`]: the Colgate–Schenkel bound `b > K1 T/2 + |K2|`, the damping `b` at the stick.
+//! - [`observer`]: the energy the walls put into the stick (a passivity observer).
 //! - [`spec`]: the walls as JSON and as the FMU's `wall.*` parameters.
 //!
 //! # The paper's two experiments
@@ -63,6 +64,7 @@
 //! ```
 
 pub mod law;
+pub mod observer;
 pub mod passivity;
 pub mod proxy;
 pub mod ray;
@@ -72,7 +74,8 @@ pub mod spec;
 pub mod wall;
 
 pub use law::{wall_force, Side, WallForce, WallGains};
-pub use passivity::{max_passive_k1, passivity_margin, PassivityReport};
+pub use observer::WallEnergy;
+pub use passivity::{max_passive_k1, passivity_margin, stick_damping, PassivityReport};
 pub use proxy::ProxyState;
 pub use set::{GuidanceOutput, WallSet, MAX_WALLS};
 pub use shape::{Level, Shape, ShapeKind};
