@@ -46,8 +46,9 @@ fn a_record_that_is_not_one_of_this_build_is_refused_naming_it() {
     type EditFn = Box<dyn Fn(&mut Vec<u8>)>;
     let cases: Vec<(EditFn, &str)> = vec![
         (
-            Box::new(move |m| m[snap - 2] = 2),
-            "controller snapshot: the state holds record `controller snapshot` version 2, this build reads version 1",
+            // The next layout's number (1 then: the version is a u16, little-endian).
+            Box::new(move |m| m[snap - 2] = 3),
+            "controller snapshot: the state holds record `controller snapshot` version 3, this build reads version 2",
         ),
         (
             Box::new(move |m| m[snap..snap + 4].copy_from_slice(&7i32.to_le_bytes())),
@@ -65,7 +66,7 @@ fn a_record_that_is_not_one_of_this_build_is_refused_naming_it() {
             "parameters in force: value Real(1000000.0) for `Gp` is above max",
         ),
         (Box::new(|m| m.push(0)), "controller snapshot: 1 bytes left over after the last value"),
-        (Box::new(|m| m.truncate(m.len() - 1)), "controller snapshot: proxy.valid is truncated"),
+        (Box::new(|m| m.truncate(m.len() - 1)), "controller snapshot: wall.energy.stick is truncated"),
         (Box::new(|m| m[0] = 3), "controller state: the state holds record `con` version"),
     ];
     for (edit, why) in cases {

@@ -32,6 +32,7 @@ const DEG: &[DisplayUnitDef] = &[DisplayUnitDef { name: "deg", factor: DEG_PER_R
 const MM_S: &[DisplayUnitDef] = &[DisplayUnitDef { name: "mm/s", factor: 1000.0 }];
 const DEG_S: &[DisplayUnitDef] = &[DisplayUnitDef { name: "deg/s", factor: DEG_PER_RAD }];
 const N_MM: &[DisplayUnitDef] = &[DisplayUnitDef { name: "N/mm", factor: 0.001 }];
+const MJ: &[DisplayUnitDef] = &[DisplayUnitDef { name: "mJ", factor: 1000.0 }];
 
 /// Every unit this project's FMUs use. A variable naming another unit is refused, so the
 /// table stays honest; add a line here when a new one is needed.
@@ -52,6 +53,8 @@ pub const UNITS: &[UnitDef] = &[
     UnitDef { name: "rad/s2", base: [0, 0, -2, 0, 0, 0, 0, 1], display: &[] },
     UnitDef { name: "kg.m2", base: [1, 2, 0, 0, 0, 0, 0, 0], display: &[] },
     UnitDef { name: "1/s", base: [0, 0, -1, 0, 0, 0, 0, 0], display: &[] },
+    // Energy (the controller's wall.energy); the same base as N.m, a torque.
+    UnitDef { name: "J", base: [1, 2, -2, 0, 0, 0, 0, 0], display: MJ },
 ];
 
 /// The definition of `name`, if it is in [`UNITS`].

@@ -311,7 +311,7 @@ pub const OUTPUTS: &[Output] = &[
         |o| core::slice::from_mut(&mut o.wall_energy),
         "energy the walls gave the stick since they were set or the mapping anchored (> 0: active)",
     )
-    .unit("J", ""),
+    .unit("J", "mJ"),
     Output::new("mode", Field::Mode(|o| &mut o.mode), "teleoperation mode"),
     Output::new("status", Field::Status(|o| &mut o.status), "0 ok"),
 ];
