@@ -1,6 +1,7 @@
 //! The paper's figures of merit, from the controller's FMI outputs only: tracking errors
 //! (`err.pos` = |x_sd - x_s|, `err.rot`) and the virtual boundary (`wall.penetration`,
-//! `wall.contact`, and `x_sd` against the boundary's geometry as the scenario sets it).
+//! `wall.contact`, and `x_sd` against the boundary's geometry as the scenario sets it), and the
+//! walls' passivity observer (`wall.energy`, > 0: the walls gave the stick energy).
 
 use crate::error::{Error, Result};
 use crate::scenario::{BoundarySpec, MetricsSpec, Scenario, TrackingSpec};
@@ -16,6 +17,8 @@ pub mod signals {
     pub const PENETRATION: &str = "controller.wall.penetration";
     /// The stick is beyond a wall.
     pub const CONTACT: &str = "controller.wall.contact";
+    /// Energy the walls gave the stick, J.
+    pub const ENERGY: &str = "controller.wall.energy";
     /// Desired slave position (the mapped stick point), m.
     pub const X_SD: [&str; 3] = ["controller.x_sd[1]", "controller.x_sd[2]", "controller.x_sd[3]"];
     /// Slave tool position, m.
@@ -56,6 +59,10 @@ pub struct Boundary {
     pub max_outside_after: f64,
     /// Share of the time after `reached_at` with `wall.contact` true.
     pub contact_share: f64,
+    /// Largest energy the walls gave the stick over the run, J (0 if they only took).
+    pub energy_max: f64,
+    /// The walls' energy at the end of the run, J.
+    pub energy_end: f64,
     /// Started outside, reached in time, kept.
     pub pass: bool,
 }
@@ -158,6 +165,7 @@ pub fn boundary(trace: &Trace, settle: f64, region: &Region, spec: &BoundarySpec
     let time = trace.column("time")?;
     let pen = trace.column(signals::PENETRATION)?;
     let contact = trace.column(signals::CONTACT)?;
+    let energy = trace.column(signals::ENERGY)?;
     let xs: Vec<Vec<f64>> = signals::X_SD.iter().map(|n| trace.column(n)).collect::<Result<_>>()?;
     let t0 = time.first().copied().unwrap_or(0.0);
     let early = after(&time, t0 + 0.010).max(1).min(pen.len());
@@ -184,6 +192,8 @@ pub fn boundary(trace: &Trace, settle: f64, region: &Region, spec: &BoundarySpec
         max_after_settle,
         max_outside_after,
         contact_share,
+        energy_max: energy.iter().copied().fold(0.0, f64::max),
+        energy_end: energy.last().copied().unwrap_or(0.0),
         pass,
     })
 }

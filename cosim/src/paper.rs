@@ -100,6 +100,7 @@ pub fn header() -> Vec<String> {
         "boundary reached (s)",
         "kept",
         "max penetration after settle (mm)",
+        "max wall energy (mJ)",
         "result",
     ]
     .map(String::from)
@@ -117,13 +118,14 @@ pub fn row(s: &Scenario, o: &Outcome) -> Vec<String> {
         ),
         _ => (String::new(), String::new(), String::new()),
     };
-    let (reached, kept, pen) = match o.boundary {
+    let (reached, kept, pen, energy) = match o.boundary {
         Some(b) => (
             b.reached_at.map_or("never".into(), |t| format!("{t:.3}")),
             if b.kept { "yes" } else { "no" }.to_owned(),
             format!("{:.3}", b.max_after_settle * 1e3),
+            format!("{:.3}", b.energy_max * 1e3),
         ),
-        None => (String::new(), String::new(), String::new()),
+        None => (String::new(), String::new(), String::new(), String::new()),
     };
     vec![
         s.name.clone(),
@@ -135,6 +137,7 @@ pub fn row(s: &Scenario, o: &Outcome) -> Vec<String> {
         reached,
         kept,
         pen,
+        energy,
         if o.pass() { "ok" } else { "FAIL" }.into(),
     ]
 }

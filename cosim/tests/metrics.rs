@@ -83,6 +83,8 @@ fn decay(tau: f64, d0: f64, bump: Option<(f64, f64)>) -> Trace {
             (signals::X_SD[0], p[0]),
             (signals::X_SD[1], p[1]),
             (signals::X_SD[2], p[2]),
+            // The walls' energy: a 2 mJ bump at t = 1 s on a slow loss of 1 mJ per second.
+            (signals::ENERGY, 0.002 * (-((t - 1.0) / 0.05).powi(2)).exp() - 0.001 * t),
         ]
     })
 }
@@ -100,6 +102,13 @@ fn boundary_reached_at_the_analytic_time_and_kept() {
     assert!(b.max_after <= 0.0005);
     assert!((b.max_after_settle - 0.005 * (-0.5f64 / 0.2).exp()).abs() < 1e-12, "the value at t = 0.5 s");
     assert!((b.max_outside_after - b.max_after).abs() < 1e-12, "geometry and penetration agree");
+    // The largest energy: the bump's peak 2 mJ less the 1 mJ lost by t = 1 s, just before it
+    // (d/dt = 0 at t = 1 - 0.05^2 * 0.001 / (2 * 0.002)); at the end, 3 s of loss.
+    let t_peak = 1.0 - 0.05f64.powi(2) * 0.001 / (2.0 * 0.002);
+    let peak = 0.002 * (-((t_peak - 1.0) / 0.05f64).powi(2)).exp() - 0.001 * t_peak;
+    // On the 1 ms grid: within the bump's change over a tick of its peak.
+    assert!(b.energy_max <= peak && peak - b.energy_max < 2e-7, "{} vs {peak}", b.energy_max);
+    assert!((b.energy_end + 0.003).abs() < 1e-12, "{}", b.energy_end);
     // Leaving again later: not kept.
     let out = boundary(&decay(0.2, 0.005, Some((2.5, 0.002))), 0.5, &CYL, &spec).unwrap();
     assert!(out.reached_at.is_some() && !out.kept && !out.pass);
