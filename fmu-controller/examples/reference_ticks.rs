@@ -60,6 +60,7 @@ fn output_line(o: &TickOutputs) -> serde_json::Value {
         "x_sd": o.x_sd, "r_sd": o.r_sd, "x_m": o.x_m, "r_m": o.r_m, "x_s": o.x_s, "r_s": o.r_s,
         "err_pos": o.err_pos, "err_rot": o.err_rot,
         "wall_f": o.wall_f, "wall_contact": o.wall_contact, "wall_penetration": o.wall_penetration,
+        "wall_energy": o.wall_energy,
         "mode": i32::from(o.mode), "near": o.near.bits(), "status": o.status.bits(),
         "euler_m": o.euler_m(), "euler_sd": o.euler_sd(), "euler_s": o.euler_s(),
     })

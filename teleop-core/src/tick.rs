@@ -44,7 +44,7 @@ crate::flags! {
         UNREACHABLE = 2, "unreachable", "target unreachable (held)";
         JOINT_LIMIT = 4, "joint_limit", "beyond joint limits (held)";
         NEAR_SINGULARITY = 8, "near_singularity", "near a singularity";
-        WALL_NOT_PASSIVE = 16, "wall_not_passive", "walls not passive";
+        WALL_NOT_PASSIVE = 16, "wall_not_passive", "walls not passive at this pose (stick damping <= K1 Ts/2 + K2 + free-space damping)";
         MASTER_SATURATED = 32, "master_saturated", "master torque saturated";
         SLAVE_SATURATED = 64, "slave_saturated", "slave torque saturated";
         EULER_DEGENERATE = 128, "euler_degenerate", "Z-Y-Z mapping degenerate";

@@ -85,7 +85,8 @@ REAL_OUTPUTS = {"master_tau": ("master.tau", 6), "slave_tau": ("slave.tau", 6),
                 "x_sd": ("x_sd", 3), "r_sd": ("R_sd", 9), "x_m": ("x_m", 3), "r_m": ("R_m", 9),
                 "x_s": ("x_s", 3), "r_s": ("R_s", 9), "err_pos": ("err.pos", None),
                 "err_rot": ("err.rot", None), "wall_f": ("wall.F", 3),
-                "wall_penetration": ("wall.penetration", None), "euler_m": ("euler_m", 3),
+                "wall_penetration": ("wall.penetration", None), "wall_energy": ("wall.energy", None),
+                "euler_m": ("euler_m", 3),
                 "euler_sd": ("euler_sd", 3), "euler_s": ("euler_s", 3)}
 # FMU parameters a script line may change, with the reference program's names.
 LINE_PARAMETERS = {"gp": "Gp"}
@@ -443,7 +444,9 @@ def test_the_papers_cylinder_pushes_back_with_j_transpose_f(ctl, io, reference, 
         if dist < r:
             assert o["wall_f"] == [0.0, 0.0, 0.0]
     held = out[-1]
-    assert held["wall_contact"] and held["status"] & 16 == 0
+    # Bit 16: the paper's wall needs K1 Ts / 2 + K2 = 1.5 N.s/m (and the free-space damper's
+    # 2 N.s/m) of physical damping; the modelled master has a few mN.s/m at the stick.
+    assert held["wall_contact"] and held["status"] & 16 == 16
     d = [held["x_sd"][i] - c[i] for i in range(3)]
     dist = math.hypot(d[0], d[1])
     assert dist == pytest.approx(0.015, abs=1e-9)
