@@ -244,7 +244,7 @@ fn bit_16_is_set_exactly_where_the_check_fails_at_the_pose() {
         let out = ctl.step(&inp);
         let q = inp.master_q;
         let b = extra + min_over_directions(&fd_jacobian(&arm, &q), &[net[0], net[1], net[2]]);
-        let fails = !(b > spec.k1 * TS / 2.0);
+        let fails = b <= spec.k1 * TS / 2.0;
         if (b - spec.k1 * TS / 2.0).abs() < 1e-9 {
             continue; // on the bound, within the reference's precision
         }

@@ -116,7 +116,8 @@ pub fn stick_damping(jacobian: &Matrix6<f64>, joint_damping: &[f64; 6]) -> f64 {
     let (mut moving, mut moving_count) = ([0usize; 3], 0usize);
     for (i, &b) in joint_damping.iter().enumerate() {
         let c = column(i);
-        if !(c.norm_squared() > STILL_COLUMN * scale) {
+        // (A zero Jacobian gives scale 0: no joint moves the stick.)
+        if c.norm_squared() <= STILL_COLUMN * scale {
             continue;
         }
         if let Some(slot) = moving.get_mut(moving_count) {
