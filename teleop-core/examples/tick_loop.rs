@@ -1,11 +1,19 @@
 //! Runs the controller tick N times on a moving master (default 100 000), for instruction
-//! counting: `valgrind --tool=callgrind target/release/examples/tick_loop 100000`.
+//! counting: `valgrind --tool=callgrind target/release/examples/tick_loop 100000`; with a
+//! second argument `wall`, the paper's cylinder is in force and the stick pressed 2-12 mm into
+//! it (the walls, their passivity check and the energy observer every tick).
 use std::hint::black_box;
 use teleop_core::{Controller, TickInputs};
 
 fn main() {
     let n: u32 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100_000);
+    let wall = std::env::args().nth(2).is_some_and(|a| a == "wall");
     let mut ctl = Controller::from_defaults();
+    if wall {
+        use teleop_core::guidance::spec::{WallSetSpec, PAPER_CYLINDER_JSON};
+        let walls = WallSetSpec::from_json(PAPER_CYLINDER_JSON).expect("the shipped wall file parses");
+        ctl.set_walls(walls.walls.as_slice()).expect("the paper's wall is valid");
+    }
     let qm = ctl.master().params.home;
     let qs = ctl.slave().home_joints().unwrap().q;
     let theta = ctl.slave().five_bar().actuators_from_joints(&qs);
@@ -14,7 +22,8 @@ fn main() {
     for k in 0..n {
         let s = (k % 1000) as f64 * 1e-5;
         inp.master_q[0] = qm[0] + s;
-        inp.master_q[2] = qm[2] + s;
+        // d3 along x: with the wall, 12-22 mm out, 2-12 mm beyond the 10 mm cylinder.
+        inp.master_q[2] = qm[2] + s + if wall { 0.012 } else { 0.0 };
         inp.master_qd[0] = 0.01;
         acc += black_box(ctl.step(black_box(&inp))).slave_tau[0];
     }
