@@ -293,11 +293,15 @@ impl Controller {
 
     /// Replaces the virtual walls (slave workspace).
     pub fn set_walls(&mut self, walls: &[WallSpec]) -> Result<(), ParamError> {
-        self.walls = WallSet::from_specs(walls).map_err(ParamError::Wall)?;
+        let walls = WallSet::from_specs(walls).map_err(ParamError::Wall)?;
+        // Other walls, a new energy account (the FMU sets its walls again with every tunable
+        // change: the same walls keep theirs).
+        if !walls.iter().eq(self.walls.iter()) {
+            let stick = self.wall_energy.stick;
+            self.wall_energy.reset(&stick);
+        }
+        self.walls = walls;
         self.wall_damping_needed = self.damping_needed();
-        // New walls, a new energy account.
-        let stick = self.wall_energy.stick;
-        self.wall_energy.reset(&stick);
         Ok(())
     }
 

@@ -346,8 +346,12 @@ fn the_observer_restarts_with_new_walls_and_a_new_anchor_and_survives_a_snapshot
     nan.wall_energy.energy = f64::NAN;
     assert!(ctl.restore(&nan).is_err());
     assert_eq!(ctl.snapshot(), before);
-    // New walls: a new account.
+    // The same walls again (as the FMU sets them with any tunable change): the account goes on.
+    let kept = ctl.snapshot().wall_energy;
     ctl.set_walls(&[wall]).unwrap();
+    assert_eq!(ctl.snapshot().wall_energy, kept);
+    // Other walls: a new account.
+    ctl.set_walls(&[plane_wall(2000.0, 1.0)]).unwrap();
     inp.master_q[2] = d0;
     assert_eq!(ctl.step(&inp).wall_energy, 0.0);
     run(&mut ctl, &mut inp, 0..150);
