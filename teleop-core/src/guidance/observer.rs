@@ -11,9 +11,9 @@
 //! have taken. A continuous spring wall keeps `E = -K1 dr^2 / 2 <= 0` and returns to 0 when the
 //! stick leaves; the sampled spring pushed in and out at constant speed `u` to depth `d` ends a
 //! cycle at `E = +K1 T u d`, the hold's energy that the device's damping `b` (dissipating
-//! `2 b u d` over the cycle) absorbs exactly when `b >= K1 T / 2`; a wall damping `K2` on
-//! the way in takes `K2 u d` back. The force is the one commanded (before the master's torque
-//! limits).
+//! `2 b u d` over the cycle) absorbs exactly when `b >= K1 T / 2`; a one-sided wall damping
+//! `K2` takes about `K2 u d` back on the way in. The force is the one commanded (before the
+//! master's torque limits).
 
 use crate::math::Vec3;
 
