@@ -34,7 +34,7 @@
 //! The tick allocates nothing, locks nothing and logs nothing.
 
 use crate::control::{FrictionCompensation, Pid, PidGains, Stiction, StictionSettings};
-use crate::guidance::{WallError, WallSet, WallSpec};
+use crate::guidance::{stick_damping, PassivityReport, WallEnergy, WallError, WallSet, WallSpec};
 use crate::kinematics::{Chula3, IkError, MasterArm, MasterState};
 use crate::mapping::{Mapping, MappingFrames, OrientationMode, PositionGain};
 use crate::math::{rot_to_row_major, rotation_angle, Pose, Vec3};
@@ -80,7 +80,9 @@ pub struct ControllerParams {
     pub master_stiction: StictionSettings,
     /// Master free-space damping.
     pub master_damping: MasterDamping,
-    /// Physical damping of the master at the stick, N·s/m, for the walls' passivity check.
+    /// Physical damping at the stick that the joint friction model (`master_friction`) does
+    /// not hold (a damper on the handle, say), N·s/m; added to the joints' damping mapped to
+    /// the stick for the walls' passivity check. 0 when the model holds all there is.
     pub device_damping: f64,
     /// Damping of the least-squares solve for the slave's reference joint rates.
     pub reference_rate_damping: f64,
@@ -169,7 +171,9 @@ pub struct Controller {
     pids: [Pid; 6],
     mode: Mode,
     reanchor: bool,
-    walls_passive: bool,
+    /// The damping the walls and the free-space damper need, `K1 T / 2 + |K2| + B`, N·s/m.
+    wall_damping_needed: f64,
+    wall_energy: WallEnergy,
     /// The slave's target joint angles (the mapped target, or the pose held).
     q_des: [f64; 6],
     /// Whether `q_des` is a target the PIDs hold: false until the first good tick, and after
@@ -247,7 +251,8 @@ impl Controller {
             pids,
             mode: Mode::Disabled,
             reanchor: true,
-            walls_passive: true,
+            wall_damping_needed: 0.0,
+            wall_energy: WallEnergy::RESET,
             q_des: [0.0; 6],
             holding: false,
             thetad_des: [0.0; 6],
@@ -284,7 +289,7 @@ impl Controller {
             pid.gains = *g;
         }
         self.params = params;
-        self.walls_passive = !self.walls.passivity(params.ts, params.device_damping).violated();
+        self.wall_damping_needed = self.damping_needed();
         Ok(())
     }
 
@@ -347,9 +352,32 @@ impl Controller {
 
     /// Replaces the virtual walls (slave workspace).
     pub fn set_walls(&mut self, walls: &[WallSpec]) -> Result<(), ParamError> {
-        self.walls = WallSet::from_specs(walls).map_err(ParamError::Wall)?;
-        self.walls_passive = !self.walls.passivity(self.params.ts, self.params.device_damping).violated();
+        let walls = WallSet::from_specs(walls).map_err(ParamError::Wall)?;
+        // Other walls, a new energy account (the FMU sets its walls again with every tunable
+        // change: the same walls keep theirs).
+        if !walls.iter().eq(self.walls.iter()) {
+            let stick = self.wall_energy.stick;
+            self.wall_energy.reset(&stick);
+        }
+        self.walls = walls;
+        self.wall_damping_needed = self.damping_needed();
         Ok(())
+    }
+
+    /// The damping the walls' bound needs: theirs ([`WallSet::passivity`]) plus the
+    /// free-space damper's, a sampled virtual damper on the same velocity as `K2`
+    /// ([`crate::guidance::passivity`]).
+    fn damping_needed(&self) -> f64 {
+        self.walls.passivity(self.params.ts, 0.0).required + self.params.master_damping.translational
+    }
+
+    /// The walls' passivity at the master configuration with Jacobian `jacobian`: the bound's
+    /// `b` is the joints' viscous damping left after friction compensation, mapped to the stick
+    /// ([`stick_damping`], its smallest over directions), plus `device_damping`.
+    pub fn wall_passivity(&self, jacobian: &nalgebra::Matrix6<f64>) -> PassivityReport {
+        let b = stick_damping(jacobian, &self.params.master_friction.net_viscous()) + self.params.device_damping;
+        let required = self.wall_damping_needed;
+        PassivityReport { required, available: b, margin: b - required }
     }
 
     /// The walls in force.
@@ -388,7 +416,9 @@ impl Controller {
             r_s: rot_to_row_major(&slave_pose.r),
             ..TickOutputs::default()
         };
-        if !self.walls_passive {
+        // Walls only: without one nothing renders a force (and the free-space damper alone is
+        // no wall).
+        if !self.walls.is_empty() && self.wall_passivity(&ms.jacobian).violated() {
             out.status |= Status::WALL_NOT_PASSIVE;
         }
 
@@ -412,6 +442,8 @@ impl Controller {
             let held = self.slave.forward(&self.q_des);
             self.mapping.anchor(&ms.pose, &held);
             self.walls.reset_proxy();
+            // The walls' master-side surfaces moved: a new energy account.
+            self.wall_energy.reset(&ms.pose.p);
             self.reanchor = false;
         }
         self.mode = mode;
@@ -482,13 +514,16 @@ impl Controller {
         // Master: walls (only while the mapping is live), damping, friction compensation.
         let mut force = -ms.v * self.params.master_damping.translational;
         let moment = -ms.w * self.params.master_damping.rotational;
+        let mut wall_force = Vec3::zeros();
         if mode == Mode::Enabled {
             let contact = self.walls.evaluate(&ms.pose.p, &ms.v, &self.mapping.affine());
             force += contact.force;
+            wall_force = contact.force;
             out.wall_f = arr3(&contact.force);
             out.wall_contact = contact.contact;
             out.wall_penetration = contact.penetration;
         }
+        out.wall_energy = self.wall_energy.update(&ms.pose.p, &wall_force);
         let tau = self.master.joint_torques(&ms.jacobian, &force, &moment);
         let fc = match mode {
             // Disabled, the master's own friction helps the stick stay where it was left.
@@ -524,7 +559,8 @@ impl Controller {
         // holds where the slave is then measured.
         self.holding = false;
         self.stiction.release();
-        TickOutputs { status: bits, ..TickOutputs::default() }
+        self.wall_energy.release();
+        TickOutputs { status: bits, wall_energy: self.wall_energy.energy, ..TickOutputs::default() }
     }
 
     /// The feed-forward of a slave held at rest at actuator angles `theta`: its gravity (arm
