@@ -14,10 +14,17 @@ use teleop_core::math::{rot_from_row_major, rotation_angle, so3_exp, Pose, Vec3}
 
 const G: f64 = 9.81;
 
+/// The master's exact model (rig off) with `edit` applied: these tests hold the model to
+/// closed forms of the nominal numbers.
 fn master_with(edit: impl FnOnce(&mut MasterArmData)) -> MasterArmPlant {
     let mut data = defaults::master_arm();
     edit(&mut data);
-    MasterArmPlant::new(teleop_core::params::defaults::master_arm(), data).expect("master data")
+    MasterArmPlant::new(teleop_core::params::defaults::master_arm(), data, false).expect("master data")
+}
+
+/// The Chula III's exact model (rig off) with `payload` kg at the tool point.
+fn chula3_exact(payload: f64) -> Chula3Plant {
+    Chula3Plant::new(teleop_core::params::defaults::chula3(), defaults::chula3(), payload, false).expect("slave data")
 }
 
 fn lossless_friction() -> [JointFriction; 6] {
@@ -65,6 +72,8 @@ fn energy_is_conserved_without_losses() {
                 d
             },
             2.0,
+            // The exact model, as the master's (energy is conserved on the rig too).
+            false,
         )
         .expect("slave data");
         let theta = slave.home_actuators();
@@ -131,7 +140,10 @@ fn master_gravity_torque_at_home_is_the_weight_times_the_lever() {
 
 #[test]
 fn counterbalanced_master_stays_put_under_zero_inputs() {
-    let mut master = MasterArmPlant::from_defaults();
+    // The true rig, fully balanced (the shipped counterweights balance 0.9 of it).
+    let mut data = defaults::master_arm();
+    data.counterbalance = 1.0;
+    let mut master = MasterArmPlant::new(teleop_core::params::defaults::master_arm(), data, true).expect("master");
     let q0 = [0.3, 1.2, 0.45, 0.5, -0.4, 0.7];
     master.set_state(JointState { q: q0, qd: [0.0; 6] });
     for _ in 0..10_000 {
@@ -158,11 +170,12 @@ fn holding_torque_grows_with_the_payload_by_its_weight_times_the_lever() {
     // Law of cosines: angle between the shoulder-wrist line and the upper arm.
     let a = ((p.upper_arm.powi(2) + d * d - p.forearm.powi(2)) / (2.0 * p.upper_arm * d)).acos();
     let elbow_x = p.upper_arm * (dz.atan2(dx) + a).cos();
-    let empty = Chula3Plant::from_defaults(0.0).expect("no payload");
+    // The exact model: the levers are the nominal geometry's, the payload at the tool point.
+    let empty = chula3_exact(0.0);
     let home = empty.home_actuators();
     let base = empty.holding_torques(&home);
     for mass in [0.5, 2.0, 5.0] {
-        let loaded = Chula3Plant::from_defaults(mass).expect("payload").holding_torques(&home);
+        let loaded = chula3_exact(mass).holding_torques(&home);
         let added: [f64; 6] = core::array::from_fn(|i| loaded[i] - base[i]);
         let expect = [0.0, -mass * G * elbow_x, -mass * G * (tool.x - elbow_x), 0.0, 0.0, 0.0];
         for i in 0..6 {

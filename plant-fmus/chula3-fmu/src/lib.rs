@@ -1,14 +1,17 @@
 //! The `chula3` FMU: the Chula III slave of `plant_fmus::models` as an FMI 2.0 co-simulation
 //! slave, with the variables of the interface contract (`docs/interface.md`), among them
-//! `h_internal`, `integrator` and the outputs `q` (DH joint angles), `limits` and `saturated`.
+//! `rig`, `h_internal`, `integrator` and the outputs `q` (DH joint angles), `limits` and
+//! `saturated`.
 //!
 //! Inputs are the actuator torques at the link side (joint 3: the five-bar's forearm
 //! actuator), clamped at the drives' limits; outputs are actuator angles as the encoders read
-//! them, true rates and the tool pose from the true state. Each `fmi2DoStep(t, h)` integrates
+//! them, true rates and the tool pose from the true state and geometry. `rig` (fixed, default
+//! true) makes the plant the true rig of its data file's `rig` object, false the nominal model
+//! exactly. Each `fmi2DoStep(t, h)` integrates
 //! `ceil(h / h_internal)` equal steps (ROS2 by default, RK4 if `integrator` = 2) with the
-//! inputs held. The payload (kg, at the tool
-//! point) is fixed at initialization; the hidden state saved with the FMU state is the
-//! payload in force and the true actuator state.
+//! inputs held. The payload (kg; at the tool point in the nominal model, at the rig's
+//! `payload_com` on the true rig) is fixed at initialization; the hidden state saved with the
+//! FMU state is the payload and the rig in force and the true actuator state.
 //!
 //! One step takes at most [`MAX_INTERNAL_STEPS`] internal steps (10 s at the default 1 ms): a
 //! longer `h` is refused with fmi2Error and changes nothing. Start values and restored states
@@ -29,14 +32,15 @@ use plant_fmus::models::{Chula3Data, Chula3Plant, Integrator};
 use teleop_core::kinematics::Chula3Params;
 use teleop_core::params::CHULA3_JSON;
 
-/// The model's own FMU-state bytes: the payload in force and the true joint state.
-const STATE: Record = Record { tag: "Chula III state", version: 1 };
+/// The model's own FMU-state bytes: the payload and the rig in force and the true joint state.
+const STATE: Record = Record { tag: "Chula III state", version: 2 };
 
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
 pub struct Chula3Fmu {
     time: f64,
     tau: [f64; 6],
     payload: f64,
+    rig: bool,
     theta0: [f64; 6],
     h_internal: f64,
     integrator: i32,
@@ -67,11 +71,12 @@ impl Chula3Fmu {
         check_plausible(what, arm.plausible(&arm.five_bar().joints_from_actuators(theta), thetad), theta, thetad)
     }
 
-    /// The plant for `payload`, rebuilt only when it changes (a new chain allocates).
-    fn with_payload(&mut self, payload: f64) -> Result<(), String> {
-        if payload != self.plant.payload() {
+    /// The plant for `payload` and `rig`, rebuilt only when either changes (a new chain
+    /// allocates).
+    fn with_payload(&mut self, payload: f64, rig: bool) -> Result<(), String> {
+        if payload != self.plant.payload() || rig != self.plant.rig() {
             let state = *self.plant.state();
-            self.plant = Chula3Plant::new(self.geometry, self.data, payload).map_err(|e| e.to_string())?;
+            self.plant = Chula3Plant::new(self.geometry, self.data, payload, rig).map_err(|e| e.to_string())?;
             self.plant.set_state(state);
         }
         let integrator = Integrator::from_fmu(self.integrator)?;
@@ -106,7 +111,10 @@ impl Model for Chula3Fmu {
             .min(0.0)
             .max(20.0)
             .unit("kg")
-            .describe("point mass held at the tool point");
+            .describe("payload mass: a point mass at the tool point (rig = false) or at the rig's payload_com");
+        t.boolean("rig", |m| &mut m.rig).parameter().fixed().start(true).describe(
+            "true: the true rig (gear friction, link masses, lengths, joint zeros and the payload's centre of mass deviate from the nominal model as the data file's rig object says); false: the nominal model exactly",
+        );
         t.real_array("theta0", |m| &mut m.theta0)
             .parameter()
             .start_each(&home)
@@ -152,11 +160,12 @@ impl Model for Chula3Fmu {
         let dir = setup.resource_dir;
         let geometry: Chula3Params = load_or(dir, "chula3.json", CHULA3_JSON).map_err(|e| e.to_string())?;
         let data: Chula3Data = load_or(dir, "chula3_dynamics.json", CHULA3_DYNAMICS_JSON).map_err(|e| e.to_string())?;
-        let plant = Chula3Plant::new(geometry, data, data.payload).map_err(|e| e.to_string())?;
+        let plant = Chula3Plant::new(geometry, data, data.payload, true).map_err(|e| e.to_string())?;
         Ok(Chula3Fmu {
             time: 0.0,
             tau: [0.0; 6],
             payload: data.payload,
+            rig: true,
             theta0: [0.0; 6],
             h_internal: data.integration.h_internal,
             integrator: data.integration.integrator.code(),
@@ -175,7 +184,7 @@ impl Model for Chula3Fmu {
 
     fn initialize(&mut self, _: &Experiment) -> Result<(), String> {
         self.check_parameters()?;
-        self.with_payload(self.payload)?;
+        self.with_payload(self.payload, self.rig)?;
         self.plant.set_state(JointState { q: self.theta0, qd: [0.0; 6] });
         self.publish();
         Ok(())
@@ -201,21 +210,20 @@ impl Model for Chula3Fmu {
 
     fn save_state(&self, out: &mut Vec<u8>) {
         let s = self.plant.state();
-        Writer::new(out, STATE).f64(self.plant.payload()).f64s(&s.q).f64s(&s.qd);
+        Writer::new(out, STATE).f64(self.plant.payload()).bool(self.plant.rig()).f64s(&s.q).f64s(&s.qd);
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let mut r = Reader::new(bytes, STATE)?;
         let payload = r.f64("payload in force")?;
+        let rig = r.bool("rig in force")?;
         let state = JointState { q: r.f64s("q")?, qd: r.f64s("qd")? };
         r.finish()?;
         // The payload in force is a copy of the parameter: checked as fmi2Set* checks it.
         let desc = Description::<Self>::of_model().map_err(|e| e.to_string())?;
         desc.check_value("payload", &Value::Real(payload)).map_err(|e| format!("payload in force: {e}"))?;
         self.plausible("Chula III state", &state.q, &state.qd)?;
-        if payload != self.plant.payload() {
-            self.plant = Chula3Plant::new(self.geometry, self.data, payload).map_err(|e| e.to_string())?;
-        }
+        self.with_payload(payload, rig)?;
         self.plant.set_state(state);
         Ok(())
     }

@@ -1,12 +1,14 @@
 //! The `master_arm` FMU: the tendon-pulley master arm of `plant_fmus::models` as an FMI 2.0
 //! co-simulation slave, with the variables of the interface contract (`docs/interface.md`), among them
-//! the parameters `counterbalance`, `h_internal` and `integrator` and the output `limits`.
+//! the parameters `counterbalance`, `rig`, `h_internal` and `integrator` and the output `limits`.
 //!
 //! Each `fmi2DoStep(t, h)` integrates `ceil(h / h_internal)` equal steps (ROS2 by default,
 //! RK4 if `integrator` = 2) with the inputs held as they were set before the step. Outputs depend on the state only (no direct
 //! feedthrough): `q` as the encoders read it, `qd` the true rates, the stick's pose and twist
-//! from the true state (the operator's hand holds the real stick). The true joint state is
-//! the hidden state saved with the FMU state.
+//! from the true state and geometry (the operator's hand holds the real stick). `rig` (fixed,
+//! default true) makes the plant the true rig of its data file's `rig` object, false the
+//! nominal model exactly. The rig in force and the true joint state are the hidden state
+//! saved with the FMU state.
 //!
 //! One step takes at most [`MAX_INTERNAL_STEPS`] internal steps (10 s at the default 1 ms): a
 //! longer `h` is refused with fmi2Error and changes nothing. Start values and restored states
@@ -23,12 +25,13 @@ use modeldescription::{Model, ModelInfo, Setup, StepError};
 use plant_fmus::dynamics::JointState;
 use plant_fmus::fmu::{check_plausible, declare_integration, internal_steps, MAX_INTERNAL_STEPS};
 use plant_fmus::models::defaults::{self, load_or, MASTER_ARM_DYNAMICS_JSON};
-use plant_fmus::models::{Integrator, MasterArmPlant, MasterInputs};
+use plant_fmus::models::{Integrator, MasterArmData, MasterArmPlant, MasterInputs};
 use teleop_core::kinematics::master::{JOINT_EFFORT_UNITS, JOINT_RATE_UNITS, JOINT_UNITS};
+use teleop_core::kinematics::MasterArmParams;
 use teleop_core::params::MASTER_ARM_JSON;
 
-/// The model's own FMU-state bytes: the true joint state.
-const STATE: Record = Record { tag: "master arm state", version: 1 };
+/// The model's own FMU-state bytes: the rig in force and the true joint state.
+const STATE: Record = Record { tag: "master arm state", version: 2 };
 
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
 pub struct MasterArmFmu {
@@ -38,6 +41,7 @@ pub struct MasterArmFmu {
     hand_m: [f64; 3],
     q0: [f64; 6],
     counterbalance: f64,
+    rig: bool,
     h_internal: f64,
     integrator: i32,
     q: [f64; 6],
@@ -47,6 +51,8 @@ pub struct MasterArmFmu {
     r: [f64; 9],
     w: [f64; 3],
     limits: i32,
+    arm: MasterArmParams,
+    data: MasterArmData,
     plant: MasterArmPlant,
 }
 
@@ -55,6 +61,17 @@ impl MasterArmFmu {
         let o = self.plant.outputs();
         (self.q, self.qd, self.x, self.v, self.r, self.w) = (o.q, o.qd, o.x, o.v, o.r, o.w);
         self.limits = i32::from(o.limits);
+    }
+
+    /// The plant for `rig`, rebuilt only when it changes (at initialization or a restored
+    /// state; the true state is kept).
+    fn with_rig(&mut self, rig: bool) -> Result<(), String> {
+        if rig != self.plant.rig() {
+            let state = *self.plant.state();
+            self.plant = MasterArmPlant::new(self.arm, self.data, rig).map_err(|e| e.to_string())?;
+            self.plant.set_state(state);
+        }
+        Ok(())
     }
 
     fn apply_parameters(&mut self) -> Result<(), String> {
@@ -108,6 +125,9 @@ impl Model for MasterArmFmu {
             .min(0.0)
             .max(1.5)
             .describe("fraction of the arm's gravity torque balanced by counterweights (1: fully)");
+        t.boolean("rig", |m| &mut m.rig).parameter().fixed().start(true).describe(
+            "true: the true rig (friction, link masses, DH lengths and joint zeros deviate from the nominal model as the data file's rig object says); false: the nominal model exactly",
+        );
         declare_integration(t, &data.integration, |m| &mut m.h_internal, |m| &mut m.integrator);
         t.real_array("q", |m| &mut m.q)
             .output()
@@ -142,7 +162,7 @@ impl Model for MasterArmFmu {
         let dir = setup.resource_dir;
         let arm = load_or(dir, "master_arm.json", MASTER_ARM_JSON).map_err(|e| e.to_string())?;
         let data = load_or(dir, "master_arm_dynamics.json", MASTER_ARM_DYNAMICS_JSON).map_err(|e| e.to_string())?;
-        let plant = MasterArmPlant::new(arm, data).map_err(|e| e.to_string())?;
+        let plant = MasterArmPlant::new(arm, data, true).map_err(|e| e.to_string())?;
         Ok(MasterArmFmu {
             time: 0.0,
             tau: [0.0; 6],
@@ -150,6 +170,7 @@ impl Model for MasterArmFmu {
             hand_m: [0.0; 3],
             q0: [0.0; 6],
             counterbalance: 0.0,
+            rig: true,
             h_internal: 0.0,
             integrator: 1,
             q: [0.0; 6],
@@ -159,12 +180,15 @@ impl Model for MasterArmFmu {
             r: [0.0; 9],
             w: [0.0; 3],
             limits: 0,
+            arm,
+            data,
             plant,
         })
     }
 
     fn initialize(&mut self, _: &Experiment) -> Result<(), String> {
         self.check_parameters()?;
+        self.with_rig(self.rig)?;
         self.apply_parameters()?;
         self.plant.set_state(JointState { q: self.q0, qd: [0.0; 6] });
         self.publish();
@@ -191,14 +215,16 @@ impl Model for MasterArmFmu {
 
     fn save_state(&self, out: &mut Vec<u8>) {
         let s = self.plant.state();
-        Writer::new(out, STATE).f64s(&s.q).f64s(&s.qd);
+        Writer::new(out, STATE).bool(self.plant.rig()).f64s(&s.q).f64s(&s.qd);
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let mut r = Reader::new(bytes, STATE)?;
+        let rig = r.bool("rig in force")?;
         let (q, qd) = (r.f64s("q")?, r.f64s("qd")?);
         r.finish()?;
         check_plausible("master arm state", self.plant.arm().plausible(&q, &qd), &q, &qd)?;
+        self.with_rig(rig)?;
         self.plant.set_state(JointState { q, qd });
         Ok(())
     }

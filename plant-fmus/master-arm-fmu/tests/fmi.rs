@@ -25,7 +25,10 @@ fn start_pose_is_table_1s_forward_kinematics_of_q0() {
         let q0: [f64; 6] = core::array::from_fn(|i| rng.uniform(arm.joint_min[i], arm.joint_max[i]));
         let params: Vec<(String, f64)> = (0..6).map(|i| (format!("q0[{}]", i + 1), q0[i])).collect();
         let params: Vec<(&str, f64)> = params.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-        let fmu = Fmu::<MasterArmFmu>::ready(api(), &params);
+        // The exact model: its pose is Table 1's (the true rig's is off by its calibration).
+        let fmu = Fmu::<MasterArmFmu>::new(api());
+        fmu.set_bool("rig", false);
+        fmu.initialize(&params);
         let pose = fk.forward(&q0);
         let (x, r) = (fmu.get_array::<3>("x"), fmu.get_array::<9>("R"));
         let expect_r = rot_to_row_major(&pose.r);
@@ -86,4 +89,28 @@ fn the_implicit_default_survives_steps_that_break_rk4() {
     let refused = Fmu::<MasterArmFmu>::new(api());
     assert_eq!(refused.try_set_integer("integrator", 3), FMI2_ERROR, "outside [1, 2]");
     assert!(refused.messages().iter().any(|m| m.contains("integrator")), "{:?}", refused.messages());
+}
+
+/// A state taken on the exact model and restored into an instance initialized on the true rig
+/// (the default) brings its model along: the two then move alike under the same inputs.
+#[test]
+fn a_restored_state_brings_its_rig() {
+    let exact = Fmu::<MasterArmFmu>::new(api());
+    exact.set_bool("rig", false);
+    exact.initialize(&[]);
+    let rig = Fmu::<MasterArmFmu>::ready(api(), &[]);
+    assert!(rig.get_bool("rig") && !exact.get_bool("rig"));
+    assert_ne!(rig.get_array::<3>("x"), exact.get_array::<3>("x"), "the rig's stick is off the nominal pose");
+    let outputs = ["q[1]", "q[2]", "q[3]", "q[5]", "qd[2]", "x[1]", "x[3]", "R[5]", "time"];
+    for fmu in [&exact, &rig] {
+        fmu.set_array("hand.F", &[1.0, -2.0, 3.0]);
+    }
+    let t = exact.run(0.0, 1e-3, 20);
+    let s = exact.save();
+    rig.restore(s);
+    exact.run(t, 1e-3, 300);
+    rig.run(t, 1e-3, 300);
+    assert_eq!(rig.outputs(&outputs), exact.outputs(&outputs));
+    assert!(!rig.get_bool("rig"));
+    exact.free_state(s);
 }

@@ -11,10 +11,16 @@
 //! the drives' link-side limits, gear friction at each actuator, and end stops on the DH
 //! joints (the elbow's stop is on its relative angle).
 //!
-//! Outputs: `theta` as the encoders read it (quantized), `thetad` true, the tool pose from the
-//! true state.
+//! Outputs: `theta` as the encoders read it (quantized), `thetad` true, the tool pose and the
+//! DH joints from the true state and the true geometry.
+//!
+//! The true rig ([`Chula3Rig`]): with it on, gear friction, link masses, the geometry's
+//! lengths, the joint zeros and the payload's centre of mass are the data's `rig` applied to
+//! the nominal model the controller computes with; with it off the plant is that model
+//! exactly (the payload a point mass at the tool point).
 
 use super::joint::{limit_bits, quantize, EndStop};
+use super::rig::{miscalibrated, scaled_friction, scaled_masses, true_geometry, Chula3Rig};
 use super::{advance_checked, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
 use crate::dynamics::{Chain, Energy, JointState, Linearization, Transmission};
 use nalgebra::SMatrix;
@@ -64,6 +70,8 @@ pub struct Chula3Data {
     pub payload: f64,
     /// How the internal steps integrate.
     pub integration: Integration,
+    /// How the true rig deviates from the nominal model.
+    pub rig: Chula3Rig,
 }
 
 /// What the Chula III shows.
@@ -90,23 +98,38 @@ pub struct Chula3Plant {
     chain: Chain<6>,
     transmission: Transmission<6>,
     data: Chula3Data,
+    /// The gear friction in force: the data's, times the rig's scales with the rig on.
+    friction: [JointFriction; 6],
+    /// The true DH joints' zeros relative to the nominal ones (zero with the rig off).
+    zero_offset: [f64; 6],
     payload: f64,
+    rig: bool,
     state: JointState<6>,
 }
 
 impl Chula3Plant {
-    /// The arm of `geometry` with the dynamics of `data` and `payload` kg at the tool point,
-    /// at rest at home.
-    pub fn new(geometry: Chula3Params, data: Chula3Data, payload: f64) -> Result<Self, ModelError> {
+    /// The arm of `geometry` with the dynamics of `data` and `payload` kg, at rest at home: the
+    /// true rig of `data.rig` if `rig` (the payload's centre of mass at `rig.payload_com`),
+    /// else the nominal model exactly (the payload at the tool point).
+    pub fn new(geometry: Chula3Params, data: Chula3Data, payload: f64, rig: bool) -> Result<Self, ModelError> {
         if !(payload.is_finite() && payload >= 0.0) {
             return Err(ModelError::Data(format!("payload must be finite and >= 0 kg, got {payload}")));
         }
         let kin = Chula3::new(geometry);
         let nominal = &geometry.dynamics;
+        let r = &data.rig;
+        let (kinematics, inertial, friction, zero_offset, payload_com) = if rig {
+            let true_kin = Chula3::new(true_geometry(&geometry, &r.length_error));
+            let kinematics = miscalibrated(true_kin.chain(), &[0.0; 6], &r.zero_offset);
+            let friction = scaled_friction(&data.friction, &r.friction_scale);
+            (kinematics, scaled_masses(nominal, &r.mass_scale), friction, r.zero_offset, Vec3::from(r.payload_com))
+        } else {
+            (*kin.chain(), *nominal, data.friction, [0.0; 6], Vec3::zeros())
+        };
         // Every rotor sits behind the actuator coordinates, none on the DH joints.
-        let mut chain = Chain::new(*kin.chain(), nominal.chain_dynamics([0.0; 6])?)?;
+        let mut chain = Chain::new(kinematics, inertial.chain_dynamics([0.0; 6])?)?;
         if payload > 0.0 {
-            chain.add_payload(payload, &Vec3::zeros())?;
+            chain.add_payload(payload, &payload_com)?;
         }
         for (i, a) in data.actuators.iter().enumerate() {
             let what = |f: &str| format!("actuators[{}].{f}", i + 1);
@@ -117,21 +140,32 @@ impl Chula3Plant {
         let transmission = Transmission { t: kin.five_bar().jacobian(), rotor: nominal.reflected_inertias() };
         let home = kin.home_joints().map_err(|e| ModelError::Data(format!("chula3.json home pose: {e:?}")))?;
         let state = JointState { q: kin.five_bar().actuators_from_joints(&home.q), qd: [0.0; 6] };
-        Ok(Chula3Plant { kin, chain, transmission, data, payload, state })
+        Ok(Chula3Plant { kin, chain, transmission, data, friction, zero_offset, payload, rig, state })
     }
 
     /// The shipped arm (`teleop-core/data/chula3.json`, `plant-fmus/data/chula3_dynamics.json`)
-    /// with `payload` kg.
+    /// with `payload` kg, the true rig.
     pub fn from_defaults(payload: f64) -> Result<Self, ModelError> {
-        Chula3Plant::new(teleop_core::params::defaults::chula3(), super::defaults::chula3(), payload)
+        Chula3Plant::new(teleop_core::params::defaults::chula3(), super::defaults::chula3(), payload, true)
     }
 
-    /// The kinematics.
+    /// The nominal kinematics (the controller's; home, limits, five-bar).
     pub fn kinematics(&self) -> &Chula3 {
         &self.kin
     }
 
-    /// The rigid-body chain in DH joints, payload included.
+    /// Whether the true rig is on.
+    pub fn rig(&self) -> bool {
+        self.rig
+    }
+
+    /// The gear friction in force.
+    pub fn friction(&self) -> &[JointFriction; 6] {
+        &self.friction
+    }
+
+    /// The rigid-body chain in DH joints (true geometry and masses), payload included; its
+    /// kinematics take the joints in the encoders' coordinates (the joint zeros are in it).
     pub fn chain(&self) -> &Chain<6> {
         &self.chain
     }
@@ -179,7 +213,7 @@ impl Chula3Plant {
         JointState { q: fb.joints_from_actuators(&x.q), qd: fb.joint_rates(&x.qd) }
     }
 
-    /// The actuator torques that hold the arm still at actuator angles `theta` against
+    /// The actuator torques that hold the (true) arm still at actuator angles `theta` against
     /// gravity (payload included): `T^T g(q)`.
     pub fn holding_torques(&self, theta: &[f64; 6]) -> [f64; 6] {
         let fb = self.kin.five_bar();
@@ -202,7 +236,7 @@ impl Chula3Plant {
         let stops_a = self.kin.five_bar().actuator_torques(&stops);
         core::array::from_fn(|i| {
             let limit = self.data.actuators[i].torque_limit;
-            tau[i].clamp(-limit, limit) - self.data.friction[i].torque(x.qd[i]) + stops_a[i]
+            tau[i].clamp(-limit, limit) - self.friction[i].torque(x.qd[i]) + stops_a[i]
         })
     }
 
@@ -227,7 +261,7 @@ impl Chula3Plant {
         }
         let t = &self.transmission.t;
         let through = |m: [f64; 6]| t.tr_mul(&(SMatrix::from_diagonal(&m.into()) * t));
-        let friction: [f64; 6] = core::array::from_fn(|i| self.data.friction[i].chord(x.qd[i], predicted.qd[i]));
+        let friction: [f64; 6] = core::array::from_fn(|i| self.friction[i].chord(x.qd[i], predicted.qd[i]));
         Linearization {
             mass: t.tr_mul(&(self.chain.mass_matrix(&joints.q) * t))
                 + SMatrix::from_diagonal(&self.transmission.rotor.into()),
@@ -249,14 +283,14 @@ impl Chula3Plant {
     /// The outputs at the current state.
     pub fn outputs(&self) -> Chula3Outputs {
         let joints = self.joints(&self.state);
-        let pose = self.kin.forward(&joints.q);
+        let pose = self.chain.kinematics().forward(&joints.q);
         let p = &self.kin.params;
         Chula3Outputs {
             theta: core::array::from_fn(|i| {
                 quantize(self.state.q[i], self.data.encoder_counts[i], JointKind::Revolute)
             }),
             thetad: self.state.qd,
-            q: joints.q,
+            q: core::array::from_fn(|i| joints.q[i] + self.zero_offset[i]),
             x: pose.p.into(),
             r: rot_to_row_major(&pose.r),
             limits: limit_bits(&joints.q, &p.joint_min, &p.joint_max),

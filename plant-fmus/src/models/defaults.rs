@@ -1,8 +1,9 @@
 //! The shipped data files, compiled in, and loading them (or a user's copies) from disk.
 
+use super::rig::RIG_RANGES;
 use super::{Chula3Data, MasterArmData, ModelError, OperatorData};
 use std::path::Path;
-use teleop_core::params::{self, range, DataFile, FieldRange};
+use teleop_core::params::{self, join, range, DataFile, FieldRange};
 
 /// `plant-fmus/data/master_arm_dynamics.json`.
 pub const MASTER_ARM_DYNAMICS_JSON: &str = include_str!("../../data/master_arm_dynamics.json");
@@ -27,27 +28,13 @@ const DYNAMICS_RANGES: [FieldRange; 9] = [
 ];
 
 impl DataFile for MasterArmData {
-    const RANGES: &'static [FieldRange] = &{
-        let mut r = [range("counterbalance", 0.0, 1.5); 10];
-        let mut i = 0;
-        while i < DYNAMICS_RANGES.len() {
-            r[i + 1] = DYNAMICS_RANGES[i];
-            i += 1;
-        }
-        r
-    };
+    const RANGES: &'static [FieldRange] =
+        &join::<18, 1, 19>(join::<9, 9, 18>(DYNAMICS_RANGES, RIG_RANGES), [range("counterbalance", 0.0, 1.5)]);
 }
 
 impl DataFile for Chula3Data {
-    const RANGES: &'static [FieldRange] = &{
-        let mut r = [range("payload", 0.0, 20.0); 10];
-        let mut i = 0;
-        while i < DYNAMICS_RANGES.len() {
-            r[i + 1] = DYNAMICS_RANGES[i];
-            i += 1;
-        }
-        r
-    };
+    const RANGES: &'static [FieldRange] =
+        &join::<18, 1, 19>(join::<9, 9, 18>(DYNAMICS_RANGES, RIG_RANGES), [range("payload", 0.0, 20.0)]);
 }
 
 impl DataFile for OperatorData {

@@ -11,9 +11,16 @@
 //!
 //! Outputs: `q` as the encoders read it (quantized); `qd` the true rates (what a drive's
 //! velocity estimate gives at 1 kHz, without the noise of differencing counts); the stick's
-//! pose and twist from the true state, because the operator's hand holds the real stick.
+//! pose and twist from the true state and the true geometry, because the operator's hand
+//! holds the real stick.
+//!
+//! The true rig ([`MasterRig`]): with it on, friction, link masses and the DH chain (lengths,
+//! joint zeros) are the data's `rig` applied to the nominal model, so the controller, which
+//! computes with the nominal one, meets a real arm's deviations; with it off the plant is the
+//! nominal model exactly.
 
 use super::joint::{limit_bits, quantize, EndStop};
+use super::rig::{miscalibrated, scaled_friction, scaled_masses, MasterRig};
 use super::{advance_checked, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
 use crate::dynamics::{Chain, Energy, JointState, Linearization, Wrench};
 use nalgebra::SMatrix;
@@ -39,6 +46,8 @@ pub struct MasterArmData {
     pub counterbalance: f64,
     /// How the internal steps integrate.
     pub integration: Integration,
+    /// How the true rig deviates from the nominal model.
+    pub rig: MasterRig,
 }
 
 /// What acts on the master arm over a step (held constant).
@@ -75,40 +84,74 @@ pub struct MasterOutputs {
 #[derive(Clone, Debug)]
 pub struct MasterArmPlant {
     arm: MasterArm,
+    /// The true kinematics (the nominal ones with the rig off).
+    true_arm: MasterArm,
     chain: Chain<6>,
     data: MasterArmData,
+    /// The friction in force: the data's, times the rig's scales with the rig on.
+    friction: [JointFriction; 6],
+    rig: bool,
     state: JointState<6>,
 }
 
 impl MasterArmPlant {
-    /// The arm of `arm` (kinematics, limits) with the dynamics of `data`, at rest at home.
-    pub fn new(arm: MasterArmParams, data: MasterArmData) -> Result<Self, ModelError> {
+    /// The arm of `arm` (kinematics, limits) with the dynamics of `data`, at rest at home: the
+    /// true rig of `data.rig` if `rig`, else the nominal model exactly.
+    pub fn new(arm: MasterArmParams, data: MasterArmData, rig: bool) -> Result<Self, ModelError> {
         let kin = MasterArm::new(arm);
-        let nominal = &arm.dynamics;
-        let chain = Chain::new(*kin.chain(), nominal.chain_dynamics(nominal.reflected_inertias())?)?;
+        let (true_arm, inertial, friction) = if rig {
+            let r = &data.rig;
+            let links = miscalibrated(kin.chain(), &r.d_error, &r.zero_offset).links;
+            let dynamics = scaled_masses(&arm.dynamics, &r.mass_scale);
+            (
+                MasterArm::new(MasterArmParams { links, dynamics, ..arm }),
+                dynamics,
+                scaled_friction(&data.friction, &r.friction_scale),
+            )
+        } else {
+            (kin, arm.dynamics, data.friction)
+        };
+        // The rotors are the nominal ones: a motor's data sheet is trusted.
+        let chain = Chain::new(*true_arm.chain(), inertial.chain_dynamics(arm.dynamics.reflected_inertias())?)?;
         for (i, c) in data.encoder_counts.iter().enumerate() {
             positive(&format!("encoder_counts[{}]", i + 1), *c)?;
         }
         data.integration.checked()?;
         let state = JointState { q: arm.home, qd: [0.0; 6] };
-        let mut plant = MasterArmPlant { arm: kin, chain, data, state };
+        let mut plant = MasterArmPlant { arm: kin, true_arm, chain, data, friction, rig, state };
         plant.set_counterbalance(data.counterbalance)?;
         Ok(plant)
     }
 
     /// The shipped arm (`teleop-core/data/master_arm.json` and
-    /// `plant-fmus/data/master_arm_dynamics.json`).
+    /// `plant-fmus/data/master_arm_dynamics.json`), the true rig.
     pub fn from_defaults() -> Self {
-        MasterArmPlant::new(teleop_core::params::defaults::master_arm(), super::defaults::master_arm())
+        MasterArmPlant::new(teleop_core::params::defaults::master_arm(), super::defaults::master_arm(), true)
             .expect("shipped master arm data is valid")
     }
 
-    /// The kinematics (Table 1, limits).
+    /// The nominal kinematics (Table 1, limits), the controller's.
     pub fn arm(&self) -> &MasterArm {
         &self.arm
     }
 
-    /// The rigid-body chain, with the gravity the counterweights leave, `(1 - c) g`.
+    /// The true kinematics (the nominal ones with the rig off).
+    pub fn true_arm(&self) -> &MasterArm {
+        &self.true_arm
+    }
+
+    /// Whether the true rig is on.
+    pub fn rig(&self) -> bool {
+        self.rig
+    }
+
+    /// The joint friction in force.
+    pub fn friction(&self) -> &[JointFriction; 6] {
+        &self.friction
+    }
+
+    /// The rigid-body chain (true geometry and masses), with the gravity the counterweights
+    /// leave, `(1 - c) g`.
     pub fn chain(&self) -> &Chain<6> {
         &self.chain
     }
@@ -147,7 +190,7 @@ impl MasterArmPlant {
         let p = &self.arm.params;
         core::array::from_fn(|i| {
             let limit = p.torque_limit[i];
-            tau_motor[i].clamp(-limit, limit) - self.data.friction[i].torque(x.qd[i])
+            tau_motor[i].clamp(-limit, limit) - self.friction[i].torque(x.qd[i])
                 + self.data.end_stops[i].torque(x.q[i], x.qd[i], p.joint_min[i], p.joint_max[i])
         })
     }
@@ -168,7 +211,7 @@ impl MasterArmPlant {
         for i in 0..6 {
             let (ks, ds) = self.data.end_stops[i].linearization(x.q[i], x.qd[i], p.joint_min[i], p.joint_max[i]);
             k[i] = ks;
-            d[i] = ds + self.data.friction[i].chord(x.qd[i], predicted.qd[i]);
+            d[i] = ds + self.friction[i].chord(x.qd[i], predicted.qd[i]);
         }
         Linearization {
             mass: self.chain.mass_matrix(&x.q),
@@ -190,7 +233,7 @@ impl MasterArmPlant {
     /// The outputs at the current state.
     pub fn outputs(&self) -> MasterOutputs {
         let (q, qd) = (&self.state.q, &self.state.qd);
-        let s = self.arm.state(q, qd);
+        let s = self.true_arm.state(q, qd);
         let kinds = self.arm.params.links.map(|l| l.kind);
         MasterOutputs {
             q: core::array::from_fn(|i| quantize(q[i], self.data.encoder_counts[i], kinds[i])),

@@ -25,11 +25,13 @@ pub mod defaults;
 mod joint;
 mod master_arm;
 mod operator;
+mod rig;
 
 pub use chula3::{ActuatorData, Chula3Data, Chula3Outputs, Chula3Plant, MotorKind};
 pub use joint::{quantize, EndStop};
 pub use master_arm::{MasterArmData, MasterArmPlant, MasterInputs, MasterOutputs};
 pub use operator::{HandWrench, Operator, OperatorData, StickState, Task};
+pub use rig::{Chula3Lengths, Chula3Rig, MasterRig};
 pub use teleop_core::dynamics::params::MotorData;
 
 use crate::dynamics::rk4::equal_steps;

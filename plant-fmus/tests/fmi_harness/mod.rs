@@ -35,6 +35,8 @@ pub struct Api {
     pub set_real: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status,
     pub set_integer:
         unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
+    pub set_boolean:
+        unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status,
     pub get_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
     pub set_state: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
     pub free_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
@@ -62,6 +64,7 @@ macro_rules! fmi_api {
             get_boolean: e::fmi2GetBoolean,
             set_real: e::fmi2SetReal,
             set_integer: e::fmi2SetInteger,
+            set_boolean: e::fmi2SetBoolean,
             get_state: e::fmi2GetFMUstate,
             set_state: e::fmi2SetFMUstate,
             free_state: e::fmi2FreeFMUstate,
@@ -186,6 +189,11 @@ impl<M: Model> Fmu<M> {
     pub fn try_set_integer(&self, name: &str, value: i32) -> fmi2Status {
         let vr = self.vr(name);
         unsafe { (self.api.set_integer)(self.c, &vr, 1, &value) }
+    }
+
+    pub fn set_bool(&self, name: &str, value: bool) {
+        let vr = self.vr(name);
+        self.ok(unsafe { (self.api.set_boolean)(self.c, &vr, 1, &fmi2Boolean::from(value)) });
     }
 
     pub fn set_array(&self, name: &str, values: &[f64]) {
