@@ -31,10 +31,18 @@ fn lossless_friction() -> [JointFriction; 6] {
     [JointFriction { coulomb: 0.0, viscous: 0.0, smoothing_velocity: 0.01 }; 6]
 }
 
+/// The plant's NOMINAL friction is the controller's compensation model; the true rig deviates
+/// from it by its scales, each within 30 % and none exactly nominal.
 #[test]
 fn master_friction_is_the_model_the_controller_compensates() {
     let controller = teleop_core::params::defaults::controller();
-    assert_eq!(defaults::master_arm().friction, controller.master_friction.joints);
+    let data = defaults::master_arm();
+    assert_eq!(data.friction, controller.master_friction.joints);
+    assert!(
+        data.rig.friction_scale.iter().all(|s| (s - 1.0).abs() <= 0.3 && *s != 1.0),
+        "{:?}",
+        data.rig.friction_scale
+    );
 }
 
 /// The integrators the tests hold the models to, with the relative energy drift each may
