@@ -65,8 +65,9 @@ def test_ten_seconds_at_1ms_steps(name):
 
 def test_contract_variables_are_there(harnesses):
     want = {
-        "master_arm": ["tau[6]", "hand.F[3]", "hand.M[3]", "q0[6]", "q[6]", "qd[6]", "x[3]", "v[3]", "R[9]", "w[3]"],
-        "chula3": ["tau[6]", "payload", "theta0[6]", "theta[6]", "thetad[6]", "x[3]", "R[9]"],
+        "master_arm": ["tau[6]", "hand.F[3]", "hand.M[3]", "q0[6]", "rig", "q[6]", "qd[6]", "x[3]", "v[3]", "R[9]",
+                       "w[3]"],
+        "chula3": ["tau[6]", "payload", "rig", "theta0[6]", "theta[6]", "thetad[6]", "x[3]", "R[9]"],
         "operator": ["x[3]", "v[3]", "R[9]", "w[3]", "task", "amplitude", "period", "K", "B", "hand.F[3]",
                      "hand.M[3]", "x_ref[3]"],
     }
@@ -80,7 +81,8 @@ def test_contract_variables_are_there(harnesses):
 
 def test_master_stays_put_under_zero_inputs(harnesses):
     h = harnesses["master_arm"]
-    fmu = h.ready("still")
+    # Fully balanced (the shipped counterweights balance 0.9 of the arm's weight).
+    fmu = h.ready("still", counterbalance=1.0)
     q0 = array(fmu, h, "q", 6)
     x0 = array(fmu, h, "x", 3)
     run(fmu, 2000)
