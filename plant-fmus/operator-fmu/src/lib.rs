@@ -37,6 +37,10 @@ use teleop_core::math::{rot_from_row_major, rot_to_row_major, Pose, Vec3};
 /// The model's own FMU-state bytes: when and where the script started.
 const STATE: Record = Record { tag: "operator state", version: 1 };
 
+/// The grid the script's time is read on, s: far below any motion's time scale, far above the
+/// rounding of communication points (10 s in 1 ms steps added up: about 1e-13 s).
+const SCRIPT_TIME_RESOLUTION: f64 = 1e-9;
+
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
 pub struct OperatorFmu {
     time: f64,
@@ -123,6 +127,14 @@ impl OperatorFmu {
     /// The hand for the current parameters, starting at `self.start`.
     fn hand(&self) -> Result<Operator, String> {
         Operator::new(self.script(), self.start).map_err(|e| e.to_string())
+    }
+
+    /// Seconds from the start to communication point `t`, on a grid of
+    /// [`SCRIPT_TIME_RESOLUTION`]: importers that reach the same point by other arithmetic
+    /// (`t0 + k h`, or `h` added up step by step, a few ulps apart) drive the same motion, so
+    /// the closed loop does not amplify rounding into differences between them.
+    fn elapsed(&self, t: f64) -> f64 {
+        ((t - self.t_start) / SCRIPT_TIME_RESOLUTION).round() * SCRIPT_TIME_RESOLUTION
     }
 
     /// Outputs at `elapsed` seconds after the start.
@@ -412,7 +424,7 @@ impl Model for OperatorFmu {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError> {
-        self.hold(t + h - self.t_start).map_err(StepError::Discard)
+        self.hold(self.elapsed(t + h)).map_err(StepError::Discard)
     }
 
     fn refresh_outputs(&mut self, t: f64) -> Result<(), String> {
@@ -427,7 +439,7 @@ impl Model for OperatorFmu {
             return Ok(());
         }
         let hand = self.hand()?;
-        self.publish(&hand, t - self.t_start);
+        self.publish(&hand, self.elapsed(t));
         Ok(())
     }
 

@@ -74,3 +74,25 @@ fn the_hand_lets_go_of_a_stick_that_is_not_a_pose_and_grips_the_first_real_one()
         assert!(f[i].abs() < 1e-3, "hand.F {f:?}");
     }
 }
+
+/// Two importers reaching the same communication points by different arithmetic, `k h` and
+/// `h` added up (as `fmpy.ssp.simulate_ssp` does: a few ulps apart), get the same hand:
+/// otherwise the closed loop amplifies the rounding into visible differences between them.
+#[test]
+fn communication_points_a_few_ulps_apart_drive_the_same_motion() {
+    let (grid, summed) = (Fmu::<OperatorFmu>::ready(api(), &[]), Fmu::<OperatorFmu>::ready(api(), &[]));
+    let h = 1e-3;
+    let mut t_summed = 0.0;
+    let mut apart = 0;
+    let outputs =
+        ["hand.F[1]", "hand.F[2]", "hand.F[3]", "hand.M[1]", "hand.M[2]", "hand.M[3]", "x_ref[1]", "R_ref[2]"];
+    for k in 0..2000 {
+        let t_grid = k as f64 * h;
+        apart += usize::from(t_grid != t_summed);
+        assert_eq!(grid.step(t_grid, h), 0);
+        assert_eq!(summed.step(t_summed, h), 0);
+        t_summed += h;
+        assert_eq!(grid.outputs(&outputs), summed.outputs(&outputs), "after the step from {t_grid} s");
+    }
+    assert!(apart > 1000, "the two time bases differ at most points: {apart}");
+}
