@@ -179,6 +179,9 @@ fn the_masters_pose_is_off_the_nominal_by_its_calibration_errors() {
     }
 }
 
+/// One of the Chula III's lengths, in its geometry.
+type Length = fn(&mut Chula3Params) -> &mut f64;
+
 /// The Chula III's tool pose minus the nominal at the same joints, to first order: central
 /// differences over the nominal lengths and joint zeros.
 fn chula3_first_order(q: &[f64; 6]) -> Vec3 {
@@ -192,7 +195,7 @@ fn chula3_first_order(q: &[f64; 6]) -> Vec3 {
     };
     let h = 1e-5;
     let e = rig.length_error;
-    let lengths: [(f64, fn(&mut Chula3Params) -> &mut f64); 4] = [
+    let lengths: [(f64, Length); 4] = [
         (e.shoulder_height, |p| &mut p.shoulder_height),
         (e.upper_arm, |p| &mut p.upper_arm),
         (e.forearm, |p| &mut p.forearm),
