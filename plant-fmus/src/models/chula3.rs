@@ -175,7 +175,8 @@ impl Chula3Plant {
         &self.transmission
     }
 
-    /// The dynamics data in force.
+    /// The dynamics data in force (its friction the nominal one: [`friction`](Self::friction) is
+    /// what acts).
     pub fn data(&self) -> &Chula3Data {
         &self.data
     }

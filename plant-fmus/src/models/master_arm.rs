@@ -156,7 +156,8 @@ impl MasterArmPlant {
         &self.chain
     }
 
-    /// The dynamics data in force.
+    /// The dynamics data in force (its friction the nominal one: [`friction`](Self::friction) is
+    /// what acts).
     pub fn data(&self) -> &MasterArmData {
         &self.data
     }
