@@ -134,7 +134,14 @@ impl OperatorFmu {
     /// (`t0 + k h`, or `h` added up step by step, a few ulps apart) drive the same motion, so
     /// the closed loop does not amplify rounding into differences between them.
     fn elapsed(&self, t: f64) -> f64 {
-        ((t - self.t_start) / SCRIPT_TIME_RESOLUTION).round() * SCRIPT_TIME_RESOLUTION
+        let elapsed = t - self.t_start;
+        let ticks = elapsed / SCRIPT_TIME_RESOLUTION;
+        // Beyond 2^52 ticks (52 days) the doubles are coarser than the grid: as they are.
+        if ticks.abs() < 4_503_599_627_370_496.0 {
+            ticks.round() * SCRIPT_TIME_RESOLUTION
+        } else {
+            elapsed
+        }
     }
 
     /// Outputs at `elapsed` seconds after the start.
