@@ -90,7 +90,16 @@ fn the_paper_scenarios_carry_the_papers_numbers() {
         assert_eq!(others(so3), others(zyz), "{}", zyz.name);
         assert_eq!((so3.grid, so3.init, so3.metrics), (zyz.grid, zyz.init, zyz.metrics), "{}", zyz.name);
     }
+    // The controller is told the counterweights the rig's master really has (the plant's
+    // default), as a user configures it for their arm.
+    let plant =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../plant-fmus/data/master_arm_dynamics.json"))
+            .expect("the master plant's data");
+    let plant: serde_json::Value = serde_json::from_str(&plant).expect("JSON");
+    let counterweights = plant["counterbalance"].as_f64().expect("counterbalance");
+    assert!(counterweights < 1.0, "the rig's master is not fully balanced");
     for s in &all {
+        assert_eq!(real(s, "controller", "master.counterbalance"), counterweights, "{}", s.name);
         assert_eq!(real(s, "chula3", "payload"), 2.0, "{}", s.name);
         let t = s.metrics.tracking.expect("tracking bounds");
         assert_eq!((t.max_pos, t.max_rot_deg), (0.005, 5.0));

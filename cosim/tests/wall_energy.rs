@@ -18,10 +18,19 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// The paper's cylinder with the controller's `settings` changed.
+/// The paper's cylinder with the controller's `settings` changed, on the nominal master
+/// (`rig = false`, fully counterbalanced: the energy account below knows the controller's
+/// friction model and no gravity) and without the master's static-friction hold (a virtual
+/// spring of its own, not a wall's).
 fn cylinder(settings: &[(&str, serde_json::Value)]) -> Scenario {
     let base = Scenario::load(&root().join("cosim/data/scenarios/boundary_cylinder.json")).unwrap();
-    let extra: Vec<_> = settings.iter().flat_map(|(name, v)| settings_of("controller", name, v).unwrap()).collect();
+    let nominal = [("master_arm", "rig", json!(false)), ("master_arm", "counterbalance", json!(1.0))];
+    let controller = [("master.counterbalance", json!(1.0)), ("master.stiction", json!(false))];
+    let extra: Vec<_> = nominal
+        .iter()
+        .flat_map(|(c, name, v)| settings_of(c, name, v).unwrap())
+        .chain(controller.iter().chain(settings).flat_map(|(name, v)| settings_of("controller", name, v).unwrap()))
+        .collect();
     base.with(&extra)
 }
 

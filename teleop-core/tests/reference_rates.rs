@@ -2,7 +2,7 @@
 //! feeds them: checked against the finite difference of `slave.theta_des` over the ticks while
 //! the stick turns smoothly, in both orientation modes.
 
-use teleop_core::controller::ControllerParams;
+use teleop_core::controller::{ControllerParams, SlaveFeedForward};
 use teleop_core::kinematics::{Chula3, MasterArm};
 use teleop_core::mapping::{OrientationMode, PositionGain};
 use teleop_core::params::defaults;
@@ -10,7 +10,8 @@ use teleop_core::{Controller, TickInputs};
 
 /// Settings under which each slave torque is exactly its actuator's reference rate: a pure
 /// setpoint-rate derivative term (`kd = 1`, weight 1, no filter, `kp = ki = 0`) against a
-/// measured rate of zero, no output limit in reach, and no damping of the rate solve.
+/// measured rate of zero, no output limit in reach, no feed-forward, and no damping of the
+/// rate solve.
 fn rate_probe(mode: OrientationMode) -> ControllerParams {
     let mut p = defaults::controller();
     for g in &mut p.slave_pid {
@@ -18,6 +19,7 @@ fn rate_probe(mode: OrientationMode) -> ControllerParams {
     }
     p.orientation_mode = mode;
     p.reference_rate_damping = 0.0;
+    p.slave_feedforward = SlaveFeedForward::None;
     p
 }
 
