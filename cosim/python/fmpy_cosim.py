@@ -63,6 +63,11 @@ class Scenario:
         self.start, self.stop, self.step = d["start_time"], d["stop_time"], d["step"]
         self.init = d.get("init", "propagate")
         self.settings = []
+        # Included parameter sets (a calibration, say) first, then the scenario's own.
+        for included in d.get("include", []):
+            for comp, vs in json.loads((path.parent / included).read_text())["parameters"].items():
+                for var, v in vs.items():
+                    self.settings += settings_of(comp, var, v)
         for comp, vs in d["parameters"].items():
             for var, v in vs.items():
                 self.settings += settings_of(comp, var, v)

@@ -39,6 +39,9 @@ pub enum Command {
     /// Wall time of a scenario (the 10 s general motion), median of several runs
     #[command(after_help = EXIT_STATUS)]
     Bench(BenchCmd),
+    /// Calibrate the plants' kinematics from measured poses; write the controller's parameter set
+    #[command(after_help = EXIT_STATUS)]
+    Calibrate(CalibrateCmd),
 }
 
 /// `--init`: how connected inputs start.
@@ -124,4 +127,14 @@ pub struct BenchCmd {
     /// Also time the fmpy loop (cosim/python/bench_fmpy.py, .venv/bin/python)
     #[arg(long)]
     pub fmpy: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CalibrateCmd {
+    /// Poses measured per arm for the fit (as many again check it)
+    #[arg(long, value_name = "N", default_value_t = 60, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(4..10000))]
+    pub samples: u32,
+    /// The parameter set written (scenarios include it)
+    #[arg(long, value_name = "FILE", default_value = "out/calibration.json")]
+    pub out: PathBuf,
 }

@@ -4,6 +4,7 @@
 //! files, their metrics, SVG plots, parameter sweeps and a benchmark.
 #![deny(missing_docs)]
 
+pub mod calibrate;
 pub mod component;
 pub mod error;
 pub mod fmulog;

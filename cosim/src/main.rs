@@ -37,7 +37,7 @@ macro_rules! err {
 mod cli;
 
 use clap::Parser as _;
-use cli::{BenchCmd, Cli, Command as Cmd, PaperCmd, RunCmd, SweepCmd};
+use cli::{BenchCmd, CalibrateCmd, Cli, Command as Cmd, PaperCmd, RunCmd, SweepCmd};
 
 fn main() -> ExitCode {
     let args = match Cli::try_parse() {
@@ -54,6 +54,7 @@ fn main() -> ExitCode {
         Cmd::Paper(c) => cmd_paper(c, &args.fmu_dir),
         Cmd::Sweep(c) => cmd_sweep(c, &args.fmu_dir),
         Cmd::Bench(c) => cmd_bench(c, &args.fmu_dir),
+        Cmd::Calibrate(c) => cmd_calibrate(c, &args.fmu_dir),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
@@ -63,6 +64,28 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// What the calibration's parameter set says of itself.
+const CALIBRATION_NOTES: &str = "The kinematic calibration of the plants' true rig, identified by `teleop-cosim calibrate` \
+(cosim/src/calibrate.rs): each arm posed at Halton-spread configurations within the middle 80 % of its joint ranges, \
+its true pose measured (the plant FMUs' x and R, as a laser tracker would), its encoders read (quantized), and the \
+controller's nominal geometry fitted by least squares. Corrections in m and rad. Regenerate it after changing a plant's \
+rig (the test command checks it is current).";
+
+/// `calibrate`: identify the plants' calibration, print the residuals, write the parameter set.
+fn cmd_calibrate(args: &CalibrateCmd, fmu_dir: &Path) -> Result<bool> {
+    let n = args.samples as usize;
+    let c = cosim::calibrate::calibrate(fmu_dir, n)?;
+    out!("{}", cosim::calibrate::report(&c, n));
+    let set = cosim::calibrate::parameter_set(&c.calibration, CALIBRATION_NOTES);
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::file(dir, e))?;
+    }
+    let text = serde_json::to_string_pretty(&set).map_err(|e| Error::Spec(e.to_string()))? + "\n";
+    std::fs::write(&args.out, text).map_err(|e| Error::file(&args.out, e))?;
+    outln!("wrote {}", args.out.display());
+    Ok(true)
 }
 
 /// `run`: one scenario. Returns whether its metrics pass.

@@ -68,6 +68,10 @@ struct File {
     step: f64,
     #[serde(default)]
     init: Init,
+    /// Parameter sets (files of their own, relative to the scenario's folder) whose settings
+    /// come before the scenario's own.
+    #[serde(default)]
+    include: Vec<String>,
     parameters: serde_json::Map<String, Json>,
     metrics: MetricsSpec,
     #[serde(default)]
@@ -122,21 +126,51 @@ pub fn settings_of(component: &str, variable: &str, v: &Json) -> Result<Vec<Sett
     }
 }
 
+/// A file of parameters that scenarios include (`include`): a calibration, say.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParameterSet {
+    #[allow(dead_code)]
+    notes: Option<String>,
+    parameters: serde_json::Map<String, Json>,
+}
+
+/// The settings of a `parameters` object (`component: {variable: value}`) of the file `path`.
+fn settings_from(path: &Path, parameters: &serde_json::Map<String, Json>) -> Result<Vec<Setting>> {
+    let mut settings = Vec::new();
+    for (component, vars) in parameters {
+        let vars =
+            vars.as_object().ok_or_else(|| Error::file(path, format!("parameters.{component} must be an object")))?;
+        for (variable, v) in vars {
+            settings.extend(settings_of(component, variable, v).map_err(|e| Error::file(path, e))?);
+        }
+    }
+    Ok(settings)
+}
+
 impl Scenario {
     /// Reads a scenario file.
     pub fn load(path: &Path) -> Result<Scenario> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::file(path, e))?;
         let f: File = serde_json::from_str(&text).map_err(|e| Error::file(path, e))?;
-        let mut settings = Vec::new();
-        for (component, vars) in &f.parameters {
-            let vars = vars
-                .as_object()
-                .ok_or_else(|| Error::file(path, format!("parameters.{component} must be an object")))?;
-            for (variable, v) in vars {
-                settings.extend(settings_of(component, variable, v).map_err(|e| Error::file(path, e))?);
-            }
-        }
         let base = path.parent().unwrap_or(Path::new("."));
+        let mut settings = Vec::new();
+        for set in &f.include {
+            let set_path = base.join(set);
+            let text = std::fs::read_to_string(&set_path).map_err(|e| Error::file(&set_path, e))?;
+            let p: ParameterSet = serde_json::from_str(&text).map_err(|e| Error::file(&set_path, e))?;
+            settings.extend(settings_from(&set_path, &p.parameters)?);
+        }
+        for s in settings_from(path, &f.parameters)? {
+            // Each fact once: a scenario does not silently override what it includes.
+            if settings.iter().any(|o: &Setting| o.component == s.component && o.variable == s.variable) {
+                return Err(Error::file(
+                    path,
+                    format!("{}.{} is set here and in an included set", s.component, s.variable),
+                ));
+            }
+            settings.push(s);
+        }
         let grid = Grid { start: f.start_time, stop: f.stop_time, step: f.step };
         grid.steps().map_err(|e| Error::file(path, e))?;
         Ok(Scenario {

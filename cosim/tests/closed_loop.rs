@@ -46,24 +46,35 @@ fn every_paper_scenario_meets_the_papers_bounds() {
         let t = o.tracking.expect("tracking");
         assert!(t.max_pos < 0.005, "{}: max err.pos {} m at {} s", s.name, t.max_pos, t.max_pos_at);
         assert!(t.max_rot < 5f64.to_radians(), "{}: max err.rot {} rad at {} s", s.name, t.max_rot, t.max_rot_at);
-        // The errors are those of the plants' true poses; the controller's own, from its
-        // encoders through the nominal geometry, differ by the rig's calibration errors over the
-        // relative motion and the encoders' resolution (a mapping other than the controller's,
-        // a wrong gain, mode or frame, would differ by far more).
+        // The errors are those of the plants' true poses. The controller computes its own
+        // from its encoders through the geometry its calibration corrects (the scenarios
+        // include cosim/data/calibration.json): they differ by what the calibration leaves (the
+        // encoders' resolution, up to 0.07 mm at the stick, scaled by the gain) and by one tick
+        // of motion (the controller's outputs are a tick older than the plants': 0.2 mm in the
+        // boundary runs' fast pull-in). A mapping other than the controller's, a wrong gain,
+        // mode or frame, would differ by far more; without the calibration they differ by up to
+        // 1 mm at G_p = 3 (tests/calibration.rs).
         let true_errors = truth::errors(&trace, &s).unwrap();
         let own = [signals::ERR_POS, signals::ERR_ROT].map(|n| trace.column(n).unwrap());
         let worst = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
         let (dp, dr) = (worst(&true_errors.pos, &own[0]), worst(&true_errors.rot, &own[1]));
-        // The master's share grows with the gain. Measured on the true rig: 0.54 mm, 0.34 deg
-        // at G_p = 2 and 1.04 mm, 0.49 deg at G_p = 3 (0.20 mm and 0.09 deg on the nominal
-        // model).
         let gp = s.real("controller", "Gp").expect("Gp");
         eprintln!("{}: true against own: {:.3} mm, {:.3} deg", s.name, dp * 1e3, dr.to_degrees());
         assert!(
-            dp < (0.25 + 0.35 * gp) * 1e-3 && dr < (0.2 + 0.15 * gp).to_radians(),
+            dp < (0.2 + 0.07 * gp) * 1e-3 && dr < (0.02 + 0.03 * gp).to_radians(),
             "{}: {dp} m, {dr} rad from the controller's own",
             s.name
         );
+        // On the true rig, calibrated: the SO(3) mode within 1 mm and 1 deg at every gain.
+        if s.metrics.boundary.is_none() && paper::row(&s, &o)[3] == "so3" {
+            assert!(
+                t.max_pos < 1e-3 && t.max_rot < 1f64.to_radians(),
+                "{}: {} m, {} rad",
+                s.name,
+                t.max_pos,
+                t.max_rot
+            );
+        }
         // err.pos is |x_sd - x_s| of the controller's own position outputs.
         let e = trace.column(signals::ERR_POS).unwrap();
         let d: Vec<Vec<f64>> = (0..3)

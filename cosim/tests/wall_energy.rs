@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use cosim::metrics::signals;
 use cosim::scenario::settings_of;
-use cosim::{paper, Scenario, Trace};
+use cosim::{paper, Scenario, Setting, Trace, Value};
 use serde_json::json;
 use teleop_core::params::defaults;
 
@@ -21,15 +21,22 @@ fn root() -> PathBuf {
 /// The paper's cylinder with the controller's `settings` changed, on the nominal master
 /// (`rig = false`, fully counterbalanced: the energy account below knows the controller's
 /// friction model and no gravity) and without the master's static-friction hold (a virtual
-/// spring of its own, not a wall's).
+/// spring of its own, not a wall's); the nominal master needs no calibration, so the
+/// controller's is zeroed.
 fn cylinder(settings: &[(&str, serde_json::Value)]) -> Scenario {
     let base = Scenario::load(&root().join("cosim/data/scenarios/boundary_cylinder.json")).unwrap();
+    let uncalibrated = base
+        .settings
+        .iter()
+        .filter(|s| s.component == "controller" && s.variable.contains(".calibration."))
+        .map(|s| Setting { value: Value::Real(0.0), ..s.clone() });
     let nominal = [("master_arm", "rig", json!(false)), ("master_arm", "counterbalance", json!(1.0))];
     let controller = [("master.counterbalance", json!(1.0)), ("master.stiction", json!(false))];
     let extra: Vec<_> = nominal
         .iter()
         .flat_map(|(c, name, v)| settings_of(c, name, v).unwrap())
         .chain(controller.iter().chain(settings).flat_map(|(name, v)| settings_of("controller", name, v).unwrap()))
+        .chain(uncalibrated)
         .collect();
     base.with(&extra)
 }

@@ -8,6 +8,7 @@ use std::sync::OnceLock;
 use teleop_core::codes::{CodeList, Coded};
 use teleop_core::controller::{ControllerParams, SlaveFeedForward};
 use teleop_core::guidance::{ShapeKind, WallSpec};
+use teleop_core::kinematics::calibration::{Calibration, Chula3Calibration, Chula3Lengths, MasterCalibration};
 use teleop_core::kinematics::{Chula3, Chula3Params, MasterArm, MasterArmParams};
 use teleop_core::mapping::{MappingFrame, OrientationMode};
 use teleop_core::math::rot_to_row_major;
@@ -61,6 +62,10 @@ pub struct Parameters {
     pub payload: f64,
     pub frame_m: [f64; 9],
     pub frame_s: [f64; 9],
+    pub master_d_error: [f64; 6],
+    pub master_zero_offset: [f64; 6],
+    pub slave_length_error: [f64; 4],
+    pub slave_zero_offset: [f64; 6],
 }
 
 impl Default for Parameters {
@@ -89,6 +94,10 @@ impl Default for Parameters {
             payload: 0.0,
             frame_m: rot_to_row_major(MappingFrame::identity().rotation()),
             frame_s: rot_to_row_major(MappingFrame::identity().rotation()),
+            master_d_error: [0.0; 6],
+            master_zero_offset: [0.0; 6],
+            slave_length_error: [0.0; 4],
+            slave_zero_offset: [0.0; 6],
         }
     }
 }
@@ -315,6 +324,49 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         &c.mapping.frame_s,
         "tool: the angles are those of R_s F",
     );
+    // The kinematic calibration (`teleop-cosim calibrate` identifies one); fixed: a new
+    // geometry is set up before the run, not in it.
+    let cal = &c.calibration;
+    let length = file("d_error");
+    let zero = file("zero_offset");
+    t.real_array("master.calibration.d_error", |m| &mut m.parameters().master_d_error)
+        .parameter()
+        .fixed()
+        .start_each(&cal.master.d_error)
+        .min(length.min)
+        .max(length.max)
+        .unit("m")
+        .describe(
+            "correction of each master DH row's constant d (row 3: the slider's zero), added to master_arm.json's",
+        );
+    t.real_array("master.calibration.zero_offset", |m| &mut m.parameters().master_zero_offset)
+        .parameter()
+        .fixed()
+        .start_each(&cal.master.zero_offset)
+        .min(zero.min)
+        .max(zero.max)
+        .unit("rad")
+        .describe("correction of each master DH row's constant theta (the joint zeros: true angle = encoder + offset)");
+    t.real_array("slave.calibration.length_error", |m| &mut m.parameters().slave_length_error)
+        .parameter()
+        .fixed()
+        .start_each(&cal.slave.length_error.to_array())
+        .min(length.min)
+        .max(length.max)
+        .unit("m")
+        .describe(
+            "corrections of the Chula III's shoulder_height, upper_arm, forearm and tool, added to chula3.json's",
+        );
+    t.real_array("slave.calibration.zero_offset", |m| &mut m.parameters().slave_zero_offset)
+        .parameter()
+        .fixed()
+        .start_each(&cal.slave.zero_offset)
+        .min(zero.min)
+        .max(zero.max)
+        .unit("rad")
+        .describe(
+            "correction of each Chula III DH joint's zero (true angle = encoder's through the five-bar + offset)",
+        );
 }
 
 /// The data files: from the FMU's resources, or the compiled-in copies when the importer gives
@@ -371,6 +423,13 @@ fn controller_params(p: &Parameters, base: &ControllerParams) -> Result<Controll
     c.master_stiction.enabled = p.stiction;
     c.slave_feedforward = p.feedforward;
     c.slave_payload = p.payload;
+    c.calibration = Calibration {
+        master: MasterCalibration { d_error: p.master_d_error, zero_offset: p.master_zero_offset },
+        slave: Chula3Calibration {
+            length_error: Chula3Lengths::from_array(p.slave_length_error),
+            zero_offset: p.slave_zero_offset,
+        },
+    };
     Ok(c)
 }
 

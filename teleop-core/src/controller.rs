@@ -35,7 +35,7 @@
 
 use crate::control::{FrictionCompensation, Pid, PidGains, Stiction, StictionSettings};
 use crate::guidance::{stick_damping, PassivityReport, WallEnergy, WallError, WallSet, WallSpec};
-use crate::kinematics::{Chula3, IkError, MasterArm, MasterState};
+use crate::kinematics::{Calibration, Chula3, IkError, MasterArm, MasterState};
 use crate::mapping::{Mapping, MappingFrames, OrientationMode, PositionGain};
 use crate::math::{rot_to_row_major, rotation_angle, Pose, Vec3};
 pub use crate::tick::{Mode, Status, TickInputs, TickOutputs};
@@ -98,46 +98,53 @@ pub struct ControllerParams {
     /// The mapping frames of the Z-Y-Z orientation mode (absent: identity, the paper's angles).
     #[serde(default)]
     pub mapping: MappingFrames,
+    /// The arms' kinematic calibration, applied on top of their data files' geometry (absent:
+    /// none, the nominal geometry).
+    #[serde(default)]
+    pub calibration: Calibration,
 }
 
 #[cfg(feature = "std")]
 impl crate::params::DataFile for ControllerParams {
     const RANGES: &'static [crate::params::FieldRange] = {
         use crate::params::range;
-        &[
-            range("ts", 1e-5, 1.0),
-            range("gp", 0.01, 100.0),
-            range("gr", -100.0, 100.0),
-            // The codes of OrientationMode (a test holds them to its table).
-            range("orientation_mode", 1.0, 2.0),
-            range("kp", 0.0, 1e6),
-            range("ki", 0.0, 1e7),
-            range("kd", 0.0, 1e5),
-            range("tf", 0.0, 1.0),
-            range("setpoint_rate_weight", 0.0, 1.0),
-            range("integral_limit", 0.0, 1e4),
-            range("output_limit", 0.0, 1e4),
-            range("fraction", 0.0, 1.5),
-            range("coulomb", 0.0, 100.0),
-            range("viscous", 0.0, 100.0),
-            range("smoothing_velocity", 0.0, 10.0),
-            range("stiffness", 0.0, 1e5),
-            range("damping", 0.0, 1e3),
-            range("breakaway", 0.0, 100.0),
-            range("translational", 0.0, 1e4),
-            range("rotational", 0.0, 1e3),
-            range("device_damping", 0.0, 1e4),
-            // A damping of the least-squares solve well above the Jacobian's singular values
-            // (about 1 m, 1 rad) only slows the reference rates; a huge one overflows.
-            range("reference_rate_damping", 0.0, 10.0),
-            range("master_counterbalance", 0.0, 1.0),
-            // The codes of SlaveFeedForward (a test holds them to its table).
-            range("slave_feedforward", 0.0, 2.0),
-            range("slave_payload", 0.0, 20.0),
-            // Entries of rotation matrices (MappingFrame checks that they are one).
-            range("frame_m", -1.0, 1.0),
-            range("frame_s", -1.0, 1.0),
-        ]
+        &crate::params::join::<27, 6, 33>(
+            [
+                range("ts", 1e-5, 1.0),
+                range("gp", 0.01, 100.0),
+                range("gr", -100.0, 100.0),
+                // The codes of OrientationMode (a test holds them to its table).
+                range("orientation_mode", 1.0, 2.0),
+                range("kp", 0.0, 1e6),
+                range("ki", 0.0, 1e7),
+                range("kd", 0.0, 1e5),
+                range("tf", 0.0, 1.0),
+                range("setpoint_rate_weight", 0.0, 1.0),
+                range("integral_limit", 0.0, 1e4),
+                range("output_limit", 0.0, 1e4),
+                range("fraction", 0.0, 1.5),
+                range("coulomb", 0.0, 100.0),
+                range("viscous", 0.0, 100.0),
+                range("smoothing_velocity", 0.0, 10.0),
+                range("stiffness", 0.0, 1e5),
+                range("damping", 0.0, 1e3),
+                range("breakaway", 0.0, 100.0),
+                range("translational", 0.0, 1e4),
+                range("rotational", 0.0, 1e3),
+                range("device_damping", 0.0, 1e4),
+                // A damping of the least-squares solve well above the Jacobian's singular values
+                // (about 1 m, 1 rad) only slows the reference rates; a huge one overflows.
+                range("reference_rate_damping", 0.0, 10.0),
+                range("master_counterbalance", 0.0, 1.0),
+                // The codes of SlaveFeedForward (a test holds them to its table).
+                range("slave_feedforward", 0.0, 2.0),
+                range("slave_payload", 0.0, 20.0),
+                // Entries of rotation matrices (MappingFrame checks that they are one).
+                range("frame_m", -1.0, 1.0),
+                range("frame_s", -1.0, 1.0),
+            ],
+            crate::kinematics::calibration::RANGES,
+        )
     };
 }
 
@@ -219,6 +226,11 @@ fn validate(p: &ControllerParams) -> Result<OrientationMode, ParamError> {
     if !(p.master_counterbalance.is_finite() && (0.0..=1.0).contains(&p.master_counterbalance)) {
         return Err(ParamError::Invalid("master counterbalance must be within [0, 1]"));
     }
+    if !p.calibration.is_valid() {
+        return Err(ParamError::Invalid(
+            "calibration: every length correction within 10 mm, every zero offset within 0.1 rad, all finite",
+        ));
+    }
     let rest = [
         p.master_friction.fraction,
         p.master_damping.translational,
@@ -233,10 +245,13 @@ fn validate(p: &ControllerParams) -> Result<OrientationMode, ParamError> {
 }
 
 impl Controller {
-    /// A controller for these arms with these settings; disabled until the first tick with
+    /// A controller for these arms with these settings (the arms calibrated with the settings'
+    /// `calibration`, in place of any they had); disabled until the first tick with
     /// `enable = true`.
     pub fn new(master: MasterArm, slave: Chula3, params: ControllerParams) -> Result<Self, ParamError> {
         let mode = validate(&params)?;
+        let master = master.calibrated(&params.calibration.master);
+        let slave = slave.calibrated(&params.calibration.slave);
         let gr = params.gr.unwrap_or(params.gp);
         let pids = params.slave_pid.map(Pid::new);
         let models = ArmModels::new(&master, &slave, params.slave_payload)?;
@@ -276,6 +291,14 @@ impl Controller {
         }
         if params.orientation_mode != self.params.orientation_mode {
             self.mapping.set_mode(mode);
+            self.reanchor = true;
+        }
+        if params.calibration != self.params.calibration {
+            // New geometry: the pose estimates move, so the mapping re-anchors.
+            let master = self.master.calibrated(&params.calibration.master);
+            let slave = self.slave.calibrated(&params.calibration.slave);
+            self.models = ArmModels::new(&master, &slave, params.slave_payload)?;
+            (self.master, self.slave) = (master, slave);
             self.reanchor = true;
         }
         if params.slave_payload != self.models.payload() {

@@ -459,9 +459,15 @@ def test_the_papers_cylinder_pushes_back_with_j_transpose_f(ctl, io, reference, 
     push = wall["k1"] * held["wall_penetration"] / gp
     assert held["wall_f"] == pytest.approx([-push * d[0] / dist, -push * d[1] / dist, 0.0],
                                            abs=1e-9)
-    # And the master's torques are J^T F (no damping or friction at rest).
+    # And the master's torques are J^T F (no damping at rest), plus the virtual static
+    # friction on the slider the ramp moved: it came to rest moving outward (+x), and the
+    # friction's spring, dragged along, holds it with its breakaway (controller.json).
     J = jacobian(reference, lines[-1]["master_q"])
     jtf = [sum(J[r][j] * held["wall_f"][r] for r in range(3)) for j in range(6)]
+    settings = json.loads((ROOT / "teleop-core" / "data" / "controller.json").read_text())
+    breakaway = settings["master_stiction"]["joints"][2]["breakaway"]
+    assert settings["master_stiction"]["enabled"] and breakaway > 0
+    jtf[2] -= breakaway
     assert held["master_tau"] == pytest.approx(jtf, abs=1e-6)
     assert abs(held["master_tau"][2]) > 0.9 * push  # joint 3 (along x) carries the push
     fmu.freeInstance()

@@ -20,7 +20,7 @@
 //! exactly (the payload a point mass at the tool point).
 
 use super::joint::{limit_bits, quantize, EndStop};
-use super::rig::{miscalibrated, scaled_friction, scaled_masses, true_geometry, Chula3Rig};
+use super::rig::{scaled_friction, scaled_masses, Chula3Rig};
 use super::{advance_checked, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
 use crate::dynamics::{Chain, Energy, JointState, Linearization, Transmission};
 use nalgebra::SMatrix;
@@ -119,8 +119,7 @@ impl Chula3Plant {
         let nominal = &geometry.dynamics;
         let r = &data.rig;
         let (kinematics, inertial, friction, zero_offset, payload_com) = if rig {
-            let true_kin = Chula3::new(true_geometry(&geometry, &r.length_error));
-            let kinematics = miscalibrated(true_kin.chain(), &[0.0; 6], &r.zero_offset);
+            let kinematics = *kin.calibrated(&r.calibration()).chain();
             let friction = scaled_friction(&data.friction, &r.friction_scale);
             (kinematics, scaled_masses(nominal, &r.mass_scale), friction, r.zero_offset, Vec3::from(r.payload_com))
         } else {

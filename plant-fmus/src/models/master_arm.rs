@@ -20,7 +20,7 @@
 //! nominal model exactly.
 
 use super::joint::{limit_bits, quantize, EndStop};
-use super::rig::{miscalibrated, scaled_friction, scaled_masses, MasterRig};
+use super::rig::{scaled_friction, scaled_masses, MasterRig};
 use super::{advance_checked, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
 use crate::dynamics::{Chain, Energy, JointState, Linearization, Wrench};
 use nalgebra::SMatrix;
@@ -101,10 +101,9 @@ impl MasterArmPlant {
         let kin = MasterArm::new(arm);
         let (true_arm, inertial, friction) = if rig {
             let r = &data.rig;
-            let links = miscalibrated(kin.chain(), &r.d_error, &r.zero_offset).links;
             let dynamics = scaled_masses(&arm.dynamics, &r.mass_scale);
             (
-                MasterArm::new(MasterArmParams { links, dynamics, ..arm }),
+                MasterArm::new(MasterArmParams { dynamics, ..arm }).calibrated(&r.calibration()),
                 dynamics,
                 scaled_friction(&data.friction, &r.friction_scale),
             )

@@ -15,8 +15,8 @@
 use serde::Deserialize;
 use teleop_core::control::JointFriction;
 use teleop_core::dynamics::params::ArmDynamics;
-use teleop_core::kinematics::dh::DhChain;
-use teleop_core::kinematics::Chula3Params;
+pub use teleop_core::kinematics::calibration::Chula3Lengths;
+use teleop_core::kinematics::calibration::{Chula3Calibration, MasterCalibration};
 use teleop_core::params::{range, FieldRange};
 
 /// Largest friction deviation of the rig, relative.
@@ -60,18 +60,12 @@ pub struct MasterRig {
     pub zero_offset: [f64; 6],
 }
 
-/// The Chula III's DH lengths' calibration errors, m.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Chula3Lengths {
-    /// Of `shoulder_height`.
-    pub shoulder_height: f64,
-    /// Of `upper_arm`.
-    pub upper_arm: f64,
-    /// Of `forearm`.
-    pub forearm: f64,
-    /// Of `tool`.
-    pub tool: f64,
+impl MasterRig {
+    /// The true geometry's deviation as a calibration of the nominal arm (what a perfect
+    /// calibration would identify).
+    pub fn calibration(&self) -> MasterCalibration {
+        MasterCalibration { d_error: self.d_error, zero_offset: self.zero_offset }
+    }
 }
 
 /// The Chula III's deviation from its nominal model (`rig` in `chula3_dynamics.json`).
@@ -94,6 +88,14 @@ pub struct Chula3Rig {
     pub payload_com: [f64; 3],
 }
 
+impl Chula3Rig {
+    /// The true geometry's deviation as a calibration of the nominal arm (what a perfect
+    /// calibration would identify).
+    pub fn calibration(&self) -> Chula3Calibration {
+        Chula3Calibration { length_error: self.length_error, zero_offset: self.zero_offset }
+    }
+}
+
 /// `friction` with each joint's Coulomb level and viscous coefficient times `scale`.
 pub(crate) fn scaled_friction(friction: &[JointFriction; 6], scale: &[f64; 6]) -> [JointFriction; 6] {
     core::array::from_fn(|i| JointFriction {
@@ -112,24 +114,4 @@ pub(crate) fn scaled_masses(nominal: &ArmDynamics, scale: &[f64; 6]) -> ArmDynam
         body.inertia = body.inertia.map(|row| row.map(|x| x * s));
     }
     d
-}
-
-/// `chain` with `d_error` added to each row's `d` and `zero_offset` to each row's `theta`.
-pub(crate) fn miscalibrated(chain: &DhChain<6>, d_error: &[f64; 6], zero_offset: &[f64; 6]) -> DhChain<6> {
-    let mut c = *chain;
-    for (i, link) in c.links.iter_mut().enumerate() {
-        link.d += d_error[i];
-        link.theta += zero_offset[i];
-    }
-    c
-}
-
-/// `geometry` with the lengths' errors added.
-pub(crate) fn true_geometry(geometry: &Chula3Params, e: &Chula3Lengths) -> Chula3Params {
-    let mut g = *geometry;
-    g.shoulder_height += e.shoulder_height;
-    g.upper_arm += e.upper_arm;
-    g.forearm += e.forearm;
-    g.tool += e.tool;
-    g
 }

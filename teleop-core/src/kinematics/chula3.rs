@@ -7,6 +7,7 @@
 //! solutions, of which [`Chula3::inverse`] returns the one nearest the current configuration
 //! that respects the joint limits.
 
+use super::calibration::{corrected_chain, Chula3Calibration};
 use super::dh::{ChainFrames, DhChain, DhLink, JointKind};
 use super::five_bar::FiveBar;
 use super::Plausible;
@@ -149,8 +150,12 @@ pub struct IkSolutions {
 /// The Chula III's kinematics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Chula3 {
-    /// The data it was built from.
+    /// The data it was built from (the nominal geometry).
     pub params: Chula3Params,
+    calibration: Chula3Calibration,
+    /// `params` with the calibration's lengths (what the closed-form inverse solves with).
+    geometry: Chula3Params,
+    /// The chain of `geometry`, each DH `theta` shifted by its joint's zero offset.
     chain: DhChain<6>,
     five_bar: FiveBar,
 }
@@ -160,20 +165,54 @@ const HALF_PI: f64 = PI / 2.0;
 impl Chula3 {
     /// The arm described by `params`.
     pub fn new(params: Chula3Params) -> Self {
+        Self::build(params, Chula3Calibration::default())
+    }
+
+    /// The arm of the same data with the calibration `c` (in place of any it had): the lengths
+    /// corrected, each DH joint's zero shifted; joint limits and home unchanged (they are the
+    /// encoders').
+    pub fn calibrated(&self, c: &Chula3Calibration) -> Self {
+        Self::build(self.params, *c)
+    }
+
+    /// The calibration applied (zero: the nominal geometry).
+    pub fn calibration(&self) -> &Chula3Calibration {
+        &self.calibration
+    }
+
+    fn build(params: Chula3Params, calibration: Chula3Calibration) -> Self {
+        let e = calibration.length_error;
+        let mut geometry = params;
+        geometry.shoulder_height += e.shoulder_height;
+        geometry.upper_arm += e.upper_arm;
+        geometry.forearm += e.forearm;
+        geometry.tool += e.tool;
+        let g = &geometry;
         let r = |alpha: f64, a: f64, d: f64| DhLink { alpha, a, d, theta: 0.0, kind: JointKind::Revolute };
         let links = [
-            r(0.0, 0.0, params.shoulder_height),
+            r(0.0, 0.0, g.shoulder_height),
             r(-HALF_PI, 0.0, 0.0),
-            r(0.0, params.upper_arm, 0.0),
-            r(-HALF_PI, 0.0, params.forearm),
+            r(0.0, g.upper_arm, 0.0),
+            r(-HALF_PI, 0.0, g.forearm),
             r(HALF_PI, 0.0, 0.0),
             r(-HALF_PI, 0.0, 0.0),
         ];
-        let tool = Pose { p: Vec3::new(0.0, 0.0, params.tool), r: Rot3::identity() };
-        Chula3 { params, chain: DhChain { links, tool }, five_bar: FiveBar { phi3_offset: params.phi3_offset } }
+        let tool = Pose { p: Vec3::new(0.0, 0.0, g.tool), r: Rot3::identity() };
+        let chain = corrected_chain(&DhChain { links, tool }, &[0.0; 6], &calibration.zero_offset);
+        Chula3 { params, calibration, geometry, chain, five_bar: FiveBar { phi3_offset: params.phi3_offset } }
     }
 
-    /// The serial chain in DH joint angles.
+    /// Encoder-side DH joints to the geometry's (true) DH angles: `q + zero_offset`.
+    fn geometric_angles(&self, q: &[f64; 6]) -> [f64; 6] {
+        core::array::from_fn(|i| q[i] + self.calibration.zero_offset[i])
+    }
+
+    /// The geometry's DH angles back to the encoders': `q - zero_offset`.
+    fn encoder_angles(&self, q: &[f64; 6]) -> [f64; 6] {
+        core::array::from_fn(|i| q[i] - self.calibration.zero_offset[i])
+    }
+
+    /// The serial chain in DH joint angles (the encoders'; the calibration inside).
     pub fn chain(&self) -> &DhChain<6> {
         &self.chain
     }
@@ -217,7 +256,7 @@ impl Chula3 {
 
     /// An upper bound of the tool point's distance from the base origin.
     pub fn reach(&self) -> f64 {
-        let p = &self.params;
+        let p = &self.geometry;
         p.shoulder_height + p.upper_arm + p.forearm + p.tool
     }
 
@@ -228,7 +267,7 @@ impl Chula3 {
 
     /// The wrist centre for a tool pose.
     pub fn wrist_centre(&self, pose: &Pose) -> Vec3 {
-        pose.p - pose.r.matrix().column(2) * self.params.tool
+        pose.p - pose.r.matrix().column(2) * self.geometry.tool
     }
 
     /// Joint rates for a tool twist `(v, w)` (base frame) at the configuration whose frames
@@ -257,7 +296,7 @@ impl Chula3 {
     /// branches (`theta1`, `theta1 + pi`) times two elbow branches; with `prune`, a shoulder
     /// branch beyond joint 1's limits is left out.
     fn arm_solutions(&self, w: &Vec3, current: &[f64; 6], prune: bool) -> Result<ArmSolutions, IkError> {
-        let p = &self.params;
+        let p = &self.geometry;
         let (l2, l3) = (p.upper_arm, p.forearm);
         let mut out = ArmSolutions { q: [[0.0; 3]; 4], count: 0, near: Singularities::default() };
 
@@ -336,6 +375,7 @@ impl Chula3 {
     /// align).
     pub fn inverse_all(&self, pose: &Pose, current: &[f64; 6]) -> Result<IkSolutions, IkError> {
         Self::check_finite(pose)?;
+        let current = &self.geometric_angles(current);
         let arms = self.arm_solutions(&self.wrist_centre(pose), current, false)?;
         let mut out = IkSolutions { q: [[0.0; 6]; 8], count: 0, near: arms.near };
         for arm in &arms.q[..arms.count] {
@@ -344,7 +384,7 @@ impl Chula3 {
                 out.near |= Singularities::WRIST;
             }
             for w in &wrist.q[..wrist.count] {
-                out.q[out.count] = [arm[0], arm[1], arm[2], w[0], w[1], w[2]];
+                out.q[out.count] = self.encoder_angles(&[arm[0], arm[1], arm[2], w[0], w[1], w[2]]);
                 out.count += 1;
             }
         }
@@ -359,6 +399,8 @@ impl Chula3 {
     /// that leaves one wrist solve per call.
     pub fn inverse(&self, pose: &Pose, current: &[f64; 6]) -> Result<IkSolution, IkError> {
         Self::check_finite(pose)?;
+        // Solved in the geometry's angles, the limits shifted with them.
+        let current = &self.geometric_angles(current);
         let arms = self.arm_solutions(&self.wrist_centre(pose), current, true)?;
         let wts = &self.params.ik_weights;
         let mut ranked: [(f64, [f64; 3]); 4] = [(f64::INFINITY, [0.0; 3]); 4];
@@ -394,13 +436,14 @@ impl Chula3 {
             }
         }
         match best {
-            Some((q, _)) => Ok(IkSolution { q, near }),
+            Some((q, _)) => Ok(IkSolution { q: self.encoder_angles(&q), near }),
             None => Err(IkError::JointLimits),
         }
     }
 
-    /// Moves each angle of `cand` (joints `first..first + M`) by whole turns to the value
-    /// nearest `current` within the limits; `None` if some joint has no such value.
+    /// Moves each angle of `cand` (joints `first..first + M`, geometric angles) by whole turns
+    /// to the value nearest `current` within the limits (shifted by the zero offsets);
+    /// `None` if some joint has no such value.
     fn nearest_within_limits<const M: usize>(
         &self,
         cand: &[f64; M],
@@ -411,7 +454,8 @@ impl Chula3 {
         let two_pi = 2.0 * PI;
         for k in 0..M {
             let i = first + k;
-            let (lo, hi) = (self.params.joint_min[i], self.params.joint_max[i]);
+            let zero = self.calibration.zero_offset[i];
+            let (lo, hi) = (self.params.joint_min[i] + zero, self.params.joint_max[i] + zero);
             let mut v = current[i] + wrap_angle(cand[k] - current[i]);
             // Walk to the limits' side if the nearest turn falls outside them.
             if v > hi {

@@ -5,6 +5,7 @@
 //! The stick point is the origin of frame 6 (joints 4–6 intersect there, so the stick's
 //! orientation does not move its position).
 
+use super::calibration::{corrected_chain, MasterCalibration};
 use super::dh::{DhChain, DhLink};
 use super::Plausible;
 use crate::dynamics::params::ArmDynamics;
@@ -86,8 +87,9 @@ impl crate::params::DataFile for MasterArmParams {
 /// The master arm's kinematics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MasterArm {
-    /// The data it was built from.
+    /// The data it was built from (the nominal geometry).
     pub params: MasterArmParams,
+    calibration: MasterCalibration,
     chain: DhChain<6>,
 }
 
@@ -108,7 +110,19 @@ impl MasterArm {
     /// The arm described by `params`.
     pub fn new(params: MasterArmParams) -> Self {
         let chain = DhChain { links: params.links, tool: Pose::identity() };
-        MasterArm { params, chain }
+        MasterArm { params, calibration: MasterCalibration::default(), chain }
+    }
+
+    /// The arm of the same data with the calibration `c` (in place of any it had): the chain's
+    /// DH constants corrected, joint limits and home unchanged (they are the encoders').
+    pub fn calibrated(&self, c: &MasterCalibration) -> Self {
+        let nominal = DhChain { links: self.params.links, tool: Pose::identity() };
+        MasterArm { params: self.params, calibration: *c, chain: corrected_chain(&nominal, &c.d_error, &c.zero_offset) }
+    }
+
+    /// The calibration applied (zero: the nominal geometry).
+    pub fn calibration(&self) -> &MasterCalibration {
+        &self.calibration
     }
 
     /// Whether measured joints `q` and rates `qd` are within the arm's plausible envelope.
@@ -123,7 +137,7 @@ impl MasterArm {
         self.params.links.iter().map(|l| l.a.abs() + l.d.abs()).sum::<f64>() + travel
     }
 
-    /// The serial chain (Table 1).
+    /// The serial chain (Table 1, with the calibration's corrections).
     pub fn chain(&self) -> &DhChain<6> {
         &self.chain
     }

@@ -94,8 +94,11 @@ fn bus_descriptions() {
 
 #[test]
 fn scenarios() {
-    let dir = std::env::temp_dir().join(format!("fuzz-scenarios-{}", std::process::id()));
+    // The scenarios' own layout: the parameter sets they include one folder up.
+    let root = std::env::temp_dir().join(format!("fuzz-scenarios-{}", std::process::id()));
+    let dir = root.join("scenarios");
     std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(self::root().join("cosim/data/calibration.json"), root.join("calibration.json")).unwrap();
     let texts = seeds(&[
         "cosim/data/scenarios/general_gp1.json",
         "cosim/data/scenarios/boundary_circle.json",
@@ -115,7 +118,7 @@ fn scenarios() {
             Ok(())
         },
     );
-    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&root);
 }
 
 #[test]
