@@ -103,6 +103,7 @@ fn first_steps(dir: &std::path::Path, init: Option<&str>, extra: &[&str]) -> Str
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
     let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(SCENARIO).unwrap()).unwrap();
     v["system"] = format!("{root}/cosim/data/system.json").into();
+    v["include"] = serde_json::json!([format!("{root}/cosim/data/calibration.json")]);
     v["stop_time"] = 0.005.into();
     if let Some(i) = init {
         v["init"] = i.into();

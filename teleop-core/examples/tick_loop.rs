@@ -1,14 +1,23 @@
 //! Runs the controller tick N times on a moving master (default 100 000), for instruction
 //! counting: `valgrind --tool=callgrind target/release/examples/tick_loop 100000`; with a
 //! second argument `wall`, the paper's cylinder is in force and the stick pressed 2-12 mm into
-//! it (the walls, their passivity check and the energy observer every tick).
+//! it (the walls, their passivity check and the energy observer every tick); with `bare`, the
+//! master's gravity compensation and the slave's feed-forward are off (the tick without the
+//! arms' dynamics, for the ratio).
 use std::hint::black_box;
 use teleop_core::{Controller, TickInputs};
 
 fn main() {
     let n: u32 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(100_000);
     let wall = std::env::args().nth(2).is_some_and(|a| a == "wall");
+    let bare = std::env::args().nth(2).is_some_and(|a| a == "bare");
     let mut ctl = Controller::from_defaults();
+    if bare {
+        let mut p = *ctl.params();
+        p.master_gravity_compensation = false;
+        p.slave_feedforward = teleop_core::controller::SlaveFeedForward::None;
+        ctl.set_params(p).expect("the shipped settings without dynamics are valid");
+    }
     if wall {
         use teleop_core::guidance::spec::{WallSetSpec, PAPER_CYLINDER_JSON};
         let walls = WallSetSpec::from_json(PAPER_CYLINDER_JSON).expect("the shipped wall file parses");
