@@ -554,7 +554,7 @@ impl Controller {
             _ => self.params.master_friction.torques(&inp.master_qd),
         };
         let gravity = match self.params.master_gravity_compensation {
-            true => self.models.master_gravity(&inp.master_q).map(|g| g * (1.0 - self.params.master_counterbalance)),
+            true => self.models.master_gravity_at(&ms.frames).map(|g| g * (1.0 - self.params.master_counterbalance)),
             false => [0.0; 6],
         };
         let hold = match self.params.master_stiction.enabled {

@@ -75,7 +75,13 @@ impl ArmModels {
     /// The master's gravity torques `g(q)` (N·m; joint 3: N): what holds the arm still against
     /// gravity, without counterweights.
     pub fn master_gravity(&self, q: &[f64; 6]) -> [f64; 6] {
-        self.master.gravity_torques_from_frames(&self.master.kinematics().frames(q))
+        self.master_gravity_at(&self.master.kinematics().frames(q))
+    }
+
+    /// [`master_gravity`](Self::master_gravity) at the link frames of the master's chain
+    /// (`MasterArm::state(q, _).frames`): the tick's frames, no second pass.
+    pub fn master_gravity_at(&self, frames: &ChainFrames<6>) -> [f64; 6] {
+        self.master.gravity_torques_from_frames(frames)
     }
 
     /// The slave's actuator torques against gravity (payload included) at the link frames of

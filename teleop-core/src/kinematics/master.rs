@@ -6,7 +6,7 @@
 //! orientation does not move its position).
 
 use super::calibration::{corrected_chain, MasterCalibration};
-use super::dh::{DhChain, DhLink};
+use super::dh::{ChainFrames, DhChain, DhLink};
 use super::Plausible;
 use crate::dynamics::params::ArmDynamics;
 use crate::math::{Pose, Vec3};
@@ -104,6 +104,9 @@ pub struct MasterState {
     pub v: Vec3,
     /// Stick angular velocity, rad/s.
     pub w: Vec3,
+    /// The chain's frames at this configuration (for the gravity model, which needs no second
+    /// pass over the chain).
+    pub frames: ChainFrames<6>,
 }
 
 impl MasterArm {
@@ -162,6 +165,7 @@ impl MasterArm {
             jacobian,
             v: Vec3::new(twist[0], twist[1], twist[2]),
             w: Vec3::new(twist[3], twist[4], twist[5]),
+            frames,
         }
     }
 
