@@ -1,6 +1,7 @@
 //! Virtual walls (paper §5): forces against geometry written here independently, gradients
 //! against finite differences, the master-side rendering through `G_p`, the proxy against
-//! pop-through, the sampled-wall passivity bound, and the shipped wall files.
+//! pop-through and against brute-force nearest points, the sampled-wall passivity bound, and
+//! the shipped wall files.
 
 mod common;
 
@@ -659,4 +660,65 @@ fn specs_are_checked_and_fmu_codes_map_to_shapes() {
     assert!(w.allows(&(Vec3::from(center) + a * 0.019)));
     let Shape::Box { axes, .. } = w.shape else { panic!("not a box") };
     assert!((axes.column(2) - a).norm() < 1e-12);
+}
+
+/// Points uniformly in the ball of `radius` about `centre`.
+fn in_ball(rng: &mut Rng, centre: &Vec3, radius: f64) -> Vec3 {
+    loop {
+        let v = vec_in(rng, -1.0, 1.0);
+        if v.norm() <= 1.0 {
+            return centre + v * radius;
+        }
+    }
+}
+
+#[test]
+fn a_fresh_proxy_is_the_nearest_allowed_point_by_brute_force() {
+    // For every shape, as a working area and as an obstacle: the stick beyond the wall, the
+    // proxy started afresh. Brute force: thousands of random points near the stick and near
+    // the proxy, of which the allowed ones (by the shape's level alone) must all be at least
+    // as far from the stick as the proxy, and the nearest of them hardly farther.
+    let mut rng = Rng::new(99);
+    let (mut cases, mut samples) = (0, 0);
+    for _ in 0..30 {
+        for shape in random_shapes(&mut rng) {
+            for side in [Side::Inside, Side::Outside] {
+                let w = wall(shape, side, GAINS, true);
+                let allowed = |y: &Vec3| w.violation(y).phi <= 0.0;
+                let x = in_ball(&mut rng, &Vec3::from(HOME_S), 0.06);
+                if allowed(&x) {
+                    continue;
+                }
+                let set = WallSet::from_walls(&[w]).unwrap();
+                let out = set.render(&x, &Vec3::zeros(), &identity_map(), &ProxyState::RESET);
+                let p = out.proxy.position;
+                let d = (p - x).norm();
+                assert!(allowed(&p), "{shape:?} {side:?}: the proxy {p:?} is beyond the wall");
+                let mut nearest = f64::INFINITY;
+                for k in 0..6000 {
+                    // Half about the stick (everything the proxy could have missed), half
+                    // within 1 um to 1 mm of the proxy (to resolve its neighbourhood, a box's
+                    // corner too, where little of a ball is allowed).
+                    let y = if k % 2 == 0 {
+                        in_ball(&mut rng, &x, 1.5 * d)
+                    } else {
+                        let r = 10f64.powf(rng.uniform(-6.0, -3.0));
+                        in_ball(&mut rng, &p, r)
+                    };
+                    if allowed(&y) {
+                        samples += 1;
+                        let dy = (y - x).norm();
+                        assert!(
+                            dy >= d - 1e-9,
+                            "{shape:?} {side:?} at {x:?}: {y:?} is nearer ({dy} m) than the proxy ({d} m)"
+                        );
+                        nearest = nearest.min(dy);
+                    }
+                }
+                assert!(nearest - d < 1e-5, "{shape:?} {side:?}: brute force {nearest} m, proxy {d} m");
+                cases += 1;
+            }
+        }
+    }
+    assert!(cases > 100 && samples > 100_000, "{cases} cases, {samples} allowed samples");
 }
