@@ -55,6 +55,7 @@ pub struct Parameters {
     pub kd: [f64; 6],
     pub friction_fraction: f64,
     pub damping: f64,
+    pub device_damping: f64,
     pub gravity_compensation: bool,
     pub counterbalance: f64,
     pub stiction: bool,
@@ -87,6 +88,7 @@ impl Default for Parameters {
             kd: [0.0; 6],
             friction_fraction: 0.0,
             damping: 0.0,
+            device_damping: 0.0,
             gravity_compensation: true,
             counterbalance: 1.0,
             stiction: true,
@@ -265,6 +267,16 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .max(file("translational").max)
         .unit("N.s/m")
         .describe("free-space viscous damping at the stick");
+    t.real("master.device_damping", |m| &mut m.parameters().device_damping)
+        .parameter()
+        .tunable()
+        .start(c.device_damping)
+        .min(file("device_damping").min)
+        .max(file("device_damping").max)
+        .unit("N.s/m")
+        .describe(
+            "physical damping at the stick beyond the joints' modelled friction (a damper on the handle), counted by the walls' passivity check",
+        );
     t.boolean("master.gravity_compensation", |m| &mut m.parameters().gravity_compensation)
         .parameter()
         .tunable()
@@ -418,6 +430,7 @@ fn controller_params(p: &Parameters, base: &ControllerParams) -> Result<Controll
     }
     c.master_friction.fraction = p.friction_fraction;
     c.master_damping.translational = p.damping;
+    c.device_damping = p.device_damping;
     c.master_gravity_compensation = p.gravity_compensation;
     c.master_counterbalance = p.counterbalance;
     c.master_stiction.enabled = p.stiction;

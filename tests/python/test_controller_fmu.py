@@ -473,6 +473,26 @@ def test_the_papers_cylinder_pushes_back_with_j_transpose_f(ctl, io, reference, 
     fmu.freeInstance()
 
 
+@pytest.mark.parametrize("device_damping,flagged", [(0.0, True), (3.0, True), (4.0, False)])
+def test_the_devices_own_damping_counts_in_the_walls_passivity(ctl, io, device_damping, flagged):
+    # The paper's cylinder needs K1 Ts / 2 + K2 = 1.5 N.s/m, and the free-space damper's
+    # 2 N.s/m, of physical damping: 3.5 N.s/m. The modelled master has a few mN.s/m at the
+    # stick; a damper on the handle (master.device_damping) of 4 N.s/m makes the bound hold,
+    # 3 N.s/m does not.
+    wall = json.loads(PAPER_CYLINDER.read_text())["walls"][0]
+    lines = script(ctl, 180, enable_at=0, clutch=(0, 0), master=ramp(2, 0.015, 150, 30), slave_offset=0.0)
+    reals = {"wall.radius": wall["radius"], "wall.K1": wall["k1"], "wall.K2": wall["k2"],
+             "master.device_damping": device_damping}
+    for i in range(3):
+        reals[f"wall.center[{i + 1}]"] = wall["center"][i]
+        reals[f"wall.axis[{i + 1}]"] = wall["axis"][i]
+    fmu = ready(ctl, "device_damping", reals=reals, integers={"wall.shape": 1})
+    held = drive(fmu, io, lines)[-1]
+    assert held["wall_contact"]
+    assert (held["status"] & 16 == 16) == flagged, held["status"]
+    fmu.freeInstance()
+
+
 # --- FMU state, reset, instances, threads ---
 
 def test_get_and_set_fmu_state_gives_an_identical_continuation(ctl, io, reference):
