@@ -92,6 +92,31 @@ fn measure(plant: &mut Component, start: &str, joints: &str, at: &[[f64; 6]]) ->
     Ok(out)
 }
 
+/// The measured poses of one arm: `samples` to fit, then as many others to check. The arm is
+/// the plant FMU `fmu` posed through its `start` parameter at DH joints within `lo..hi`
+/// (`to_start` converts them), its encoders `joints` read back as DH joints (`to_dh`).
+struct Arm<'a> {
+    fmu: &'a str,
+    start: &'a str,
+    joints: &'a str,
+    limits: (&'a [f64; 6], &'a [f64; 6]),
+    to_start: &'a dyn Fn(&[f64; 6]) -> [f64; 6],
+    to_dh: &'a dyn Fn(&[f64; 6]) -> [f64; 6],
+}
+
+impl Arm<'_> {
+    fn measure(&self, fmu_dir: &Path, samples: usize) -> Result<(Vec<PoseSample>, Vec<PoseSample>)> {
+        let mut plant = Component::load(self.fmu, &fmu_dir.join(format!("{}.fmu", self.fmu)))?;
+        let (lo, hi) = self.limits;
+        let mut set = |first| -> Result<Vec<PoseSample>> {
+            let at: Vec<_> = configurations(lo, hi, first, samples).iter().map(|q| (self.to_start)(q)).collect();
+            let poses = measure(&mut plant, self.start, self.joints, &at)?;
+            Ok(poses.into_iter().map(|(j, pose)| PoseSample { q: (self.to_dh)(&j), pose }).collect())
+        };
+        Ok((set(0)?, set(samples)?))
+    }
+}
+
 /// Calibrates both plant FMUs of `fmu_dir` (`master_arm.fmu`, `chula3.fmu`) against the
 /// controller's nominal data: `samples` poses per arm fitted, as many others checked.
 pub fn calibrate(fmu_dir: &Path, samples: usize) -> Result<Calibrated> {
@@ -100,14 +125,16 @@ pub fn calibrate(fmu_dir: &Path, samples: usize) -> Result<Calibrated> {
     }
     let master = MasterArm::new(defaults::master_arm());
     let slave = Chula3::new(defaults::chula3());
-
-    let mut plant = Component::load("master_arm", &fmu_dir.join("master_arm.fmu"))?;
-    let (lo, hi) = (&master.params.joint_min, &master.params.joint_max);
-    let sample = |(q, pose): ([f64; 6], Pose)| PoseSample { q, pose };
-    let fit_set: Vec<_> =
-        measure(&mut plant, "q0", "q", &configurations(lo, hi, 0, samples))?.into_iter().map(sample).collect();
-    let check_set: Vec<_> =
-        measure(&mut plant, "q0", "q", &configurations(lo, hi, samples, samples))?.into_iter().map(sample).collect();
+    let same = |q: &[f64; 6]| *q;
+    let (fit_set, check_set) = Arm {
+        fmu: "master_arm",
+        start: "q0",
+        joints: "q",
+        limits: (&master.params.joint_min, &master.params.joint_max),
+        to_start: &same,
+        to_dh: &same,
+    }
+    .measure(fmu_dir, samples)?;
     let (master_cal, fit) = MasterCalibration::identify(&master, &fit_set);
     let master_report = ArmReport {
         nominal: Residuals::of(&check_set, |q| master.forward(q)),
@@ -116,20 +143,16 @@ pub fn calibrate(fmu_dir: &Path, samples: usize) -> Result<Calibrated> {
     };
 
     // The Chula III is posed by its actuators; its model takes DH joints (the five-bar's).
-    let mut plant = Component::load("chula3", &fmu_dir.join("chula3.fmu"))?;
     let five_bar = *slave.five_bar();
-    let (lo, hi) = (&slave.params.joint_min, &slave.params.joint_max);
-    let actuators = |qs: Vec<[f64; 6]>| qs.iter().map(|q| five_bar.actuators_from_joints(q)).collect::<Vec<_>>();
-    let sample = |(theta, pose): ([f64; 6], Pose)| PoseSample { q: five_bar.joints_from_actuators(&theta), pose };
-    let fit_set: Vec<_> = measure(&mut plant, "theta0", "theta", &actuators(configurations(lo, hi, 0, samples)))?
-        .into_iter()
-        .map(sample)
-        .collect();
-    let check_set: Vec<_> =
-        measure(&mut plant, "theta0", "theta", &actuators(configurations(lo, hi, samples, samples)))?
-            .into_iter()
-            .map(sample)
-            .collect();
+    let (fit_set, check_set) = Arm {
+        fmu: "chula3",
+        start: "theta0",
+        joints: "theta",
+        limits: (&slave.params.joint_min, &slave.params.joint_max),
+        to_start: &|q| five_bar.actuators_from_joints(q),
+        to_dh: &|theta| five_bar.joints_from_actuators(theta),
+    }
+    .measure(fmu_dir, samples)?;
     let (slave_cal, fit) = Chula3Calibration::identify(&slave, &fit_set);
     let slave_report = ArmReport {
         nominal: Residuals::of(&check_set, |q| slave.forward(q)),

@@ -19,6 +19,21 @@ use teleop_core::{Controller, TickInputs, Vec3};
 
 const TS: f64 = 1e-3;
 
+/// One controller tick on the plants' outputs, then one plant step on its torques.
+fn tick(ctl: &mut Controller, master: &mut MasterArmPlant, slave: &mut Chula3Plant, enable: bool) {
+    let (m, s) = (master.outputs(), slave.outputs());
+    let out = ctl.step(&TickInputs {
+        master_q: m.q,
+        master_qd: m.qd,
+        slave_theta: s.theta,
+        slave_thetad: s.thetad,
+        enable,
+        clutch: false,
+    });
+    master.advance(&MasterInputs { tau: out.master_tau, ..Default::default() }, TS).expect("master step");
+    slave.advance(&out.slave_tau, TS).expect("slave step");
+}
+
 /// Both arms with nobody at the stick for `seconds`; returns the largest distances the stick
 /// and the tool got from where they started, m.
 fn hands_off(gravity_compensation: bool, enable: bool, seconds: f64) -> (f64, f64) {
@@ -32,17 +47,7 @@ fn hands_off(gravity_compensation: bool, enable: bool, seconds: f64) -> (f64, f6
     let (x_m0, x_s0) = (Vec3::from(master.outputs().x), Vec3::from(slave.outputs().x));
     let (mut stick, mut tool) = (0.0_f64, 0.0_f64);
     for _ in 0..(seconds / TS).round() as usize {
-        let (m, s) = (master.outputs(), slave.outputs());
-        let out = ctl.step(&TickInputs {
-            master_q: m.q,
-            master_qd: m.qd,
-            slave_theta: s.theta,
-            slave_thetad: s.thetad,
-            enable,
-            clutch: false,
-        });
-        master.advance(&MasterInputs { tau: out.master_tau, ..Default::default() }, TS).expect("master step");
-        slave.advance(&out.slave_tau, TS).expect("slave step");
+        tick(&mut ctl, &mut master, &mut slave, enable);
         stick = stick.max((Vec3::from(master.outputs().x) - x_m0).norm());
         tool = tool.max((Vec3::from(slave.outputs().x) - x_s0).norm());
     }
@@ -85,17 +90,7 @@ fn disabled_hold(theta: [f64; 6], feedforward: SlaveFeedForward) -> f64 {
     let x0 = Vec3::from(slave.outputs().x);
     let mut moved = 0.0_f64;
     for _ in 0..2000 {
-        let (m, s) = (master.outputs(), slave.outputs());
-        let out = ctl.step(&TickInputs {
-            master_q: m.q,
-            master_qd: m.qd,
-            slave_theta: s.theta,
-            slave_thetad: s.thetad,
-            enable: false,
-            clutch: false,
-        });
-        master.advance(&MasterInputs { tau: out.master_tau, ..Default::default() }, TS).expect("master step");
-        slave.advance(&out.slave_tau, TS).expect("slave step");
+        tick(&mut ctl, &mut master, &mut slave, false);
         moved = moved.max((Vec3::from(slave.outputs().x) - x0).norm());
     }
     moved

@@ -14,6 +14,14 @@ use teleop_core::kinematics::dh::{DhChain, JointKind};
 use teleop_core::kinematics::{Chula3, Chula3Params, MasterArm, MasterArmParams};
 use teleop_core::math::{rot_from_row_major, rotation_angle, Pose, Vec3};
 
+/// How far the true pose (`x`, `r` row-major) is from the pose the controller sees, `seen`
+/// (the nominal geometry at the encoder reading): distance, m, and angle, rad (under 1 degree).
+fn seen_off(seen: &Pose, x: &[f64; 3], r: &[f64; 9]) -> (f64, f64) {
+    let turn = rotation_angle(&rot_from_row_major(r), &seen.r);
+    assert!(turn < 1f64.to_radians(), "{turn} rad");
+    ((Vec3::from(*x) - seen.p).norm(), turn)
+}
+
 fn master_params() -> MasterArmParams {
     teleop_core::params::defaults::master_arm()
 }
@@ -164,11 +172,8 @@ fn the_masters_pose_is_off_the_nominal_by_its_calibration_errors() {
         assert!((actual - predicted).norm() < 1e-5, "at {q:?}: {actual:?} vs first order {predicted:?}");
         assert!(actual.norm() > 0.1 * predicted.norm(), "the deviation is the calibration's");
         // What the controller sees: the nominal pose of the encoder reading.
-        let seen = nominal.forward(&out.q);
-        let off = (Vec3::from(out.x) - seen.p).norm();
+        let (off, turn) = seen_off(&nominal.forward(&out.q), &out.x, &out.r);
         assert!(off > 0.05e-3 && off < 2e-3, "at {q:?}: {off} m");
-        let turn = rotation_angle(&rot_from_row_major(&out.r), &seen.r);
-        assert!(turn < 1f64.to_radians(), "{turn} rad");
         if k == 0 {
             eprintln!(
                 "master at home: stick {:.3} mm, {:.3} deg off the nominal pose of the encoders",
@@ -233,11 +238,8 @@ fn the_chula3_pose_is_off_the_nominal_by_its_calibration_errors() {
         let actual = Vec3::from(out.x) - nominal.forward(&q).p;
         let predicted = chula3_first_order(&q);
         assert!((actual - predicted).norm() < 1e-5, "at {q:?}: {actual:?} vs first order {predicted:?}");
-        let seen = nominal.forward_actuators(&out.theta);
-        let off = (Vec3::from(out.x) - seen.p).norm();
+        let (off, turn) = seen_off(&nominal.forward_actuators(&out.theta), &out.x, &out.r);
         assert!(off > 0.05e-3 && off < 2e-3, "at {q:?}: {off} m");
-        let turn = rotation_angle(&rot_from_row_major(&out.r), &seen.r);
-        assert!(turn < 1f64.to_radians(), "{turn} rad");
         if k == 0 {
             eprintln!(
                 "Chula III at home: tool {:.3} mm, {:.3} deg off the nominal pose of the encoders",

@@ -13,7 +13,7 @@ use teleop_core::kinematics::calibration::{
 use teleop_core::kinematics::{Chula3, MasterArm};
 use teleop_core::math::rotation_angle;
 use teleop_core::params::{self, defaults};
-use teleop_core::{Controller, TickInputs};
+use teleop_core::Controller;
 
 fn some_slave_calibration(rng: &mut Rng) -> Chula3Calibration {
     Chula3Calibration {
@@ -142,16 +142,8 @@ fn the_controller_takes_a_calibration_from_its_file_and_checks_it() {
 
 #[test]
 fn a_new_calibration_between_ticks_does_not_move_the_slaves_target() {
-    let master = MasterArm::new(defaults::master_arm());
-    let slave = Chula3::new(defaults::chula3());
     let mut ctl = Controller::from_defaults();
-    let qs = slave.home_joints().unwrap().q;
-    let inp = TickInputs {
-        master_q: master.params.home,
-        slave_theta: slave.five_bar().actuators_from_joints(&qs),
-        enable: true,
-        ..Default::default()
-    };
+    let inp = common::home_inputs(true);
     for _ in 0..5 {
         ctl.step(&inp);
     }

@@ -25,14 +25,7 @@ impl Rig {
         let ctl = Controller::from_defaults();
         let master = MasterArm::new(defaults::master_arm());
         let slave = Chula3::new(defaults::chula3());
-        let qs = slave.home_joints().unwrap().q;
-        let inp = TickInputs {
-            master_q: master.params.home,
-            slave_theta: slave.five_bar().actuators_from_joints(&qs),
-            enable: true,
-            ..Default::default()
-        };
-        Rig { ctl, master, slave, inp }
+        Rig { ctl, master, slave, inp: common::home_inputs(true) }
     }
 
     fn tick(&mut self) -> TickOutputs {

@@ -1,6 +1,23 @@
 //! Shared by the integration tests: a deterministic PRNG (no external crate, same numbers on
-//! every machine).
+//! every machine), and the tick's inputs with both arms at home.
 #![allow(dead_code)]
+
+use teleop_core::kinematics::{Chula3, MasterArm};
+use teleop_core::params::defaults;
+use teleop_core::TickInputs;
+
+/// Both shipped arms at home and at rest, teleoperation `enable`d or not.
+pub fn home_inputs(enable: bool) -> TickInputs {
+    let master = MasterArm::new(defaults::master_arm());
+    let slave = Chula3::new(defaults::chula3());
+    let qs = slave.home_joints().expect("the shipped home is reachable").q;
+    TickInputs {
+        master_q: master.params.home,
+        slave_theta: slave.five_bar().actuators_from_joints(&qs),
+        enable,
+        ..Default::default()
+    }
+}
 
 /// SplitMix64.
 pub struct Rng(u64);
