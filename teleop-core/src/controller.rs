@@ -34,7 +34,7 @@
 //! The tick allocates nothing, locks nothing and logs nothing.
 
 use crate::control::{FrictionCompensation, Pid, PidGains, Stiction, StictionSettings};
-use crate::guidance::{stick_damping, PassivityReport, WallEnergy, WallError, WallSet, WallSpec};
+use crate::guidance::{stick_damping, Approach, PassivityReport, WallEnergy, WallError, WallSet, WallSpec};
 use crate::kinematics::{Calibration, Chula3, IkError, MasterArm, MasterState};
 use crate::mapping::{Mapping, MappingFrames, OrientationMode, PositionGain};
 use crate::math::{rot_to_row_major, rotation_angle, Pose, Vec3};
@@ -54,6 +54,22 @@ pub struct MasterDamping {
     pub translational: f64,
     /// On the stick's angular velocity, N·m·s/rad.
     pub rotational: f64,
+}
+
+/// The slave-side constraint of the walls ([`crate::guidance::set`]).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlaveConstraint {
+    /// The slave's target is the walls' proxy, not the stick's image.
+    pub enabled: bool,
+    /// How fast a target that is not yet at the proxy is brought to it, m/s.
+    pub entry_speed: f64,
+}
+
+impl Default for SlaveConstraint {
+    fn default() -> Self {
+        SlaveConstraint { enabled: true, entry_speed: 0.05 }
+    }
 }
 
 /// Controller settings (the `data/controller.json` file).
@@ -102,13 +118,16 @@ pub struct ControllerParams {
     /// none, the nominal geometry).
     #[serde(default)]
     pub calibration: Calibration,
+    /// The walls' slave-side constraint (absent: on, at 0.05 m/s).
+    #[serde(default)]
+    pub slave_constraint: SlaveConstraint,
 }
 
 #[cfg(feature = "std")]
 impl crate::params::DataFile for ControllerParams {
     const RANGES: &'static [crate::params::FieldRange] = {
         use crate::params::range;
-        &crate::params::join::<27, 6, 33>(
+        &crate::params::join::<28, 6, 34>(
             [
                 range("ts", 1e-5, 1.0),
                 range("gp", 0.01, 100.0),
@@ -142,6 +161,9 @@ impl crate::params::DataFile for ControllerParams {
                 // Entries of rotation matrices (MappingFrame checks that they are one).
                 range("frame_m", -1.0, 1.0),
                 range("frame_s", -1.0, 1.0),
+                // Below 1 mm/s a slave beyond a wall takes minutes to come in; above 1 m/s it
+                // is thrown.
+                range("entry_speed", 1e-3, 1.0),
             ],
             crate::kinematics::calibration::RANGES,
         )
@@ -190,6 +212,8 @@ pub struct Controller {
     thetad_des: [f64; 6],
     models: ArmModels,
     stiction: Stiction,
+    /// The slave target's approach to the walls' proxy.
+    approach: Approach,
 }
 
 fn arr3(v: &Vec3) -> [f64; 3] {
@@ -237,9 +261,10 @@ fn validate(p: &ControllerParams) -> Result<OrientationMode, ParamError> {
         p.master_damping.rotational,
         p.device_damping,
         p.reference_rate_damping,
+        p.slave_constraint.entry_speed,
     ];
     if !rest.iter().all(|v| v.is_finite() && *v >= 0.0) {
-        return Err(ParamError::Invalid("friction fraction, dampings must be finite and >= 0"));
+        return Err(ParamError::Invalid("friction fraction, dampings, entry speed must be finite and >= 0"));
     }
     Ok(mode)
 }
@@ -273,7 +298,19 @@ impl Controller {
             thetad_des: [0.0; 6],
             models,
             stiction: Stiction::default(),
+            approach: Approach::at(Vec3::zeros()),
         })
+        .map(|mut c: Controller| {
+            c.configure_walls();
+            c
+        })
+    }
+
+    /// Gives the walls the settings' constraint and period, and re-derives their bound.
+    fn configure_walls(&mut self) {
+        self.walls.set_slave_constraint(self.params.slave_constraint.enabled);
+        self.walls.set_period(self.params.ts);
+        self.wall_damping_needed = self.damping_needed();
     }
 
     /// Replaces the settings between ticks, keeping the tick-to-tick state (PID memories,
@@ -312,7 +349,7 @@ impl Controller {
             pid.gains = *g;
         }
         self.params = params;
-        self.wall_damping_needed = self.damping_needed();
+        self.configure_walls();
         Ok(())
     }
 
@@ -375,15 +412,18 @@ impl Controller {
 
     /// Replaces the virtual walls (slave workspace).
     pub fn set_walls(&mut self, walls: &[WallSpec]) -> Result<(), ParamError> {
-        let walls = WallSet::from_specs(walls).map_err(ParamError::Wall)?;
-        // Other walls, a new energy account (the FMU sets its walls again with every tunable
-        // change: the same walls keep theirs).
-        if !walls.iter().eq(self.walls.iter()) {
+        let mut walls = WallSet::from_specs(walls).map_err(ParamError::Wall)?;
+        walls.set_slave_constraint(self.walls.slave_constraint());
+        // Other walls, a new energy account and proxy (the FMU sets its walls again with
+        // every tunable change: the same walls keep theirs).
+        if walls.iter().eq(self.walls.iter()) {
+            walls.set_proxy_state(self.walls.proxy_state());
+        } else {
             let stick = self.wall_energy.stick;
             self.wall_energy.reset(&stick);
         }
         self.walls = walls;
-        self.wall_damping_needed = self.damping_needed();
+        self.configure_walls();
         Ok(())
     }
 
@@ -465,11 +505,19 @@ impl Controller {
             let held = self.slave.forward(&self.q_des);
             self.mapping.anchor(&ms.pose, &held);
             self.walls.reset_proxy();
+            self.approach = Approach::at(held.p);
             // The walls' master-side surfaces moved: a new energy account.
             self.wall_energy.reset(&ms.pose.p);
             self.reanchor = false;
         }
         self.mode = mode;
+
+        // Walls (only while the mapping is live): the master's force and, with the slave-side
+        // constraint, the slave's position target.
+        let contact = match mode {
+            Mode::Enabled => Some(self.walls.evaluate(&ms.pose.p, &ms.v, &self.mapping.affine())),
+            _ => None,
+        };
 
         // Slave target.
         let mut ref_twist = None;
@@ -478,20 +526,44 @@ impl Controller {
             if mapped.euler_degenerate {
                 out.status |= Status::EULER_DEGENERATE;
             }
-            match self.slave.inverse(&mapped.pose, &self.q_des) {
+            let image = mapped.pose.p;
+            out.x_mapped = arr3(&image);
+            out.wall_proxy = out.x_mapped;
+            let (p, v) = match contact.and_then(|c| c.slave) {
+                Some(proxy) => {
+                    out.wall_proxy = arr3(&proxy.position);
+                    let entry = self.params.slave_constraint.entry_speed * self.params.ts;
+                    let was = self.approach.target;
+                    match self.approach.follow(&proxy.position, &image, entry) {
+                        (p, true) => (p, (p - was) / self.params.ts),
+                        (p, false) => (p, proxy.velocity),
+                    }
+                }
+                None => {
+                    self.approach.track(&image);
+                    (image, self.mapping.affine().velocity_to_slave(&ms.v))
+                }
+            };
+            let pose = Pose { p, r: mapped.pose.r };
+            match self.slave.inverse(&pose, &self.q_des) {
                 Ok(sol) => {
                     self.q_des = sol.q;
                     out.near = sol.near;
-                    let v = self.mapping.affine().velocity_to_slave(&ms.v);
                     // The target's own angular velocity (not G_r w_m: in the Z-Y-Z mode the two
                     // differ, and the PIDs' rate term would fight the target).
                     let w = mapped.angular_rate * ms.w;
                     ref_twist = Some((v, w));
                 }
-                Err(IkError::JointLimits) => out.status |= Status::JOINT_LIMIT,
-                Err(_) => out.status |= Status::UNREACHABLE,
+                Err(e) => {
+                    out.status |= match e {
+                        IkError::JointLimits => Status::JOINT_LIMIT,
+                        _ => Status::UNREACHABLE,
+                    };
+                    // The slave keeps its last target: the approach starts from there.
+                    self.approach.target = self.slave.forward(&self.q_des).p;
+                }
             }
-            mapped.pose
+            pose
         } else {
             self.slave.forward(&self.q_des)
         };
@@ -499,6 +571,9 @@ impl Controller {
             out.status |= Status::NEAR_SINGULARITY;
         }
         out.x_sd = arr3(&target.p);
+        if mode != Mode::Enabled {
+            (out.x_mapped, out.wall_proxy) = (out.x_sd, out.x_sd);
+        }
         out.r_sd = rot_to_row_major(&target.r);
         out.err_pos = (target.p - slave_pose.p).norm();
         out.err_rot = rotation_angle(&target.r, &slave_pose.r);
@@ -538,8 +613,7 @@ impl Controller {
         let mut force = -ms.v * self.params.master_damping.translational;
         let moment = -ms.w * self.params.master_damping.rotational;
         let mut wall_force = Vec3::zeros();
-        if mode == Mode::Enabled {
-            let contact = self.walls.evaluate(&ms.pose.p, &ms.v, &self.mapping.affine());
+        if let Some(contact) = contact {
             force += contact.force;
             wall_force = contact.force;
             out.wall_f = arr3(&contact.force);

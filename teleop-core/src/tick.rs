@@ -124,6 +124,12 @@ pub struct TickOutputs {
     /// Energy the walls have given the stick since the walls were set or the mapping
     /// anchored, J (> 0: the walls were active; [`crate::guidance::observer`]).
     pub wall_energy: f64,
+    /// The master stick's image in the slave's workspace, `X_sr + G_p (X_m - X_mr)`, m (the
+    /// target before the walls; `X_sd` when not enabled).
+    pub x_mapped: [f64; 3],
+    /// The walls' proxy, the allowed point the slave is held to, slave base frame, m (the
+    /// image without proxy walls; `X_sd` when not enabled).
+    pub wall_proxy: [f64; 3],
     /// Teleoperation mode.
     pub mode: Mode,
     /// Singularities the slave target is near.
@@ -152,6 +158,8 @@ impl Default for TickOutputs {
             wall_contact: false,
             wall_penetration: 0.0,
             wall_energy: 0.0,
+            x_mapped: [0.0; 3],
+            wall_proxy: [0.0; 3],
             mode: Mode::Disabled,
             near: Singularities::default(),
             status: Status::empty(),
@@ -314,6 +322,10 @@ pub const OUTPUTS: &[Output] = &[
     .unit("J", "mJ"),
     Output::new("mode", Field::Mode(|o| &mut o.mode), "teleoperation mode"),
     Output::new("status", Field::Status(|o| &mut o.status), "0 ok"),
+    Output::reals("x_mapped", |o| &mut o.x_mapped, "the stick's image X_sr + G_p (X_m - X_mr), before the walls")
+        .unit("m", "mm"),
+    Output::reals("wall.proxy", |o| &mut o.wall_proxy, "the walls' proxy: the allowed point nearest the stick's image")
+        .unit("m", "mm"),
 ];
 
 #[cfg(test)]

@@ -269,7 +269,8 @@ fn plane_wall(k1: f64, k2: f64) -> WallSpec {
 /// Pushes the stick into `wall` at speed `u` for `n` ticks and pulls it out for `n` ticks,
 /// from the wall's surface; the observer's energy at every tick.
 fn push_in_and_out(wall: WallSpec, u: f64, n: usize) -> Vec<f64> {
-    let mut ctl = controller(|_| {});
+    // The penalty force exactly (the slave-side constraint's proxy sits 1 nm off the wall).
+    let mut ctl = controller(|p| p.slave_constraint.enabled = false);
     ctl.set_walls(&[wall]).unwrap();
     let mut inp = inputs_at_home(&ctl);
     let d0 = inp.master_q[2];

@@ -637,20 +637,29 @@ fn specs_are_checked_and_fmu_codes_map_to_shapes() {
 
     let center = [0.357, 0.0, 0.182];
     assert_eq!(WallSpec::from_fmu(0, center, [0.0, 0.0, 1.0], 0.01, 1000.0, 1.0), Ok(None));
-    assert_eq!(WallSpec::from_fmu(6, center, [0.0, 0.0, 1.0], 0.01, 1000.0, 1.0), Err(WallError::UnknownShapeCode(6)));
+    assert_eq!(
+        WallSpec::from_fmu(10, center, [0.0, 0.0, 1.0], 0.01, 1000.0, 1.0),
+        Err(WallError::UnknownShapeCode(10))
+    );
     assert_eq!(WallSpec::from_fmu(1, center, [0.0, 0.0, 0.0], 0.01, 1000.0, 1.0), Err(WallError::BadAxis));
     assert_eq!(WallSpec::from_fmu(1, center, [0.0, 0.0, 1.0], 0.01, -5.0, 1.0), Err(WallError::BadGain));
     // Shape 1 with the paper's numbers is the shipped cylinder wall.
     let fmu = WallSpec::from_fmu(1, center, [0.0, 0.0, 1.0], 0.010, 1000.0, 1.0).unwrap().unwrap();
     assert_eq!(fmu.wall(), Ok(*shipped("paper_cylinder.json").build().unwrap().get(0).unwrap()));
-    for code in 1..=5 {
+    for code in 1..=9 {
         let s = WallSpec::from_fmu(code, center, [0.0, 1.0, 1.0], 0.02, 1000.0, 1.0).unwrap().unwrap();
         assert_eq!(s.shape.code(), code);
         assert_eq!(ShapeKind::from_fmu_code(code), Ok(Some(s.shape)));
         let w = s.wall().unwrap();
-        // Shapes 1, 2, 3, 5 allow their centre region; the half-space allows the normal's side.
-        let probe = Vec3::from(center) + Vec3::new(0.0, 1.0, 1.0).normalize() * 0.001;
+        // Shapes 1, 2, 3, 5 allow their centre region; the half-space allows the normal's side;
+        // the guides are on the centre (6, 8, 9), the circular path (7) a radius from it.
+        let probe = match code {
+            7 => Vec3::from(center) + Vec3::x() * 0.02,
+            6..=9 => Vec3::from(center),
+            _ => Vec3::from(center) + Vec3::new(0.0, 1.0, 1.0).normalize() * 0.001,
+        };
         assert!(w.allows(&probe), "code {code}");
+        assert_eq!(w.proxy, code >= 6, "code {code}: only the guides always use the proxy");
     }
     // The box's local z follows the axis: a cube of half-size 20 mm, so 19 mm along the
     // axis is allowed, 19 mm along both other box axes and the axis (a corner) is not.

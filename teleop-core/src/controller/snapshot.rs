@@ -5,7 +5,7 @@
 use super::{Controller, Mode, ParamError};
 use crate::codes::Coded;
 use crate::control::{PidMemory, Stiction};
-use crate::guidance::{ProxyState, WallEnergy};
+use crate::guidance::{Approach, ProxyState, WallEnergy};
 use crate::mapping::Mapping;
 
 /// Visits the named values of a [`Snapshot`] ([`Snapshot::visit`]). A saver reads each value;
@@ -36,6 +36,8 @@ pub struct Snapshot {
     pub mapping: Mapping,
     /// The wall proxy.
     pub proxy: ProxyState,
+    /// The slave target's approach to the proxy.
+    pub approach: Approach,
     /// Whether `q_des` is a target the PIDs hold.
     pub holding: bool,
     /// The reference actuator rates of the last tick, rad/s.
@@ -49,7 +51,7 @@ pub struct Snapshot {
 impl Snapshot {
     /// The layout of [`Snapshot::visit`]'s values: bumped whenever a field is added, removed
     /// or changes size, so a saved snapshot of another layout is refused (a test pins it).
-    pub const LAYOUT: u16 = 3;
+    pub const LAYOUT: u16 = 4;
 
     /// Walks every value, in a fixed order.
     pub fn visit(&mut self, v: &mut impl StateVisitor) {
@@ -64,6 +66,8 @@ impl Snapshot {
         self.mapping.visit(v);
         v.reals("proxy.position", self.proxy.position.as_mut_slice());
         v.flag("proxy.valid", &mut self.proxy.valid);
+        v.reals("approach.target", self.approach.target.as_mut_slice());
+        v.reals("approach.image", self.approach.image.as_mut_slice());
         v.flag("holding", &mut self.holding);
         v.reals("thetad_des", &mut self.thetad_des);
         v.reals("stiction.anchor", &mut self.stiction.anchor);
@@ -100,6 +104,7 @@ impl Controller {
             pids: self.pids.map(|p| p.memory()),
             mapping: self.mapping,
             proxy: self.walls.proxy_state(),
+            approach: self.approach,
             holding: self.holding,
             thetad_des: self.thetad_des,
             stiction: self.stiction,
@@ -111,7 +116,7 @@ impl Controller {
     /// refuses numbers that cannot be one, changing nothing: a value that is not finite, a
     /// target beyond the slave's plausible envelope, PID memories beyond their limits or the
     /// plausible rates, a mapping with other gains, anchors out of reach, a wall proxy
-    /// farther than the mapping can reach, a held wall force or stick point the walls and the
+    /// (or approach point) farther than the mapping can reach, a held wall force or stick point the walls and the
     /// master cannot give.
     pub fn restore(&mut self, snap: &Snapshot) -> Result<(), ParamError> {
         let bad = |why| Err(ParamError::Invalid(why));
@@ -140,8 +145,10 @@ impl Controller {
         }
         // The proxy follows the mapped stick: within the slave's reach plus the gain times
         // the master's whole workspace.
-        if snap.proxy.position.norm() > slave_reach + 2.0 * snap.mapping.gp().0.norm() * master_reach {
-            return bad("controller snapshot: the wall proxy is out of reach");
+        let image_reach = slave_reach + 2.0 * snap.mapping.gp().0.norm() * master_reach;
+        let points = [snap.proxy.position, snap.approach.target, snap.approach.image];
+        if points.iter().any(|p| p.norm() > image_reach) {
+            return bad("controller snapshot: the wall proxy or the slave target's approach is out of reach");
         }
         if snap.wall_energy.stick.norm() > master_reach {
             return bad("controller snapshot: the wall energy's stick point is beyond the master's reach");
@@ -157,6 +164,7 @@ impl Controller {
         }
         self.mapping = snap.mapping;
         self.walls.set_proxy_state(snap.proxy);
+        self.approach = snap.approach;
         self.holding = snap.holding;
         self.thetad_des = snap.thetad_des;
         self.stiction = snap.stiction;
@@ -223,6 +231,8 @@ mod tests {
             ("mapping.last_alpha_m", 1),
             ("proxy.position", 3),
             ("proxy.valid", 1),
+            ("approach.target", 3),
+            ("approach.image", 3),
             ("holding", 1),
             ("thetad_des", 6),
             ("stiction.anchor", 6),
@@ -231,7 +241,7 @@ mod tests {
             ("wall.energy.force", 3),
             ("wall.energy.stick", 3),
         ];
-        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (3, &want[..]));
+        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (4, &want[..]));
     }
 
     #[test]

@@ -4,12 +4,15 @@
 //! - [`shape`]: the surfaces, as exact signed distance functions with analytic gradients:
 //!   cylinder, the paper's circular working area, sphere, half-space, box. FMU codes of
 //!   `wall.shape`: 0 none, 1 cylinder, 2 circular area in a plane, 3 sphere, 4 half-space,
-//!   5 box ([`ShapeKind::code`]).
+//!   5 box, and the guidance fixtures 6 line segment, 7 circular path, 8 plane, 9 planar disc
+//!   ([`ShapeKind::code`]).
 //! - [`law`]: `F = K1 dphi/|grad phi|^2 grad phi + K2 V grad phi/|grad phi|` with its signs.
 //! - [`wall`]: one wall in the slave's workspace, rendered on the master with
 //!   `grad_m phi = G_p^T grad_s phi` and the master's velocity.
 //! - [`set`]: up to [`MAX_WALLS`] walls; total force, contact, deepest penetration.
-//! - [`proxy`]: the god-object variant that does not pop through thin walls.
+//! - [`proxy`]: the god-object variant that does not pop through thin walls, and the point
+//!   the slave-side constraint gives the slave ([`set`]'s module documentation).
+//! - [`approach`]: the slave's target brought to the proxy without a step.
 //! - [`passivity`]: the Colgate–Schenkel bound `b > K1 T/2 + |K2|`, the damping `b` at the stick.
 //! - [`observer`]: the energy the walls put into the stick (a passivity observer).
 //! - [`spec`]: the walls as JSON and as the FMU's `wall.*` parameters.
@@ -63,6 +66,7 @@
 //! assert!((out.wall_f[0] + 5.0).abs() < 1e-3 && out.wall_f[1].abs() < 1e-3 && out.wall_f[2].abs() < 1e-3);
 //! ```
 
+pub mod approach;
 pub mod law;
 pub mod observer;
 pub mod passivity;
@@ -73,14 +77,15 @@ pub mod shape;
 pub mod spec;
 pub mod wall;
 
+pub use approach::Approach;
 pub use law::{wall_force, Side, WallForce, WallGains};
 pub use observer::WallEnergy;
 pub use passivity::{max_passive_k1, passivity_margin, stick_damping, PassivityReport};
 pub use proxy::ProxyState;
-pub use set::{GuidanceOutput, WallSet, MAX_WALLS};
+pub use set::{ConstrainedTarget, GuidanceOutput, WallSet, MAX_WALLS};
 pub use shape::{Level, Shape, ShapeKind};
 pub use spec::{DesignPoint, WallSetSpec, WallSpec, WallSpecList};
-pub use wall::{Wall, WallContact};
+pub use wall::{GuideGains, Wall, WallContact};
 
 /// Why a wall could not be built.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -95,8 +100,10 @@ pub enum WallError {
     BadGain,
     /// More than [`MAX_WALLS`] walls.
     TooManyWalls,
-    /// A `wall.shape` code that is not 0..=5.
+    /// A `wall.shape` code that is not 0..=9.
     UnknownShapeCode(i32),
+    /// A guidance fixture (a line, circle, plane or disc) given as an obstacle: guides attract.
+    GuideKeptOut,
 }
 
 impl core::fmt::Display for WallError {
@@ -108,6 +115,9 @@ impl core::fmt::Display for WallError {
             WallError::BadGain => write!(f, "wall gains K1, K2 must be finite and >= 0"),
             WallError::TooManyWalls => write!(f, "more than {MAX_WALLS} walls"),
             WallError::UnknownShapeCode(c) => write!(f, "unknown wall.shape code {c}"),
+            WallError::GuideKeptOut => {
+                write!(f, "a guidance fixture (line, circular path, plane, disc) must be allowed inside (it attracts)")
+            }
         }
     }
 }

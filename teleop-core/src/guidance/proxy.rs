@@ -79,13 +79,34 @@ pub(crate) fn allowed_normal(wall: &Wall, x: &Vec3) -> Vec3 {
 }
 
 /// `x` if `wall` allows it, else its nearest surface point moved [`SKIN`] into the allowed
-/// region.
+/// region (a guide's nearest point itself: it has no inside to move into).
 fn onto_allowed(wall: &Wall, x: &Vec3) -> Vec3 {
     if wall.violation(x).phi <= 0.0 {
         return *x;
     }
     let s = wall.shape.closest_surface_point(x);
+    if wall.shape.is_guide() {
+        return s;
+    }
     s + allowed_normal(wall, &s) * SKIN
+}
+
+/// The smallest speed limit of the guides among the proxy walls, m/s (`None`: no limit).
+fn speed_limit(walls: &[Option<Wall>]) -> Option<f64> {
+    proxy_walls(walls)
+        .map(|(_, w)| w.guide.speed_limit)
+        .filter(|&v| v > 0.0)
+        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v))))
+}
+
+/// `d` shortened to at most `max` long.
+pub(crate) fn clamp_length(d: Vec3, max: f64) -> Vec3 {
+    let n = crate::math::real::sqrt(d.norm_squared());
+    if n > max {
+        d * (max / n)
+    } else {
+        d
+    }
 }
 
 /// Puts `p` on the allowed side of the proxy walls of side `side` (or of all, for `None`)
@@ -192,9 +213,18 @@ fn sweep(walls: &[Option<Wall>], mut p: Vec3, goal: &Vec3) -> Vec3 {
 }
 
 /// The proxy for this tick: from the previous state toward the stick's slave-space position
-/// `goal`, through the allowed region of the proxy walls of `walls`.
-pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3) -> Vec3 {
-    let goal = settle(walls, Some(Side::Inside), *goal);
+/// `goal`, through the allowed region of the proxy walls of `walls`, at most a guide's speed
+/// limit times `dt` from the previous proxy.
+pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3, dt: f64) -> Vec3 {
+    let mut goal = settle(walls, Some(Side::Inside), *goal);
+    if let (true, Some(v)) = (prev.valid, speed_limit(walls)) {
+        let step = goal - prev.position;
+        let limited = clamp_length(step, v * dt);
+        if limited != step {
+            // Along the guide: back onto it where a chord leaves it (a circular path).
+            goal = settle(walls, Some(Side::Inside), prev.position + limited);
+        }
+    }
     let start = if prev.valid { prev.position } else { goal };
     // A fresh or stale proxy (walls changed under it) starts from its nearest allowed point.
     let mut p = settle(walls, None, start);
@@ -207,6 +237,18 @@ pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3) ->
         }
     }
     p
+}
+
+/// The velocity of a proxy at `p` for a stick image at `x` moving with `v` (slave frame):
+/// the nearest-point map's derivative along `v`, `(P(x + v dt) - p) / dt` with `P` the
+/// nearest allowed point (on a surface or a guide the tangential part, scaled by the
+/// curvature as the proxy slides; all of `v` in free space), at most a guide's speed limit.
+pub(crate) fn proxy_velocity(walls: &[Option<Wall>], p: &Vec3, x: &Vec3, v: &Vec3, dt: f64) -> Vec3 {
+    let moved = (settle(walls, None, x + v * dt) - p) / dt;
+    match speed_limit(walls) {
+        Some(limit) => clamp_length(moved, limit),
+        None => moved,
+    }
 }
 
 #[cfg(test)]

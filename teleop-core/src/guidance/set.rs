@@ -6,10 +6,22 @@
 //! largest stiffness of the proxy walls the proxy touches, the damping summed over them, and
 //! `proxy_m - x_m = G_p^-1 (proxy_s - x_s)` (so `K1` is per metre on the master side as for a
 //! penalty wall; an exact master-side distance for `G_p = g I`).
+//!
+//! A guide (a line, circular path, plane or disc) splits that spring: `K1` across the fixture
+//! and its `k1_along` along it (the proxy lags the stick along the fixture only at a speed
+//! limit, a segment's end or a disc's rim), with `K2` on the speed away from the fixture.
+//! With several guides at once, the first the proxy is on sets the along directions.
+//!
+//! # The slave-side constraint
+//!
+//! With [`WallSet::set_slave_constraint`] every wall goes through the proxy, and the output
+//! carries the proxy as the slave's target ([`GuidanceOutput::slave`]): the slave is kept
+//! in the allowed region (on a guide) while the master feels the spring between the stick and
+//! the proxy. The target's velocity is the part of the stick's the walls let through.
 
 use super::law::viscous;
 use super::passivity::{passivity_margin, PassivityReport};
-use super::proxy::{advance, allowed_normal, proxy_walls, ProxyState};
+use super::proxy::{advance, allowed_normal, proxy_velocity, proxy_walls, ProxyState};
 use super::spec::WallSpec;
 use super::wall::Wall;
 use super::WallError;
@@ -42,6 +54,19 @@ pub struct GuidanceOutput {
     pub proxy: ProxyState,
     /// `G_p` is singular: the proxy walls gave no force this tick.
     pub singular_map: bool,
+    /// With the slave-side constraint: where the walls let the slave go.
+    pub slave: Option<ConstrainedTarget>,
+}
+
+/// The slave's target under the slave-side constraint (slave base frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConstrainedTarget {
+    /// The proxy, m.
+    pub position: Vec3,
+    /// Its velocity, m/s.
+    pub velocity: Vec3,
+    /// The proxy is not the stick's image: a wall holds the slave back.
+    pub constrained: bool,
 }
 
 impl GuidanceOutput {
@@ -55,6 +80,7 @@ impl GuidanceOutput {
             deepest: None,
             proxy,
             singular_map: false,
+            slave: None,
         }
     }
 
@@ -75,7 +101,16 @@ impl GuidanceOutput {
 pub struct WallSet {
     walls: [Option<Wall>; MAX_WALLS],
     proxy: ProxyState,
+    /// Bit `i`: wall `i` asked for the proxy itself (a guide always does).
+    own_proxy: u8,
+    /// The slave-side constraint is on: every wall through the proxy.
+    constrain: bool,
+    /// The tick period, s (a guide's speed limit, the target's velocity).
+    ts: f64,
 }
+
+/// The period [`WallSet::new`] assumes until [`WallSet::set_period`], s.
+const DEFAULT_TS: f64 = 1e-3;
 
 impl Default for WallSet {
     fn default() -> Self {
@@ -86,7 +121,7 @@ impl Default for WallSet {
 impl WallSet {
     /// No walls.
     pub const fn new() -> WallSet {
-        WallSet { walls: [None; MAX_WALLS], proxy: ProxyState::RESET }
+        WallSet { walls: [None; MAX_WALLS], proxy: ProxyState::RESET, own_proxy: 0, constrain: false, ts: DEFAULT_TS }
     }
 
     /// The walls of `walls` (at most [`MAX_WALLS`]).
@@ -111,14 +146,43 @@ impl WallSet {
     pub fn push(&mut self, wall: Wall) -> Result<usize, WallError> {
         let i = self.len();
         let slot = self.walls.get_mut(i).ok_or(WallError::TooManyWalls)?;
-        *slot = Some(wall);
+        *slot = Some(Wall { proxy: wall.proxy || self.constrain, ..wall });
+        if wall.proxy {
+            self.own_proxy |= 1 << i;
+        }
         self.proxy = ProxyState::RESET;
         Ok(i)
     }
 
-    /// Removes every wall.
+    /// Removes every wall (the constraint and the period stay).
     pub fn clear(&mut self) {
-        *self = WallSet::new();
+        *self = WallSet { constrain: self.constrain, ts: self.ts, ..WallSet::new() };
+    }
+
+    /// Turns the slave-side constraint on or off (see the module documentation).
+    pub fn set_slave_constraint(&mut self, on: bool) {
+        if on == self.constrain {
+            return;
+        }
+        self.constrain = on;
+        for (i, w) in self.walls.iter_mut().enumerate() {
+            if let Some(w) = w {
+                w.proxy = on || self.own_proxy & (1 << i) != 0;
+            }
+        }
+        self.proxy = ProxyState::RESET;
+    }
+
+    /// The slave-side constraint is on.
+    pub fn slave_constraint(&self) -> bool {
+        self.constrain
+    }
+
+    /// The tick period `ts` (s, finite and > 0; others are ignored).
+    pub fn set_period(&mut self, ts: f64) {
+        if ts.is_finite() && ts > 0.0 {
+            self.ts = ts;
+        }
     }
 
     /// Number of walls.
@@ -181,9 +245,15 @@ impl WallSet {
             // A bad sample must not poison the proxy: keep the previous one, no force.
             return;
         }
-        let p = advance(&self.walls, prev, &x_s);
+        let p = advance(&self.walls, prev, &x_s, self.ts);
         out.proxy = ProxyState::at(p);
         let d_s = p - x_s;
+        if self.constrain {
+            let v_s = map.velocity_to_slave(v_m);
+            let free = d_s.norm_squared() == 0.0;
+            let velocity = if free { v_s } else { proxy_velocity(&self.walls, &p, &x_s, &v_s, self.ts) };
+            out.slave = Some(ConstrainedTarget { position: p, velocity, constrained: !free });
+        }
         if d_s.norm_squared() == 0.0 {
             return;
         }
@@ -194,20 +264,32 @@ impl WallSet {
         let d_m = gp_inv * d_s;
         let gpt = map.gp.transpose();
         let (mut k1, mut damping, mut touched) = (0.0f64, Vec3::zeros(), 0u8);
+        let mut guide: Option<&Wall> = None;
         for (i, w) in proxy_walls(&self.walls) {
             if w.violation(&p).phi < -TOUCH {
                 continue;
             }
             touched |= 1 << i;
+            if w.shape.is_guide() {
+                guide = guide.or(Some(w));
+                continue;
+            }
             k1 = k1.max(w.gains.k1);
-            let g = gpt * allowed_normal(w, &p);
-            let n_m = g / sqrt(g.norm_squared());
-            damping += viscous(&n_m, v_m, &w.gains).1;
+            damping += damper(&(gpt * allowed_normal(w, &p)), v_m, w);
         }
         if touched == 0 {
             return;
         }
-        out.force += d_m * k1 + damping;
+        let spring = match guide {
+            None => d_m * k1,
+            Some(g) => {
+                let along = g.shape.tangential(&p, &d_s);
+                let across = d_s - along;
+                damping += damper(&(gpt * across), v_m, g);
+                gp_inv * (across * k1.max(g.gains.k1) + along * k1.max(g.guide.k1_along))
+            }
+        };
+        out.force += spring + damping;
         let (depth_m, depth_s) = (sqrt(d_m.norm_squared()), sqrt(d_s.norm_squared()));
         for i in (0..MAX_WALLS).filter(|i| touched & (1 << i) != 0) {
             out.add(i, &Vec3::zeros(), depth_m, depth_s);
@@ -215,6 +297,27 @@ impl WallSet {
     }
 
     /// [`WallSet::render`] with the proxy state kept in the set.
+    ///
+    /// # Example
+    ///
+    /// The slave-side constraint on a 10 mm cylinder: a stick 4 mm beyond the wall feels
+    /// `K1` times 4 mm, and the slave's target is the wall point nearest the stick.
+    ///
+    /// ```
+    /// use teleop_core::guidance::{Shape, Side, Wall, WallGains, WallSet};
+    /// use teleop_core::mapping::AffineMap;
+    /// use teleop_core::math::{Mat3, Vec3};
+    ///
+    /// let shape = Shape::cylinder(Vec3::zeros(), Vec3::z(), 0.010).unwrap();
+    /// let gains = WallGains { k1: 1000.0, k2: 0.0, one_sided_damping: true };
+    /// let mut set = WallSet::from_walls(&[Wall::new(shape, Side::Inside, gains, false).unwrap()]).unwrap();
+    /// set.set_slave_constraint(true);
+    /// let map = AffineMap { x_mr: Vec3::zeros(), x_sr: Vec3::zeros(), gp: Mat3::identity() };
+    /// let out = set.evaluate(&Vec3::new(0.014, 0.0, 0.0), &Vec3::zeros(), &map);
+    /// assert!((out.force.x + 4.0).abs() < 1e-5);
+    /// let slave = out.slave.expect("the constraint gives the slave a target");
+    /// assert!(slave.constrained && (slave.position.x - 0.010).abs() < 1e-8);
+    /// ```
     pub fn evaluate(&mut self, x_m: &Vec3, v_m: &Vec3, map: &AffineMap) -> GuidanceOutput {
         let out = self.render(x_m, v_m, map, &self.proxy);
         self.proxy = out.proxy;
@@ -228,7 +331,7 @@ impl WallSet {
         let (mut k1_sum, mut k1_proxy, mut k2) = (0.0f64, 0.0f64, 0.0f64);
         for w in self.iter() {
             if w.proxy {
-                k1_proxy = k1_proxy.max(w.gains.k1);
+                k1_proxy = k1_proxy.max(w.k1_max());
             } else {
                 k1_sum += w.gains.k1;
             }
@@ -236,4 +339,14 @@ impl WallSet {
         }
         passivity_margin(k1_sum + k1_proxy, k2, ts, b)
     }
+}
+
+/// The viscous term of `wall` along the master-side direction `g` (normalised here; none for
+/// a zero `g`).
+fn damper(g: &Vec3, v_m: &Vec3, wall: &Wall) -> Vec3 {
+    let n = g.norm_squared();
+    if n.is_nan() || n <= 0.0 {
+        return Vec3::zeros();
+    }
+    viscous(&(g / sqrt(n)), v_m, &wall.gains).1
 }

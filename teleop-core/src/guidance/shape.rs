@@ -36,6 +36,10 @@ crate::coded! {
         Sphere = 3, "sphere", "a ball";
         HalfSpace = 4, "half_space", "a half-space bounded by a plane (the solid is behind the normal)";
         Box = 5, "box", "an oriented box";
+        Line = 6, "line", "guidance: a line segment through center along axis, radius long each way";
+        CircularPath = 7, "circular_path", "guidance: a circle of radius about center in the plane normal to axis";
+        Plane = 8, "plane", "guidance: the plane through center normal to axis";
+        Disc = 9, "disc", "guidance: the disc of radius about center in the plane normal to axis";
     }
 }
 
@@ -49,6 +53,13 @@ impl ShapeKind {
             Self::NONE_CODE => Ok(None),
             _ => ShapeKind::from_code(code).map(Some).ok_or(WallError::UnknownShapeCode(code)),
         }
+    }
+}
+
+impl ShapeKind {
+    /// A guidance fixture (codes 6 to 9): a thin set the stick is attracted to.
+    pub fn is_guide(self) -> bool {
+        matches!(self, ShapeKind::Line | ShapeKind::CircularPath | ShapeKind::Plane | ShapeKind::Disc)
     }
 }
 
@@ -119,6 +130,52 @@ pub enum Shape {
         /// Rotation whose columns are the box's axes in the wall's frame.
         axes: Mat3,
     },
+    /// Guidance: the segment of half-length `half_length` about `center` along `axis`;
+    /// `phi` is the (unsigned) distance to it.
+    Segment {
+        /// Midpoint, m.
+        center: Vec3,
+        /// Unit direction.
+        axis: Vec3,
+        /// Half-length, m (> 0).
+        half_length: f64,
+    },
+    /// Guidance: the circle of `radius` about `center` in the plane with unit `normal`;
+    /// `phi` is the distance to the circle.
+    CirclePath {
+        /// Centre, m.
+        center: Vec3,
+        /// Unit normal of the circle's plane.
+        normal: Vec3,
+        /// Radius, m (> 0).
+        radius: f64,
+    },
+    /// Guidance: the plane through `point` with unit `normal`; `phi` is the distance to it.
+    Plane {
+        /// A point of the plane, m.
+        point: Vec3,
+        /// Unit normal.
+        normal: Vec3,
+    },
+    /// Guidance: the disc of `radius` about `center` in the plane with unit `normal`; `phi`
+    /// is the distance to it.
+    Disc {
+        /// Centre, m.
+        center: Vec3,
+        /// Unit normal.
+        normal: Vec3,
+        /// Radius, m (> 0).
+        radius: f64,
+    },
+}
+
+/// The level of a guide at `x` whose nearest point is `q`: the distance and the unit
+/// direction away from the guide (`fallback` on the guide itself).
+fn guide_level(x: &Vec3, q: Vec3, fallback: Vec3) -> Level {
+    let d = x - q;
+    let r = sqrt(d.dot(&d));
+    let grad = if r > DEGENERATE { d / r } else { fallback };
+    Level { phi: r, grad }
 }
 
 /// `v / |v|`, or an error for a zero or non-finite `v`.
@@ -255,6 +312,58 @@ impl Shape {
         Ok(Shape::Box { center: finite_point(&center)?, half, axes })
     }
 
+    /// Guidance: the line segment of half-length `half_length` about `center` along `axis`.
+    pub fn line(center: Vec3, axis: Vec3, half_length: f64) -> Result<Shape, WallError> {
+        Ok(Shape::Segment {
+            center: finite_point(&center)?,
+            axis: unit(&axis)?,
+            half_length: positive_length(half_length)?,
+        })
+    }
+
+    /// Guidance: the circle of `radius` about `center` in the plane normal to `normal`.
+    pub fn circular_path(center: Vec3, normal: Vec3, radius: f64) -> Result<Shape, WallError> {
+        Ok(Shape::CirclePath {
+            center: finite_point(&center)?,
+            normal: unit(&normal)?,
+            radius: positive_length(radius)?,
+        })
+    }
+
+    /// Guidance: the plane through `point` normal to `normal`.
+    pub fn plane(point: Vec3, normal: Vec3) -> Result<Shape, WallError> {
+        Ok(Shape::Plane { point: finite_point(&point)?, normal: unit(&normal)? })
+    }
+
+    /// Guidance: the disc of `radius` about `center` in the plane normal to `normal`.
+    pub fn disc(center: Vec3, normal: Vec3, radius: f64) -> Result<Shape, WallError> {
+        Ok(Shape::Disc { center: finite_point(&center)?, normal: unit(&normal)?, radius: positive_length(radius)? })
+    }
+
+    /// A guidance fixture: a thin set (a segment, circle, plane or disc) rather than a solid.
+    pub fn is_guide(&self) -> bool {
+        self.kind().is_guide()
+    }
+
+    /// The part of `v` along a guide at its point `at`: on the segment's axis, the circle's
+    /// tangent, in the plane or disc. For the solids, the part in the tangent plane of the
+    /// level surface through `at`.
+    pub fn tangential(&self, at: &Vec3, v: &Vec3) -> Vec3 {
+        match self {
+            Shape::Segment { axis, .. } => axis * axis.dot(v),
+            Shape::CirclePath { center, normal, .. } => {
+                let (_, e) = radial(&(at - center), normal);
+                let t = normal.cross(&e);
+                t * t.dot(v)
+            }
+            Shape::Plane { normal, .. } | Shape::Disc { normal, .. } => v - normal * normal.dot(v),
+            _ => {
+                let n = self.level(at).grad;
+                v - n * n.dot(v)
+            }
+        }
+    }
+
     /// The kind (and FMU code) of this shape.
     pub fn kind(&self) -> ShapeKind {
         match self {
@@ -263,6 +372,10 @@ impl Shape {
             Shape::Sphere { .. } => ShapeKind::Sphere,
             Shape::HalfSpace { .. } => ShapeKind::HalfSpace,
             Shape::Box { .. } => ShapeKind::Box,
+            Shape::Segment { .. } => ShapeKind::Line,
+            Shape::CirclePath { .. } => ShapeKind::CircularPath,
+            Shape::Plane { .. } => ShapeKind::Plane,
+            Shape::Disc { .. } => ShapeKind::Disc,
         }
     }
 
@@ -298,6 +411,23 @@ impl Shape {
                 let g_local = Vec3::new(g[0] * sign.x, g[1] * sign.y, g[2] * sign.z);
                 Level { phi, grad: axes * g_local }
             }
+            Shape::Segment { center, axis, half_length } => {
+                let t = axis.dot(&(x - center)).clamp(-half_length, *half_length);
+                guide_level(x, center + axis * t, any_perpendicular(axis))
+            }
+            Shape::CirclePath { center, normal, radius } => {
+                let (_, e) = radial(&(x - center), normal);
+                guide_level(x, center + e * *radius, e)
+            }
+            Shape::Plane { point, normal } => {
+                let h = normal.dot(&(x - point));
+                Level { phi: abs(h), grad: if h < 0.0 { -normal } else { *normal } }
+            }
+            Shape::Disc { center, normal, radius } => {
+                let d = x - center;
+                let (rho, e) = radial(&d, normal);
+                guide_level(x, center + e * rho.min(*radius), *normal)
+            }
         }
     }
 
@@ -327,6 +457,10 @@ impl Shape {
                         .intersect(&Interval::linear(-l[k] - half[k], -e[k]));
                 }
                 i
+            }
+            // A thin set has no interior a sweep could enter: guides are never obstacles.
+            Shape::Segment { .. } | Shape::CirclePath { .. } | Shape::Plane { .. } | Shape::Disc { .. } => {
+                Interval::EMPTY
             }
         }
     }

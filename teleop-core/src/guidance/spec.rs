@@ -8,20 +8,24 @@
 //!   "allowed": "inside", "k1": 1000.0, "k2": 1.0, "one_sided_damping": true, "proxy": false }
 //! ```
 //!
-//! `shape` is one of `cylinder`, `circular_area`, `sphere`, `half_space`, `box`; `allowed` is
-//! `inside` or `outside` (keep out). Per shape: `center` is a point of the axis (cylinder),
-//! the disc's centre (circular area), the centre (sphere, box) or a point of the plane
-//! (half-space); `axis` is the cylinder's axis, the plane's normal (circular area:
+//! `shape` is one of `cylinder`, `circular_area`, `sphere`, `half_space`, `box` (solids) or
+//! `line`, `circular_path`, `plane`, `disc` (guidance fixtures); `allowed` is `inside` or
+//! `outside` (keep out; a guide must be `inside`: on it). Per shape: `center` is a point of
+//! the axis (cylinder), the disc's centre (circular area, circular path, disc), the centre
+//! (sphere, box), a point of the plane (half-space, plane) or the segment's midpoint (line);
+//! `axis` is the cylinder's axis, the line's direction, the plane's normal (circular area:
 //! pointing to the allowed side of the floor; half-space: pointing out of the solid), unused
-//! otherwise (default `[0, 0, 1]`); `radius` for cylinder, circular area and sphere;
-//! `half_extents` and `rotation` (a rotation vector, rad, default zero) for the box.
-//! `k1` is N per metre of master-side penetration, `k2` N·s/m; `one_sided_damping` defaults
-//! to true, `proxy` to false.
+//! otherwise (default `[0, 0, 1]`); `radius` for cylinder, circular area, sphere, circular
+//! path and disc, and the line's half-length; `half_extents` and `rotation` (a rotation
+//! vector, rad, default zero) for the box. `k1` is N per metre of master-side penetration
+//! (across a guide), `k2` N·s/m; `one_sided_damping` defaults to true, `proxy` to false
+//! (guides always use it). Guides only: `k1_along` (N/m, default 0) and `speed_limit` (m/s,
+//! default 0: none), the stiffness and the proxy's largest speed along the fixture.
 
 use super::law::{Side, WallGains};
 use super::set::{WallSet, MAX_WALLS};
 use super::shape::{rotation_vector_z_to, Shape, ShapeKind};
-use super::wall::Wall;
+use super::wall::{GuideGains, Wall};
 use super::WallError;
 use crate::math::Vec3;
 use core::fmt;
@@ -73,6 +77,12 @@ pub struct WallSpec {
     /// Render through the proxy (god object).
     #[serde(default)]
     pub proxy: bool,
+    /// A guide's stiffness along it, N/m.
+    #[serde(default)]
+    pub k1_along: f64,
+    /// A guide's speed limit along it, m/s (0: none).
+    #[serde(default)]
+    pub speed_limit: f64,
 }
 
 impl WallSpec {
@@ -86,9 +96,14 @@ impl WallSpec {
             ShapeKind::Sphere => Shape::sphere(c, self.radius)?,
             ShapeKind::HalfSpace => Shape::half_space(c, a)?,
             ShapeKind::Box => Shape::cuboid(c, Vec3::from(self.half_extents), Vec3::from(self.rotation))?,
+            ShapeKind::Line => Shape::line(c, a, self.radius)?,
+            ShapeKind::CircularPath => Shape::circular_path(c, a, self.radius)?,
+            ShapeKind::Plane => Shape::plane(c, a)?,
+            ShapeKind::Disc => Shape::disc(c, a, self.radius)?,
         };
         let gains = WallGains { k1: self.k1, k2: self.k2, one_sided_damping: self.one_sided_damping };
-        Wall::new(shape, self.allowed, gains, self.proxy)
+        let guide = GuideGains { k1_along: self.k1_along, speed_limit: self.speed_limit };
+        Wall::new(shape, self.allowed, gains, self.proxy)?.with_guide(guide)
     }
 
     /// The wall of the FMU parameters `wall.shape`, `wall.center`, `wall.axis`,
@@ -96,8 +111,9 @@ impl WallSpec {
     ///
     /// The FMU has no side or size parameters beyond these, so: shapes 1, 2, 3 and 5 are
     /// working areas (allowed inside), shape 4 keeps the stick on the normal's side of the
-    /// plane; the box (5) is a cube of half-size `radius` whose local `z` is `axis`. Damping
-    /// is one-sided, no proxy.
+    /// plane; the box (5) is a cube of half-size `radius` whose local `z` is `axis`; the
+    /// guides (6 to 9) attract, free along (set `k1_along`, `speed_limit` on the result).
+    /// Damping is one-sided, no proxy for the solids.
     pub fn from_fmu(
         shape: i32,
         center: [f64; 3],
@@ -130,6 +146,8 @@ impl WallSpec {
             k2,
             one_sided_damping: true,
             proxy: false,
+            k1_along: 0.0,
+            speed_limit: 0.0,
         };
         spec.wall()?;
         Ok(Some(spec))
@@ -157,6 +175,8 @@ impl WallSpecList {
         k2: 0.0,
         one_sided_damping: true,
         proxy: false,
+        k1_along: 0.0,
+        speed_limit: 0.0,
     };
 
     /// The specs, in file order.

@@ -25,8 +25,26 @@ pub struct Wall {
     pub side: Side,
     /// `K1`, `K2` and the damping option, master-side.
     pub gains: WallGains,
-    /// Render through the proxy (god object) instead of the plain penalty force.
+    /// Render through the proxy (god object) instead of the plain penalty force (always, for
+    /// a guide).
     pub proxy: bool,
+    /// A guide's stiffness along it and speed limit (unused by the solids).
+    pub guide: GuideGains,
+}
+
+/// What a guidance fixture adds to `K1` (across it) and `K2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuideGains {
+    /// Stiffness along the fixture, N/m: it acts where the proxy lags the stick along the
+    /// fixture (the speed limit, a segment's ends, a disc's rim).
+    pub k1_along: f64,
+    /// Largest speed of the proxy along the fixture, m/s (0: none).
+    pub speed_limit: f64,
+}
+
+impl GuideGains {
+    /// Free along the fixture, no speed limit.
+    pub const FREE: GuideGains = GuideGains { k1_along: 0.0, speed_limit: 0.0 };
 }
 
 /// One wall's contact as rendered on the master.
@@ -42,12 +60,32 @@ pub struct WallContact {
 impl Wall {
     /// A wall; the gains must be finite and non-negative (a negative `K1` or `K2` would push
     /// the stick through the wall, or feed it energy).
+    ///
+    /// A guide (shape codes 6 to 9) attracts: its side must be `Inside` (on the set), and it is
+    /// always rendered through the proxy.
     pub fn new(shape: Shape, side: Side, gains: WallGains, proxy: bool) -> Result<Wall, WallError> {
-        let ok = |k: f64| k.is_finite() && k >= 0.0;
-        if !(ok(gains.k1) && ok(gains.k2)) {
+        if !(non_negative(gains.k1) && non_negative(gains.k2)) {
             return Err(WallError::BadGain);
         }
-        Ok(Wall { shape, side, gains, proxy })
+        let guide = shape.is_guide();
+        if guide && side == Side::Outside {
+            return Err(WallError::GuideKeptOut);
+        }
+        Ok(Wall { shape, side, gains, proxy: proxy || guide, guide: GuideGains::FREE })
+    }
+
+    /// The wall with a guide's along-stiffness and speed limit (each finite and >= 0).
+    pub fn with_guide(mut self, guide: GuideGains) -> Result<Wall, WallError> {
+        if !(non_negative(guide.k1_along) && non_negative(guide.speed_limit)) {
+            return Err(WallError::BadGain);
+        }
+        self.guide = guide;
+        Ok(self)
+    }
+
+    /// The largest stiffness the wall renders, N/m (a guide's across or along).
+    pub fn k1_max(&self) -> f64 {
+        self.gains.k1.max(self.guide.k1_along)
     }
 
     /// The signed distance beyond the wall at a slave-space point (positive in the forbidden
@@ -88,6 +126,10 @@ impl Wall {
 
     /// The sampled-wall passivity bound for this wall's gains.
     pub fn passivity(&self, ts: f64, b: f64) -> PassivityReport {
-        passivity_margin(self.gains.k1, self.gains.k2, ts, b)
+        passivity_margin(self.k1_max(), self.gains.k2, ts, b)
     }
+}
+
+fn non_negative(k: f64) -> bool {
+    k.is_finite() && k >= 0.0
 }
