@@ -440,7 +440,39 @@ def metrics(scenario, names, rows):
             and out["reached_at"] <= t[0] + b["reach_within"]
             and out["kept"]
         )
+    if m.get("fixture") is not None:
+        f = m["fixture"]
+        slave = np.stack([column(names, rows, f"chula3.x[{i}]") for i in (1, 2, 3)], axis=1)
+        image = np.stack([column(names, rows, f"controller.x_mapped[{i}]") for i in (1, 2, 3)], axis=1)
+        later = t >= t[0] + f["from"] - 1e-12
+        out["slave_outside"] = float(np.max(region_distance(scenario, slave[later])))
+        out["master_penetration"] = float(np.median(region_distance(scenario, image[later])))
+        out["fixture_pass"] = bool(out["slave_outside"] <= f["slave_within"])
     return out
+
+
+def region_distance(scenario, p):
+    """Distance of the points `p` (rows) from the allowed region of the controller's `wall.*`
+    (shapes 1 cylinder, 2 circular area, 6 line, 7 circle, 8 plane, 9 disc), m."""
+    v = lambda n: scenario.value("controller", n)
+    shape = int(v("wall.shape"))
+    c = np.array([v(f"wall.center[{i}]") for i in (1, 2, 3)])
+    a = np.array([v(f"wall.axis[{i}]") for i in (1, 2, 3)])
+    a = a / np.linalg.norm(a)
+    r = v("wall.radius")
+    d = p - c
+    h = d @ a
+    rho = np.linalg.norm(d - np.outer(h, a), axis=1)
+    if shape == 6:
+        return np.hypot(rho, np.maximum(np.abs(h) - r, 0.0))
+    if shape == 7:
+        return np.hypot(rho - r, h)
+    if shape == 8:
+        return np.abs(h)
+    if shape == 9:
+        return np.hypot(np.maximum(rho - r, 0.0), h)
+    below = np.maximum(-h, 0.0) if shape == 2 else 0.0
+    return np.hypot(np.maximum(rho - r, 0.0), below)
 
 
 def write_csv(path, names, rows):

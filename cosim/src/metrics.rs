@@ -5,7 +5,7 @@
 //! walls gave the stick energy).
 
 use crate::error::{Error, Result};
-use crate::scenario::{BoundarySpec, MetricsSpec, Scenario, TrackingSpec};
+use crate::scenario::{BoundarySpec, FixtureSpec, MetricsSpec, Scenario, TrackingSpec};
 use crate::trace::Trace;
 use crate::truth::{self, Errors};
 
@@ -27,6 +27,12 @@ pub mod signals {
     pub const X_S: [&str; 3] = ["controller.x_s[1]", "controller.x_s[2]", "controller.x_s[3]"];
     /// Master stick position, m.
     pub const X_M: [&str; 3] = ["controller.x_m[1]", "controller.x_m[2]", "controller.x_m[3]"];
+    /// The stick's image in the slave's workspace (the target before the walls), m.
+    pub const X_MAPPED: [&str; 3] = ["controller.x_mapped[1]", "controller.x_mapped[2]", "controller.x_mapped[3]"];
+    /// The walls' proxy, m.
+    pub const PROXY: [&str; 3] = ["controller.wall.proxy[1]", "controller.wall.proxy[2]", "controller.wall.proxy[3]"];
+    /// The Chula III tool's true position (the plant's), m.
+    pub const SLAVE_TRUE: [&str; 3] = ["chula3.x[1]", "chula3.x[2]", "chula3.x[3]"];
 }
 
 /// Tracking over the run after the settling time.
@@ -69,6 +75,21 @@ pub struct Boundary {
     pub pass: bool,
 }
 
+/// A fixture run: where the slave (the plant's true tool point) is held, where the stick goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fixture {
+    /// Farthest the slave is from the allowed region (off a guide) from `from` on, m.
+    pub slave_outside: f64,
+    /// First time the slave is within `reach.tolerance` of the region, s (if checked).
+    pub reached_at: Option<f64>,
+    /// Median distance of the stick's image beyond the region from `from` on, m.
+    pub master_penetration: f64,
+    /// The slave's angle swept about the region's axis over the stick image's, from `from` on.
+    pub progress: f64,
+    /// Every checked criterion holds.
+    pub pass: bool,
+}
+
 /// The metrics of one run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome {
@@ -76,12 +97,16 @@ pub struct Outcome {
     pub tracking: Option<Tracking>,
     /// If the scenario checks a boundary.
     pub boundary: Option<Boundary>,
+    /// If the scenario checks a fixture.
+    pub fixture: Option<Fixture>,
 }
 
 impl Outcome {
     /// Every checked criterion holds.
     pub fn pass(&self) -> bool {
-        self.tracking.is_none_or(|t| t.pass) && self.boundary.is_none_or(|b| b.pass)
+        self.tracking.is_none_or(|t| t.pass)
+            && self.boundary.is_none_or(|b| b.pass)
+            && self.fixture.is_none_or(|f| f.pass)
     }
 }
 
@@ -89,7 +114,8 @@ impl Outcome {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Region {
     /// 1 cylinder (inside allowed), 2 circular area in a plane (inside the cylinder over the
-    /// circle and on the normal's side of the plane).
+    /// circle and on the normal's side of the plane); the guides 6 line segment (half-length
+    /// `radius`), 7 circle, 8 plane, 9 disc (allowed: on them).
     pub shape: i32,
     /// A point of the axis / the circle's centre, m.
     pub center: [f64; 3],
@@ -114,20 +140,62 @@ impl Region {
         if n.is_nan() || n <= 0.0 {
             return Err(Error::Spec(format!("scenario `{}`: wall.axis is zero", s.name)));
         }
-        if shape != 1 && shape != 2 {
-            return Err(Error::Spec(format!("scenario `{}`: boundary metrics know wall.shape 1 and 2", s.name)));
+        if ![1, 2, 6, 7, 8, 9].contains(&shape) {
+            return Err(Error::Spec(format!(
+                "scenario `{}`: boundary metrics know wall.shape 1, 2 and 6 to 9",
+                s.name
+            )));
         }
         Ok(Region { shape, center, axis: a.map(|x| x / n), radius: v("wall.radius")? })
     }
 
-    /// Distance of `p` outside the region (0 inside), m.
+    /// Distance of `p` outside the region (0 inside; from a guide's set), m.
     pub fn outside(&self, p: [f64; 3]) -> f64 {
         let d = [p[0] - self.center[0], p[1] - self.center[1], p[2] - self.center[2]];
         let h = dot(d, self.axis);
         let radial = [d[0] - h * self.axis[0], d[1] - h * self.axis[1], d[2] - h * self.axis[2]];
-        let beyond_rim = (dot(radial, radial).sqrt() - self.radius).max(0.0);
-        let below = if self.shape == 2 { (-h).max(0.0) } else { 0.0 };
-        beyond_rim.hypot(below)
+        let rho = dot(radial, radial).sqrt();
+        match self.shape {
+            // The line along the axis: the radial distance, and beyond its ends the overshoot.
+            6 => rho.hypot((h.abs() - self.radius).max(0.0)),
+            7 => (rho - self.radius).hypot(h),
+            8 => h.abs(),
+            9 => (rho - self.radius).max(0.0).hypot(h),
+            _ => {
+                let below = if self.shape == 2 { (-h).max(0.0) } else { 0.0 };
+                (rho - self.radius).max(0.0).hypot(below)
+            }
+        }
+    }
+
+    /// The angle of `p` about the region's axis, rad (from an arbitrary fixed zero).
+    fn angle(&self, p: [f64; 3]) -> f64 {
+        let a = self.axis;
+        let e = if a[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+        let u = [a[1] * e[2] - a[2] * e[1], a[2] * e[0] - a[0] * e[2], a[0] * e[1] - a[1] * e[0]];
+        let v = [a[1] * u[2] - a[2] * u[1], a[2] * u[0] - a[0] * u[2], a[0] * u[1] - a[1] * u[0]];
+        let d = [p[0] - self.center[0], p[1] - self.center[1], p[2] - self.center[2]];
+        dot(d, v).atan2(dot(d, u))
+    }
+
+    /// The outline in the x-y plane, mm (circles, a segment; none for the plane).
+    pub fn outline_xy(&self) -> Vec<(f64, f64)> {
+        let mm = |x: f64, y: f64| (1e3 * x, 1e3 * y);
+        match self.shape {
+            6 => [-1.0, 1.0]
+                .iter()
+                .map(|s| {
+                    mm(self.center[0] + s * self.radius * self.axis[0], self.center[1] + s * self.radius * self.axis[1])
+                })
+                .collect(),
+            8 => Vec::new(),
+            _ => (0..=180)
+                .map(|k| {
+                    let a = k as f64 * std::f64::consts::TAU / 180.0;
+                    mm(self.center[0] + self.radius * a.cos(), self.center[1] + self.radius * a.sin())
+                })
+                .collect(),
+        }
     }
 }
 
@@ -205,6 +273,55 @@ pub fn boundary(trace: &Trace, settle: f64, region: &Region, spec: &BoundarySpec
     })
 }
 
+/// The angle swept along `points` about the region's axis, rad (unwrapped).
+fn swept(region: &Region, points: impl Iterator<Item = [f64; 3]>) -> f64 {
+    let mut last: Option<f64> = None;
+    let mut total = 0.0;
+    for p in points {
+        let a = region.angle(p);
+        if let Some(l) = last {
+            let mut d = a - l;
+            d -= std::f64::consts::TAU * (d / std::f64::consts::TAU).round();
+            total += d;
+        }
+        last = Some(a);
+    }
+    total
+}
+
+/// Fixture metrics: the slave (the plant's true tool point) against the region from `from`
+/// on, when it first gets there, the stick image's penetration, the progress about the axis.
+pub fn fixture(trace: &Trace, region: &Region, spec: &FixtureSpec) -> Result<Fixture> {
+    let time = trace.column("time")?;
+    let cols = |names: [&str; 3]| -> Result<Vec<Vec<f64>>> { names.iter().map(|n| trace.column(n)).collect() };
+    let (slave, image) = (cols(signals::SLAVE_TRUE)?, cols(signals::X_MAPPED)?);
+    let at = |c: &Vec<Vec<f64>>, i: usize| [c[0][i], c[1][i], c[2][i]];
+    let t0 = time.first().copied().unwrap_or(0.0);
+    let from = after(&time, t0 + spec.from);
+    if from >= time.len() {
+        return Err(Error::Spec(format!("the run ends before the fixture metrics' start {} s", spec.from)));
+    }
+    let slave_outside = (from..time.len()).map(|i| region.outside(at(&slave, i))).fold(0.0, f64::max);
+    let reached_at = spec
+        .reach
+        .and_then(|r| (0..time.len()).find(|&i| region.outside(at(&slave, i)) <= r.tolerance).map(|i| time[i]));
+    let mut depths: Vec<f64> = (from..time.len()).map(|i| region.outside(at(&image, i))).collect();
+    depths.sort_by(f64::total_cmp);
+    let master_penetration = depths[depths.len() / 2];
+    let image_swept = swept(region, (from..time.len()).map(|i| at(&image, i)));
+    let progress = match image_swept.abs() > 1e-9 {
+        true => swept(region, (from..time.len()).map(|i| at(&slave, i))) / image_swept,
+        false => 1.0,
+    };
+    let finite = slave_outside.is_finite() && master_penetration.is_finite();
+    let pass = finite
+        && slave_outside <= spec.slave_within
+        && spec.reach.is_none_or(|r| reached_at.is_some_and(|t| t <= t0 + r.within))
+        && spec.penetration.is_none_or(|p| (master_penetration - p.force / p.k1).abs() <= p.tolerance * p.force / p.k1)
+        && spec.progress.is_none_or(|p| progress >= p);
+    Ok(Fixture { slave_outside, reached_at, master_penetration, progress, pass })
+}
+
 /// Every metric the scenario asks for.
 pub fn evaluate(trace: &Trace, scenario: &Scenario) -> Result<Outcome> {
     let m: &MetricsSpec = &scenario.metrics;
@@ -216,5 +333,9 @@ pub fn evaluate(trace: &Trace, scenario: &Scenario) -> Result<Outcome> {
         None => None,
         Some(b) => Some(boundary(trace, m.settle, &Region::of(scenario)?, b)?),
     };
-    Ok(Outcome { tracking, boundary })
+    let fixture = match &m.fixture {
+        None => None,
+        Some(f) => Some(fixture(trace, &Region::of(scenario)?, f)?),
+    };
+    Ok(Outcome { tracking, boundary, fixture })
 }

@@ -103,6 +103,9 @@ pub fn header() -> Vec<String> {
         "kept",
         "max penetration after settle (mm)",
         "max wall energy (mJ)",
+        "slave off region (mm)",
+        "stick beyond (mm)",
+        "progress",
         "result",
     ]
     .map(String::from)
@@ -131,6 +134,14 @@ pub fn row(s: &Scenario, o: &Outcome) -> Vec<String> {
         ),
         None => (String::new(), String::new(), String::new(), String::new()),
     };
+    let (off, beyond, progress) = match o.fixture {
+        Some(f) => (
+            format!("{:.3}", f.slave_outside * 1e3),
+            format!("{:.2}", f.master_penetration * 1e3),
+            s.metrics.fixture.and_then(|x| x.progress).map_or(String::new(), |_| format!("{:.3}", f.progress)),
+        ),
+        None => (String::new(), String::new(), String::new()),
+    };
     vec![
         s.name.clone(),
         s.figure.clone().unwrap_or_default(),
@@ -143,6 +154,9 @@ pub fn row(s: &Scenario, o: &Outcome) -> Vec<String> {
         kept,
         pen,
         energy,
+        off,
+        beyond,
+        progress,
         if o.pass() { "ok" } else { "FAIL" }.into(),
     ]
 }

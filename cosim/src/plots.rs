@@ -44,24 +44,20 @@ pub fn path_xy(trace: &Trace, region: &Region, title: &str) -> Result<String> {
     let col = |n: &str| trace.column(n);
     let (xd, yd) = (col(signals::X_SD[0])?, col(signals::X_SD[1])?);
     let (xs, ys) = (col(signals::X_S[0])?, col(signals::X_S[1])?);
-    let circle: Vec<(f64, f64)> = (0..=180)
-        .map(|k| {
-            let a = k as f64 * std::f64::consts::TAU / 180.0;
-            (1e3 * (region.center[0] + region.radius * a.cos()), 1e3 * (region.center[1] + region.radius * a.sin()))
-        })
-        .collect();
+    let (xi, yi) = (col(signals::X_MAPPED[0])?, col(signals::X_MAPPED[1])?);
     let panel = Panel {
         title: "path in the x-y plane".into(),
         x_label: "x (mm)".into(),
         y_label: "y (mm)".into(),
         series: vec![
             Series {
-                label: format!("boundary, {:.0} mm diameter", 2e3 * region.radius),
-                points: circle,
+                label: format!("boundary (wall.shape {})", region.shape),
+                points: region.outline_xy(),
                 color: "#7f7f7f".into(),
                 style: Style::Solid,
             },
-            series("master, mapped: X_sd", &xd, &yd, (1e3, 1e3), svg::PALETTE[0], Style::Dashed),
+            series("master, mapped", &xi, &yi, (1e3, 1e3), svg::PALETTE[2], Style::Dashed),
+            series("target X_sd (the proxy)", &xd, &yd, (1e3, 1e3), svg::PALETTE[0], Style::Dashed),
             series("slave: X_s", &xs, &ys, (1e3, 1e3), svg::PALETTE[1], Style::Solid),
         ],
         equal_aspect: true,

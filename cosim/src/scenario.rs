@@ -32,6 +32,47 @@ pub struct BoundarySpec {
     pub start_outside: f64,
 }
 
+/// Where the slave must get to, and by when.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ReachSpec {
+    /// By this time, s.
+    pub within: f64,
+    /// This close to the region, m.
+    pub tolerance: f64,
+}
+
+/// The stick's image pressed beyond a wall by a known force: it goes about `force / k1` deep.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PenetrationSpec {
+    /// The hand's force, N.
+    pub force: f64,
+    /// The wall's stiffness, N/m.
+    pub k1: f64,
+    /// Allowed relative difference from `force / k1`.
+    pub tolerance: f64,
+}
+
+/// The fixture criteria: the slave (the plant's true tool point) held to the region.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FixtureSpec {
+    /// The criteria hold from this time on, s.
+    pub from: f64,
+    /// The slave is never farther than this beyond the region (off a guide), m.
+    pub slave_within: f64,
+    /// The slave gets to the region in time.
+    #[serde(default)]
+    pub reach: Option<ReachSpec>,
+    /// The stick's image goes about `force / k1` deep.
+    #[serde(default)]
+    pub penetration: Option<PenetrationSpec>,
+    /// The slave's angle about the region's axis is at least this share of the stick image's.
+    #[serde(default)]
+    pub progress: Option<f64>,
+}
+
 /// Which metrics a scenario computes.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -42,6 +83,9 @@ pub struct MetricsSpec {
     pub tracking: Option<TrackingSpec>,
     /// Boundary criteria, if checked.
     pub boundary: Option<BoundarySpec>,
+    /// Fixture criteria, if checked.
+    #[serde(default)]
+    pub fixture: Option<FixtureSpec>,
 }
 
 /// Plots a scenario asks for.

@@ -33,8 +33,11 @@ fn every_paper_scenario_meets_the_papers_bounds() {
     for gp in [0.5, 1.0, 2.0, 3.0] {
         for mode in ["so3", "paper_zyz"] {
             let runs = list.iter().filter(|s| {
-                let row = paper::row(s, &cosim::Outcome { tracking: None, boundary: None });
-                s.metrics.boundary.is_none() && row[2] == format!("{gp}") && row[3] == mode
+                let row = paper::row(s, &cosim::Outcome { tracking: None, boundary: None, fixture: None });
+                s.metrics.tracking.is_some()
+                    && s.metrics.boundary.is_none()
+                    && row[2] == format!("{gp}")
+                    && row[3] == mode
             });
             assert_eq!(runs.count(), 1, "G_p {gp}, {mode}");
         }
@@ -42,6 +45,39 @@ fn every_paper_scenario_meets_the_papers_bounds() {
     for s in list {
         let (trace, o) = paper::run(&s, &dist, false).unwrap_or_else(|e| panic!("{}: {e}", s.name));
         assert_eq!(trace.len(), s.grid.steps().unwrap() + 1);
+        if let (Some(spec), Some(f)) = (s.metrics.fixture, o.fixture) {
+            // Beyond the paper: the slave (the plant's true tool point) held to the region
+            // while the stick's image goes where the hand takes it.
+            eprintln!(
+                "{}: slave off {:.3} mm, stick beyond {:.2} mm, progress {:.3}, reached {:?}",
+                s.name,
+                f.slave_outside * 1e3,
+                f.master_penetration * 1e3,
+                f.progress,
+                f.reached_at
+            );
+            assert!(f.slave_outside <= spec.slave_within, "{}: slave {} m off", s.name, f.slave_outside);
+            if let Some(p) = spec.penetration {
+                let want = p.force / p.k1;
+                assert!(
+                    (f.master_penetration - want).abs() <= 0.1 * want,
+                    "{}: {} m, not F/K1",
+                    s.name,
+                    f.master_penetration
+                );
+                // Without the constraint the slave follows the stick out (a check that can fail).
+                let off = cosim::Setting {
+                    component: "controller".into(),
+                    variable: "wall.slave_constraint".into(),
+                    value: cosim::Value::Boolean(false),
+                };
+                let free = s.with(&[off]);
+                let (_, o) = paper::run(&free, &dist, false).unwrap();
+                assert!(o.fixture.unwrap().slave_outside > 0.5 * want, "{}: unconstrained slave stays in", s.name);
+            }
+            assert!(o.pass(), "{}", s.name);
+            continue;
+        }
         // §7: "the maximum error in translation and orientation are less than 5 mm and 5 degrees".
         let t = o.tracking.expect("tracking");
         assert!(t.max_pos < 0.005, "{}: max err.pos {} m at {} s", s.name, t.max_pos, t.max_pos_at);
@@ -56,7 +92,14 @@ fn every_paper_scenario_meets_the_papers_bounds() {
         // 1 mm at G_p = 3 (tests/calibration.rs).
         let true_errors = truth::errors(&trace, &s).unwrap();
         let own = [signals::ERR_POS, signals::ERR_ROT].map(|n| trace.column(n).unwrap());
-        let worst = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        // Where a wall holds the slave's target back (x_sd is not the stick's image), the
+        // controller's error is against that target, not the mapped stick: those rows are left out.
+        let cols = |n: [&str; 3]| n.map(|c| trace.column(c).unwrap());
+        let (xsd, image) = (cols(signals::X_SD), cols(signals::X_MAPPED));
+        let free: Vec<bool> = (0..trace.len()).map(|k| (0..3).all(|i| xsd[i][k] == image[i][k])).collect();
+        let worst = |a: &[f64], b: &[f64]| {
+            a.iter().zip(b).zip(&free).filter(|(_, &f)| f).map(|((x, y), _)| (x - y).abs()).fold(0.0, f64::max)
+        };
         let (dp, dr) = (worst(&true_errors.pos, &own[0]), worst(&true_errors.rot, &own[1]));
         let gp = s.real("controller", "Gp").expect("Gp");
         eprintln!("{}: true against own: {:.3} mm, {:.3} deg", s.name, dp * 1e3, dr.to_degrees());
@@ -95,12 +138,19 @@ fn every_paper_scenario_meets_the_papers_bounds() {
             let reached = b.reached_at.unwrap_or_else(|| panic!("{}: never inside", s.name));
             assert!(reached <= spec.reach_within, "{}: inside only at {reached} s", s.name);
             assert!(b.kept, "{}: left again (max {} m)", s.name, b.max_after);
-            // The controller's penetration output and the geometry of x_sd agree (a second
-            // computation of the distance, from the wall parameters in the scenario).
+            // The slave's target stays inside (the slave-side constraint; within the entry from
+            // the start outside).
             let region = Region::of(&s).unwrap();
+            let xsd: Vec<Vec<f64>> = signals::X_SD.iter().map(|n| trace.column(n).unwrap()).collect();
+            let inside_at = (0..trace.len()).find(|&k| region.outside([xsd[0][k], xsd[1][k], xsd[2][k]]) < 1e-8);
+            let kept_in = inside_at
+                .is_some_and(|k0| (k0..trace.len()).all(|k| region.outside([xsd[0][k], xsd[1][k], xsd[2][k]]) < 1e-6));
+            assert!(kept_in, "{}: x_sd in from row {inside_at:?}, not kept", s.name);
+            // The controller's penetration output and the geometry of the stick's image agree (a second
+            // computation of the distance, from the wall parameters in the scenario).
             let pen = trace.column(signals::PENETRATION).unwrap();
             for k in (0..trace.len()).step_by(13) {
-                let p = [0, 1, 2].map(|i| trace.row(k)[trace.index(signals::X_SD[i]).unwrap()]);
+                let p = [0, 1, 2].map(|i| trace.row(k)[trace.index(signals::X_MAPPED[i]).unwrap()]);
                 assert!(
                     (region.outside(p) - pen[k]).abs() < 1e-6,
                     "{}: row {k}: {} vs {}",

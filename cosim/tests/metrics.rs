@@ -143,7 +143,7 @@ fn scenario(settings: &[(&str, cosim::Value)]) -> cosim::Scenario {
             .iter()
             .map(|(v, x)| cosim::Setting { component: "controller".into(), variable: (*v).into(), value: *x })
             .collect(),
-        metrics: cosim::scenario::MetricsSpec { settle: 0.5, tracking: Some(SPEC), boundary: None },
+        metrics: cosim::scenario::MetricsSpec { settle: 0.5, tracking: Some(SPEC), boundary: None, fixture: None },
         plots: Vec::new(),
     }
 }

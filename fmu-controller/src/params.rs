@@ -6,8 +6,8 @@ use modeldescription::{Declarations, Description, Model};
 use std::path::Path;
 use std::sync::OnceLock;
 use teleop_core::codes::{CodeList, Coded};
-use teleop_core::controller::{ControllerParams, SlaveFeedForward};
-use teleop_core::guidance::{ShapeKind, WallSpec};
+use teleop_core::controller::{ControllerParams, SlaveConstraint, SlaveFeedForward};
+use teleop_core::guidance::{ShapeKind, WallError, WallSpec};
 use teleop_core::kinematics::calibration::{Calibration, Chula3Calibration, Chula3Lengths, MasterCalibration};
 use teleop_core::kinematics::{Chula3, Chula3Params, MasterArm, MasterArmParams};
 use teleop_core::mapping::{MappingFrame, OrientationMode};
@@ -35,6 +35,39 @@ const WALL_EXTENT: f64 = 10.0;
 const WALL_K1_MAX: f64 = 1e5;
 /// Largest wall damping, N·s/m.
 const WALL_K2_MAX: f64 = 1e4;
+/// Largest speed limit along a guide, m/s: beyond any hand.
+const WALL_SPEED_MAX: f64 = 10.0;
+
+/// Fixtures the FMU's parameters describe: `wall.*` and `wall[2..4].*`.
+pub const MAX_FMU_WALLS: usize = 4;
+
+/// One fixture's parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FmuWall {
+    pub shape: i32,
+    pub center: [f64; 3],
+    pub axis: [f64; 3],
+    pub radius: f64,
+    pub k1: f64,
+    pub k2: f64,
+    pub k1_along: f64,
+    pub speed_limit: f64,
+}
+
+impl Default for FmuWall {
+    fn default() -> Self {
+        FmuWall {
+            shape: 0,
+            center: [0.357, 0.0, 0.182],
+            axis: [0.0, 0.0, 1.0],
+            radius: 0.010,
+            k1: 1000.0,
+            k2: 1.0,
+            k1_along: 0.0,
+            speed_limit: 0.0,
+        }
+    }
+}
 
 /// The FMU parameters (fields of the model).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,12 +77,11 @@ pub struct Parameters {
     pub gr_follows_gp: bool,
     pub orientation_mode: OrientationMode,
     pub ts: f64,
-    pub wall_shape: i32,
-    pub wall_center: [f64; 3],
-    pub wall_axis: [f64; 3],
-    pub wall_radius: f64,
-    pub wall_k1: f64,
-    pub wall_k2: f64,
+    /// `wall.*` (fixture 1) and `wall[k].*`, k = 2..4.
+    pub walls: [FmuWall; MAX_FMU_WALLS],
+    pub wall_count: i32,
+    pub slave_constraint: bool,
+    pub entry_speed: f64,
     pub kp: [f64; 6],
     pub ki: [f64; 6],
     pub kd: [f64; 6],
@@ -77,12 +109,10 @@ impl Default for Parameters {
             gr_follows_gp: true,
             orientation_mode: OrientationMode::So3,
             ts: 0.001,
-            wall_shape: 0,
-            wall_center: [0.357, 0.0, 0.182],
-            wall_axis: [0.0, 0.0, 1.0],
-            wall_radius: 0.010,
-            wall_k1: 1000.0,
-            wall_k2: 1.0,
+            walls: [FmuWall::default(); MAX_FMU_WALLS],
+            wall_count: 1,
+            slave_constraint: SlaveConstraint::default().enabled,
+            entry_speed: SlaveConstraint::default().entry_speed,
             kp: [0.0; 6],
             ki: [0.0; 6],
             kd: [0.0; 6],
@@ -175,58 +205,31 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .max(file("ts").max)
         .unit("s")
         .describe("controller sample period; ticks at startTime + k Ts");
-    t.integer("wall.shape", |m| &mut m.parameters().wall_shape)
+    for k in 0..MAX_FMU_WALLS {
+        declare_wall(t, k);
+    }
+    t.integer("wall.count", |m| &mut m.parameters().wall_count)
         .parameter()
         .tunable()
-        .start(d.wall_shape)
-        .min(f64::from(ShapeKind::NONE_CODE))
-        .max(f64::from(ShapeKind::max_code()))
+        .start(d.wall_count)
+        .min(1.0)
+        .max(MAX_FMU_WALLS as f64)
         .describe(&format!(
-            "{} none, {} (all but the half-space allow their inside)",
-            ShapeKind::NONE_CODE,
-            CodeList::<ShapeKind>::new()
+            "fixtures in force: wall.* and wall[2..{MAX_FMU_WALLS}].* up to this count (a shape 0 among them is none)"
         ));
-    t.real_array("wall.center", |m| &mut m.parameters().wall_center)
+    t.boolean("wall.slave_constraint", |m| &mut m.parameters().slave_constraint)
         .parameter()
         .tunable()
-        .start_each(&d.wall_center)
-        .min(-WALL_EXTENT)
-        .max(WALL_EXTENT)
-        .unit("m")
-        .display_unit("mm")
-        .describe("wall centre (a point of the axis / plane), slave base frame");
-    t.real_array("wall.axis", |m| &mut m.parameters().wall_axis)
+        .start(d.slave_constraint)
+        .describe("the slave's target is the walls' proxy, the allowed point nearest the stick's image: the slave stays in the working area (on a guide) while the master feels the spring");
+    t.real("wall.entry_speed", |m| &mut m.parameters().entry_speed)
         .parameter()
         .tunable()
-        .start_each(&d.wall_axis)
-        .min(-1.0)
-        .max(1.0)
-        .describe("cylinder axis / plane normal, slave base frame");
-    t.real("wall.radius", |m| &mut m.parameters().wall_radius)
-        .parameter()
-        .tunable()
-        .start(d.wall_radius)
-        .min(0.0)
-        .max(WALL_EXTENT)
-        .unit("m")
-        .display_unit("mm")
-        .describe("wall radius (cylinder, circle, sphere; box half-size)");
-    t.real("wall.K1", |m| &mut m.parameters().wall_k1)
-        .parameter()
-        .tunable()
-        .start(d.wall_k1)
-        .min(0.0)
-        .max(WALL_K1_MAX)
-        .unit("N/m")
-        .describe("wall stiffness, per metre of master-side penetration");
-    t.real("wall.K2", |m| &mut m.parameters().wall_k2)
-        .parameter()
-        .tunable()
-        .start(d.wall_k2)
-        .min(0.0)
-        .max(WALL_K2_MAX)
-        .unit("N.s/m")
-        .describe("wall damping on the normal velocity into the wall");
+        .start(d.entry_speed)
+        .min(file("entry_speed").min)
+        .max(file("entry_speed").max)
+        .unit("m/s")
+        .describe("how fast a slave target not at the proxy (the slave beyond a wall at enabling, new walls) is brought to it");
     let kp = c.slave_pid.map(|g| g.kp);
     let ki = c.slave_pid.map(|g| g.ki);
     let kd = c.slave_pid.map(|g| g.kd);
@@ -381,6 +384,83 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         );
 }
 
+/// The declarations of fixture `k` (0-based): `wall.*` for the first, `wall[k+1].*` after.
+fn declare_wall<M: HasParameters>(t: &mut Declarations<M>, k: usize) {
+    let d = FmuWall::default();
+    let name = |field: &str| if k == 0 { format!("wall.{field}") } else { format!("wall[{}].{field}", k + 1) };
+    fn wall_of<M: HasParameters>(m: &mut M, k: usize) -> &mut FmuWall {
+        &mut m.parameters().walls[k]
+    }
+    t.integer_with(&name("shape"), move |m| &mut wall_of(m, k).shape)
+        .parameter()
+        .tunable()
+        .start(d.shape)
+        .min(f64::from(ShapeKind::NONE_CODE))
+        .max(f64::from(ShapeKind::max_code()))
+        .describe(&format!(
+            "{} none, {} (all but the half-space allow their inside; 6 to 9 attract)",
+            ShapeKind::NONE_CODE,
+            CodeList::<ShapeKind>::new()
+        ));
+    t.real_slice(&name("center"), 3, move |m| &mut wall_of(m, k).center[..])
+        .parameter()
+        .tunable()
+        .start_each(&d.center)
+        .min(-WALL_EXTENT)
+        .max(WALL_EXTENT)
+        .unit("m")
+        .display_unit("mm")
+        .describe("wall centre (a point of the axis / plane, the line's midpoint), slave base frame");
+    t.real_slice(&name("axis"), 3, move |m| &mut wall_of(m, k).axis[..])
+        .parameter()
+        .tunable()
+        .start_each(&d.axis)
+        .min(-1.0)
+        .max(1.0)
+        .describe("cylinder axis / plane normal / line direction, slave base frame");
+    t.real_slice(&name("radius"), 1, move |m| core::slice::from_mut(&mut wall_of(m, k).radius))
+        .parameter()
+        .tunable()
+        .start(d.radius)
+        .min(0.0)
+        .max(WALL_EXTENT)
+        .unit("m")
+        .display_unit("mm")
+        .describe("wall radius (cylinder, circle, sphere, circular path, disc; box half-size; line half-length)");
+    t.real_slice(&name("K1"), 1, move |m| core::slice::from_mut(&mut wall_of(m, k).k1))
+        .parameter()
+        .tunable()
+        .start(d.k1)
+        .min(0.0)
+        .max(WALL_K1_MAX)
+        .unit("N/m")
+        .describe("wall stiffness, per metre of master-side penetration (across a guide)");
+    t.real_slice(&name("K2"), 1, move |m| core::slice::from_mut(&mut wall_of(m, k).k2))
+        .parameter()
+        .tunable()
+        .start(d.k2)
+        .min(0.0)
+        .max(WALL_K2_MAX)
+        .unit("N.s/m")
+        .describe("wall damping on the normal velocity into the wall (away from a guide)");
+    t.real_slice(&name("K1_along"), 1, move |m| core::slice::from_mut(&mut wall_of(m, k).k1_along))
+        .parameter()
+        .tunable()
+        .start(d.k1_along)
+        .min(0.0)
+        .max(WALL_K1_MAX)
+        .unit("N/m")
+        .describe("guides (6 to 9): stiffness along the fixture, felt where the proxy lags the stick (speed limit, a line's ends, a disc's rim)");
+    t.real_slice(&name("speed_limit"), 1, move |m| core::slice::from_mut(&mut wall_of(m, k).speed_limit))
+        .parameter()
+        .tunable()
+        .start(d.speed_limit)
+        .min(0.0)
+        .max(WALL_SPEED_MAX)
+        .unit("m/s")
+        .describe("guides (6 to 9): largest speed of the proxy along the fixture (0: none)");
+}
+
 /// The data files: from the FMU's resources, or the compiled-in copies when the importer gives
 /// no resource location.
 #[derive(Clone, Copy, Debug)]
@@ -436,6 +516,7 @@ fn controller_params(p: &Parameters, base: &ControllerParams) -> Result<Controll
     c.master_stiction.enabled = p.stiction;
     c.slave_feedforward = p.feedforward;
     c.slave_payload = p.payload;
+    c.slave_constraint = SlaveConstraint { enabled: p.slave_constraint, entry_speed: p.entry_speed };
     c.calibration = Calibration {
         master: MasterCalibration { d_error: p.master_d_error, zero_offset: p.master_zero_offset },
         slave: Chula3Calibration {
@@ -446,17 +527,25 @@ fn controller_params(p: &Parameters, base: &ControllerParams) -> Result<Controll
     Ok(c)
 }
 
-fn wall(p: &Parameters) -> Result<Option<WallSpec>, String> {
-    WallSpec::from_fmu(p.wall_shape, p.wall_center, p.wall_axis, p.wall_radius, p.wall_k1, p.wall_k2)
-        .map_err(|e| format!("wall parameters: {e}"))
+/// The fixtures of the parameters in force (shape 0: none), checked.
+fn walls(p: &Parameters) -> Result<Vec<WallSpec>, String> {
+    let count = usize::try_from(p.wall_count).unwrap_or(0).min(MAX_FMU_WALLS);
+    let mut specs = Vec::with_capacity(count);
+    for (k, w) in p.walls.iter().take(count).enumerate() {
+        let which = if k == 0 { "wall".to_string() } else { format!("wall[{}]", k + 1) };
+        let bad = |e: WallError| format!("{which} parameters: {e}");
+        let Some(mut spec) = WallSpec::from_fmu(w.shape, w.center, w.axis, w.radius, w.k1, w.k2).map_err(bad)? else {
+            continue;
+        };
+        (spec.k1_along, spec.speed_limit) = (w.k1_along, w.speed_limit);
+        spec.wall().map_err(bad)?;
+        specs.push(spec);
+    }
+    Ok(specs)
 }
 
 fn set_walls(ctl: &mut Controller, applied: &Parameters) -> Result<(), String> {
-    match wall(applied)? {
-        Some(spec) => ctl.set_walls(&[spec]),
-        None => ctl.set_walls(&[]),
-    }
-    .map_err(|e| format!("wall parameters: {e}"))
+    ctl.set_walls(&walls(applied)?).map_err(|e| format!("wall parameters: {e}"))
 }
 
 /// A controller with the parameters `applied` on the data files.

@@ -184,9 +184,25 @@ fn check_info(info: &ModelInfo) -> Result<(), TableError> {
     Ok(())
 }
 
-/// A structured name as `name.sub.leaf`, each part a C identifier (arrays add `[i]`).
+/// One part of a structured name: a C identifier, or an element of an array of records,
+/// `identifier[i]` with `i` a positive integer (FMI 2.0 §2.2.9: `env[2].shape`).
+fn is_part(s: &str) -> bool {
+    match s.strip_suffix(']').and_then(|s| s.split_once('[')) {
+        Some((id, index)) => {
+            is_identifier(id)
+                && !index.starts_with('0')
+                && !index.is_empty()
+                && index.bytes().all(|b| b.is_ascii_digit())
+        }
+        None => is_identifier(s),
+    }
+}
+
+/// A structured name as `name.sub.leaf`, each part before the leaf a C identifier or a record
+/// array's element `part[i]`, the leaf an identifier (arrays of scalars add their `[i]`).
 fn check_name(name: &str) -> Result<(), TableError> {
-    if name.split('.').all(is_identifier) {
+    let (records, leaf) = name.rsplit_once('.').unwrap_or(("", name));
+    if is_identifier(leaf) && (records.is_empty() || records.split('.').all(is_part)) {
         Ok(())
     } else {
         err(format!(

@@ -384,6 +384,15 @@ impl<M: 'static> Declarations<M> {
         let a = slice_accessor(move |m: &mut M| std::slice::from_mut(f(m)));
         self.push(Declaration::new(name, None, Access::Integer(a)))
     }
+    /// A scalar Integer variable in the field a closure returns (for tables the model builds
+    /// in a loop).
+    pub fn integer_with<F>(&mut self, name: &str, f: F) -> &mut Declaration<M>
+    where
+        F: for<'a> Fn(&'a mut M) -> &'a mut i32 + Send + Sync + 'static,
+    {
+        let a = slice_accessor(move |m: &mut M| std::slice::from_mut(f(m)));
+        self.push(Declaration::new(name, None, Access::Integer(a)))
+    }
     /// An Integer array `name[1..N]`.
     pub fn integer_array<const N: usize>(&mut self, name: &str, f: fn(&mut M) -> &mut [i32; N]) -> &mut Declaration<M> {
         let a = slice_accessor(move |m: &mut M| &mut f(m)[..]);

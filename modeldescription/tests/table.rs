@@ -241,6 +241,12 @@ fn other_illegal_tables_are_refused_with_a_clear_error() {
         ),
         (
             Box::new(|t| {
+                t.real("a[0].b", |m| &mut m.r).input().start(0.0);
+            }),
+            "is not a structured name",
+        ),
+        (
+            Box::new(|t| {
                 t.real("u", |m| &mut m.r).input().initial(Initial::Exact).start(0.0);
             }),
             "has no initial attribute",

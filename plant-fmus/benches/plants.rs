@@ -49,7 +49,7 @@ fn bench(c: &mut Criterion) {
     let hand = Operator::new(defaults::operator(), pose).expect("operator");
     let stick = StickState { x: pose.p, v: Vec3::new(0.01, 0.0, 0.0), r: pose.r, w: Vec3::zeros() };
     c.bench_function("operator/do_step_1ms", |b| {
-        b.iter(|| hand.wrench(&hand.reference(black_box(2.345)), black_box(&stick)))
+        b.iter(|| hand.wrench(2.345, &hand.reference(black_box(2.345)), black_box(&stick)))
     });
 }
 

@@ -44,7 +44,7 @@ fn run(gp: f64) -> Run {
         let m = master.outputs();
         let s = slave.outputs();
         let stick = StickState { x: m.x.into(), v: m.v.into(), r: rot_from_row_major(&m.r), w: m.w.into() };
-        let wrench = hand.wrench(&hand.reference(t), &stick);
+        let wrench = hand.wrench(t, &hand.reference(t), &stick);
         travel.0 = travel.0.max((stick.x - start.p).norm());
         travel.1 = travel.1.max(teleop_core::math::rotation_angle(&stick.r, &start.r));
         let out = ctl.step(&TickInputs {

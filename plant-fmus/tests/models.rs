@@ -301,7 +301,7 @@ fn hand_wrench_is_the_spring_damper_formula() {
         for k in 0..20 {
             let reference = hand.reference(0.37 * k as f64);
             let stick = random_stick(&mut rng);
-            let wrench = hand.wrench(&reference, &stick);
+            let wrench = hand.wrench(0.37 * k as f64, &reference, &stick);
             let force = (reference.p - stick.x) * d.k - stick.v * d.b;
             assert_eq!(wrench.force, force);
             let turn = (wrench.moment + stick.w * d.b_rot) / d.k_rot;

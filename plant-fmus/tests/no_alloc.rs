@@ -60,7 +60,8 @@ fn plant_model_steps_do_not_allocate() {
                 r: teleop_core::math::rot_from_row_major(&m.r),
                 w: m.w.into(),
             };
-            sink += hand.wrench(&hand.reference(k as f64 * 1e-3), &stick).force.x + slave.outputs().x[0];
+            sink +=
+                hand.wrench(k as f64 * 1e-3, &hand.reference(k as f64 * 1e-3), &stick).force.x + slave.outputs().x[0];
         }
     });
     assert!(sink.is_finite());

@@ -63,16 +63,33 @@ fn tick(c: &mut Criterion) {
 /// passivity check at the current pose and the energy observer run every tick.
 fn tick_in_contact(c: &mut Criterion) {
     use teleop_core::guidance::spec::{WallSetSpec, PAPER_CYLINDER_JSON};
+    let cylinder = WallSetSpec::from_json(PAPER_CYLINDER_JSON).unwrap();
+    contact(c, "controller_tick_wall_contact", cylinder.walls.as_slice());
+    contact(c, "controller_tick_four_fixtures", &four_fixtures());
+}
+
+/// Four fixtures at once, all through the proxy (the slave-side constraint): the paper's
+/// cylinder, a 50 mm ball about home, a floor 30 mm under home kept out, a horizontal plane
+/// guide through home.
+fn four_fixtures() -> Vec<teleop_core::guidance::WallSpec> {
+    use teleop_core::guidance::WallSpec;
+    let home = [0.357, 0.0, 0.182];
+    let spec = |code: i32, center: [f64; 3], radius: f64| {
+        WallSpec::from_fmu(code, center, [0.0, 0.0, 1.0], radius, 1000.0, 1.0).unwrap().unwrap()
+    };
+    vec![spec(1, home, 0.010), spec(3, home, 0.050), spec(4, [0.357, 0.0, 0.152], 0.0), spec(8, home, 0.0)]
+}
+
+fn contact(c: &mut Criterion, name: &str, walls: &[teleop_core::guidance::WallSpec]) {
     let mut ctl = Controller::from_defaults();
-    let walls = WallSetSpec::from_json(PAPER_CYLINDER_JSON).unwrap();
-    ctl.set_walls(walls.walls.as_slice()).unwrap();
+    ctl.set_walls(walls).unwrap();
     let qm = ctl.master().params.home;
     let qs = ctl.slave().home_joints().unwrap().q;
     let theta = ctl.slave().five_bar().actuators_from_joints(&qs);
     let mut inp = TickInputs { master_q: qm, slave_theta: theta, enable: true, ..Default::default() };
     ctl.step(&inp);
     let mut k = 0u32;
-    c.bench_function("controller_tick_wall_contact", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             k = k.wrapping_add(1);
             let s = (k % 1000) as f64 * 1e-5;

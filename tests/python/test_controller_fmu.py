@@ -758,7 +758,7 @@ def test_parameters_out_of_their_range_are_refused(ctl, name, value, why):
 
 
 @pytest.mark.parametrize("name,value", [("orientation_mode", 3), ("orientation_mode", 0),
-                                        ("wall.shape", 6), ("wall.shape", -1)])
+                                        ("wall.shape", 10), ("wall.shape", -1)])
 def test_integer_parameters_out_of_their_range_are_refused(ctl, name, value):
     fmu = ready(ctl, "range_int")
     msg = refused(fmu, fmu.setInteger, [ctl.vr[name]], [value])

@@ -50,14 +50,26 @@ def test_paper_scenario_meets_the_papers_bounds_through_fmpy(path):
     names, rows = fmpy_cosim.run_scenario(s, DIST)
     assert rows.shape[0] == s.steps() + 1
     m = fmpy_cosim.metrics(s, names, rows)
+    if s.metrics.get("fixture") is not None:
+        # Beyond the paper: the slave held to the region (numpy's distances, not the runner's).
+        assert m["fixture_pass"], m
+        press = s.metrics["fixture"].get("penetration")
+        if press is not None:
+            want = press["force"] / press["k1"]
+            assert abs(m["master_penetration"] - want) <= 0.1 * want, m
+        return
     # Section 7: "the maximum error in translation and orientation are less than 5 mm and 5 degrees".
     assert m["max_pos"] < 0.005, m
     assert m["max_rot"] < math.radians(5.0), m
     # The errors from the plants' true poses, mapped here in numpy, against the controller's
     # own from its encoders: they differ by the encoders' resolution (measured 0.2 mm, 0.09 deg).
     pos, rot = fmpy_cosim.true_errors(s, names, rows)
-    assert np.max(np.abs(pos - fmpy_cosim.column(names, rows, "controller.err.pos"))) < 0.5e-3
-    assert np.max(np.abs(rot - fmpy_cosim.column(names, rows, "controller.err.rot"))) < math.radians(0.25)
+    # Where a wall holds the target back (x_sd is not the stick's image) the controller's error
+    # is against that target: those rows are left out.
+    xyz = lambda name: np.stack([fmpy_cosim.column(names, rows, f"controller.{name}[{i}]") for i in (1, 2, 3)], axis=1)
+    free = np.all(xyz("x_sd") == xyz("x_mapped"), axis=1)
+    assert np.max(np.abs(pos - fmpy_cosim.column(names, rows, "controller.err.pos"))[free]) < 0.5e-3
+    assert np.max(np.abs(rot - fmpy_cosim.column(names, rows, "controller.err.rot"))[free]) < math.radians(0.25)
     t = fmpy_cosim.column(names, rows, "time")
     status = fmpy_cosim.column(names, rows, "controller.status").astype(int)
     assert not np.any(status & 1), "no non-finite inputs reached the controller"
@@ -69,7 +81,7 @@ def test_paper_scenario_meets_the_papers_bounds_through_fmpy(path):
         assert m["kept"], m
         pen = fmpy_cosim.column(names, rows, "controller.wall.penetration")
         # The wall pushes back while the point is outside: the wall force points inwards.
-        x = np.stack([fmpy_cosim.column(names, rows, f"controller.x_sd[{i}]") for i in (1, 2, 3)], axis=1)
+        x = xyz("x_mapped")
         F = np.stack([fmpy_cosim.column(names, rows, f"controller.wall.F[{i}]") for i in (1, 2, 3)], axis=1)
         c = np.array([s.value("controller", f"wall.center[{i}]") for i in (1, 2, 3)])
         out = pen > 1e-4

@@ -57,6 +57,8 @@ pub struct OperatorFmu {
     b: f64,
     k_rot: f64,
     b_rot: f64,
+    force: f64,
+    wander: f64,
     direction: [f64; 3],
     axis: [f64; 3],
     x0: [f64; 3],
@@ -121,6 +123,7 @@ impl OperatorFmu {
         (d.amplitude, d.amplitude_rot, d.period, d.ramp) = (self.amplitude, self.amplitude_rot, self.period, self.ramp);
         (d.k, d.b, d.k_rot, d.b_rot) = (self.k, self.b, self.k_rot, self.b_rot);
         (d.direction, d.axis) = (self.direction, self.axis);
+        (d.force, d.wander) = (self.force, self.wander);
         d
     }
 
@@ -147,7 +150,7 @@ impl OperatorFmu {
     /// Outputs at `elapsed` seconds after the start.
     fn publish(&mut self, hand: &Operator, elapsed: f64) {
         let reference = hand.reference(elapsed);
-        let HandWrench { force, moment } = hand.wrench(&reference, &self.stick());
+        let HandWrench { force, moment } = hand.wrench(elapsed, &reference, &self.stick());
         self.hand_f = force.into();
         self.hand_m = moment.into();
         self.x_ref = reference.p.into();
@@ -252,7 +255,7 @@ impl Model for OperatorFmu {
             .max(file("amplitude").max)
             .unit("m")
             .display_unit("mm")
-            .describe("motion amplitude (1), distance pushed per period (2), circle radius (3)");
+            .describe("motion amplitude (1), distance pushed per period (2, 6), circle radius (3, 4)");
         t.real("amplitude_rot", |m| &mut m.amplitude_rot)
             .parameter()
             .start(d.amplitude_rot)
@@ -312,13 +315,28 @@ impl Model for OperatorFmu {
             .start_each(&d.direction)
             .min(file("direction").min)
             .max(file("direction").max)
-            .describe("push direction (task 2), base frame");
+            .describe("push direction (tasks 2, 5, 6), base frame");
         t.real_array("axis", |m| &mut m.axis)
             .parameter()
             .start_each(&d.axis)
             .min(file("axis").min)
             .max(file("axis").max)
-            .describe("circle axis (task 3), base frame");
+            .describe("circle axis (tasks 3, 4), base frame");
+        t.real("force", |m| &mut m.force)
+            .parameter()
+            .start(d.force)
+            .min(file("force").min)
+            .max(file("force").max)
+            .unit("N")
+            .describe("pressing force along direction (task 5)");
+        t.real("wander", |m| &mut m.wander)
+            .parameter()
+            .start(d.wander)
+            .min(file("wander").min)
+            .max(file("wander").max)
+            .unit("m")
+            .display_unit("mm")
+            .describe("how far the hand wanders across its path (task 6)");
         t.real_array("x0", |m| &mut m.x0)
             .parameter()
             .start_each(&home_x)
@@ -381,6 +399,8 @@ impl Model for OperatorFmu {
             b: 0.0,
             k_rot: 0.0,
             b_rot: 0.0,
+            force: 0.0,
+            wander: 0.0,
             direction: [0.0; 3],
             axis: [0.0; 3],
             x0: [0.0; 3],

@@ -39,7 +39,7 @@ impl DataFile for Chula3Data {
 
 impl DataFile for OperatorData {
     const RANGES: &'static [FieldRange] = &[
-        range("task", 0.0, 3.0),
+        range("task", 0.0, 6.0),
         range("amplitude", 0.0, 1.0),
         // Within a half turn about each axis: the SO(3) exponential is unique there.
         range("amplitude_rot", 0.0, core::f64::consts::PI),
@@ -51,6 +51,8 @@ impl DataFile for OperatorData {
         range("b", 0.0, 1e4),
         range("k_rot", 0.0, 1e3),
         range("b_rot", 0.0, 1e2),
+        range("force", 0.0, 200.0),
+        range("wander", 0.0, 0.1),
     ];
 }
 

@@ -14,7 +14,14 @@
 //! - [`Task::Push`]: `x0 + d (A / period) S(t)` along the unit `direction` `d`: a steady push
 //!   at `A / period` m/s, through any wall in the way;
 //! - [`Task::Circle`]: a circle of radius `A` about `axis` through `x0`, one turn per period
-//!   once faded in: phase `w0 S(t)`.
+//!   once faded in: phase `w0 S(t)`;
+//! - [`Task::Orbit`]: a circle of radius `A` about `axis` through `x0` itself, the radius
+//!   faded in: `x0 + s(t) A (u cos w0 S(t) + v sin w0 S(t))` (a hand tracing round a post);
+//! - [`Task::Press`]: the start pose, but along `direction` the hand presses with the force
+//!   `s(t) force` instead of its spring (a push of known force against a wall);
+//! - [`Task::Trace`]: along `direction` at `A / period` m/s as the push, wandering across it by
+//!   `s(t) wander (e1 sin 2 w0 t + e2 sin 3 w0 t)` (`e1`, `e2` perpendicular to `direction`): a
+//!   hand that follows a path unsteadily.
 
 use super::ModelError;
 use serde::Deserialize;
@@ -28,6 +35,9 @@ teleop_core::coded! {
             "a smooth 3-D motion with orientation changes (Lissajous with rotations; the paper's Fig. 11 experiment)";
         Push = 2, "push", "push steadily along direction";
         Circle = 3, "circle", "follow a circle of radius amplitude about axis";
+        Orbit = 4, "orbit", "circle at radius amplitude about axis through the start point";
+        Press = 5, "press", "hold, pressing with force along direction";
+        Trace = 6, "trace", "move along direction as the push, wandering across it by wander";
     }
 }
 
@@ -60,6 +70,12 @@ pub struct OperatorData {
     pub k_rot: f64,
     /// Rotational damping, N·m·s/rad.
     pub b_rot: f64,
+    /// Pressing force (task 5), N.
+    #[serde(default)]
+    pub force: f64,
+    /// How far the hand wanders across its path (task 6), m.
+    #[serde(default)]
+    pub wander: f64,
 }
 
 /// The stick as the hand feels it (the master arm's outputs).
@@ -92,6 +108,8 @@ pub struct Operator {
     direction: Vec3,
     /// Two unit vectors spanning the circle's plane.
     plane: (Vec3, Vec3),
+    /// Two unit vectors across `direction` (the trace's wander).
+    across: (Vec3, Vec3),
     start: Pose,
 }
 
@@ -142,6 +160,8 @@ impl Operator {
             ("B", data.b),
             ("K_rot", data.k_rot),
             ("B_rot", data.b_rot),
+            ("force", data.force),
+            ("wander", data.wander),
         ] {
             non_negative(what, v)?;
         }
@@ -152,7 +172,10 @@ impl Operator {
         let helper = if axis.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
         let u = axis.cross(&helper).normalize();
         let plane = (u, axis.cross(&u));
-        Ok(Operator { data, task, direction, plane, start })
+        let helper = if direction.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+        let e1 = direction.cross(&helper).normalize();
+        let across = (e1, direction.cross(&e1));
+        Ok(Operator { data, task, direction, plane, across, start })
     }
 
     /// The script and gains in force.
@@ -205,17 +228,31 @@ impl Operator {
                 let p = x0 + (u * (phase.cos() - 1.0) + v * phase.sin()) * d.amplitude;
                 Pose { p, r: self.start.r }
             }
+            Task::Orbit => {
+                let phase = w0 * integral;
+                let (u, v) = self.plane;
+                Pose { p: x0 + (u * phase.cos() + v * phase.sin()) * (s * d.amplitude), r: self.start.r }
+            }
+            Task::Press => self.start,
+            Task::Trace => {
+                let (e1, e2) = self.across;
+                let wander = (e1 * (2.0 * w0 * t).sin() + e2 * (3.0 * w0 * t).sin()) * (s * d.wander);
+                Pose { p: x0 + self.direction * (d.amplitude / d.period * integral) + wander, r: self.start.r }
+            }
         }
     }
 
-    /// The hand's wrench on the stick for `reference` and the stick's state.
-    pub fn wrench(&self, reference: &Pose, stick: &StickState) -> HandWrench {
+    /// The hand's wrench on the stick `t` seconds after the start, for `reference` (that of
+    /// [`Operator::reference`] at `t`) and the stick's state.
+    pub fn wrench(&self, t: f64, reference: &Pose, stick: &StickState) -> HandWrench {
         let d = &self.data;
         let rotation = so3_log(&(reference.r * stick.r.inverse()));
-        HandWrench {
-            force: (reference.p - stick.x) * d.k - stick.v * d.b,
-            moment: rotation * d.k_rot - stick.w * d.b_rot,
+        let mut spring = (reference.p - stick.x) * d.k;
+        if self.task == Task::Press {
+            // Along the direction a known force, not the spring: the wall alone must hold it.
+            spring += self.direction * (fade(t, d.ramp).0 * d.force - self.direction.dot(&spring));
         }
+        HandWrench { force: spring - stick.v * d.b, moment: rotation * d.k_rot - stick.w * d.b_rot }
     }
 }
 

@@ -67,7 +67,7 @@ impl JointModel for HeldArm {
         self.plant.set_state(state);
     }
     fn advance_by(&mut self, tau: &[f64; 6], dt: f64) -> bool {
-        self.wrench = self.hand.wrench(&self.hand.reference(self.t), &stick(&self.plant));
+        self.wrench = self.hand.wrench(self.t, &self.hand.reference(self.t), &stick(&self.plant));
         let inputs = MasterInputs { tau: *tau, force: self.wrench.force.into(), moment: self.wrench.moment.into() };
         self.t += dt;
         self.plant.advance(&inputs, dt).is_ok()
