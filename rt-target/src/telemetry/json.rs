@@ -74,7 +74,7 @@ pub fn sample_payloads(s: &Sample, seq: &[u64; SAMPLE_KEYS.len()]) -> [Value; SA
         with(5, json!({ "tau": nums(&s.slave_tau) })),
         with(
             6,
-            json!({ "F": nums(&o.wall_f), "contact": o.wall_contact, "penetration": finite_or_null(o.wall_penetration) }),
+            json!({ "F": nums(&o.wall_f), "contact": o.wall_contact, "penetration": finite_or_null(o.wall_penetration), "energy": finite_or_null(o.wall_energy), "proxy": nums(&o.wall_proxy) }),
         ),
         with(
             7,
@@ -131,6 +131,7 @@ pub fn event(e: &Event, seq: u64) -> Value {
         EventKind::Injected(i) => json!({ "event": "injected", "fault": i.to_string() }),
         EventKind::Reset => json!({ "event": "reset" }),
         EventKind::Gain(g) => json!({ "event": "gain", "gp": g }),
+        EventKind::Walls(n) => json!({ "event": "walls", "count": n }),
         EventKind::Refused(why) => json!({ "event": "refused", "why": why }),
         EventKind::Stopping => json!({ "event": "stopping" }),
         EventKind::Reaction { injection, cycles, bound } => {
@@ -153,6 +154,7 @@ pub fn event_line(e: &Event) -> String {
         EventKind::Injected(i) => format!("{when} injected {i}"),
         EventKind::Reset => format!("{when} fault reset requested"),
         EventKind::Gain(g) => format!("{when} G_p = {g}"),
+        EventKind::Walls(n) => format!("{when} fixtures replaced: {n} in force"),
         EventKind::Refused(why) => format!("{when} refused: {why}"),
         EventKind::Stopping => format!("{when} stopping: drives disabled"),
         EventKind::Reaction { injection, cycles, bound } => {

@@ -79,6 +79,8 @@ pub enum EventKind {
     Reset,
     /// The position gain changed.
     Gain(f64),
+    /// The virtual fixtures were replaced: this many in force.
+    Walls(usize),
     /// A command was refused (`'static` reason).
     Refused(&'static str),
     /// The run ends (Ctrl-C, `--duration`, a stop signal, `quit`).

@@ -274,6 +274,11 @@ impl<H: Hardware> Teleop<H> {
                     self.event(EventKind::Refused("this hardware cannot inject that fault"));
                 }
             }
+            // The controller re-targets the slave from where it is: no jump (its approach).
+            Command::Walls(list) => match self.controller.set_walls(list.as_slice()) {
+                Ok(()) => self.event(EventKind::Walls(list.len())),
+                Err(_) => self.event(EventKind::Refused("fixtures refused by the controller")),
+            },
             Command::Quit => self.stop.store(true, Ordering::Relaxed),
         }
     }

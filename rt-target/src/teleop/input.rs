@@ -5,6 +5,7 @@
 use super::config::{OperatorSettings, SafetySettings};
 use super::state::TeleopState;
 use crate::bus::description::BusDescription;
+use teleop_core::guidance::{WallSetSpec, WallSpecList};
 
 /// The longest stdin command line, bytes; a longer one is refused (whole) and skipped.
 pub const MAX_LINE_BYTES: usize = 4096;
@@ -55,8 +56,19 @@ pub enum Command {
     Gain(f64),
     /// Inject a fault now.
     Inject(Injection),
+    /// Replace the virtual fixtures (a wall-set file's walls, checked; empty: none).
+    Walls(WallSpecList),
     /// End the run (as Ctrl-C).
     Quit,
+}
+
+/// The fixtures of a wall-set file (`teleop-core/data/walls/*.json`), checked as the controller
+/// will build them; errors name the file.
+pub fn load_walls(path: &str) -> Result<WallSpecList, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("fixtures `{path}`: {e}"))?;
+    let spec = WallSetSpec::from_json(&text).map_err(|e| format!("fixtures `{path}`: {e}"))?;
+    spec.build().map_err(|e| format!("fixtures `{path}`: {e}"))?;
+    Ok(spec.walls)
 }
 
 fn number<T: std::str::FromStr>(s: &str, what: &str) -> Result<T, String> {
@@ -190,7 +202,8 @@ impl Command {
     }
 
     /// Parses a stdin line: `enable`, `disable`, `deadman on|off`, `clutch on|off`, `reset`,
-    /// `gain G`, `inject FAULT`, `quit`.
+    /// `gain G`, `inject FAULT`, `walls FILE|none`, `quit` (`walls` reads and checks the file
+    /// here, in the reader's thread, never in the loop).
     pub fn parse(line: &str) -> Result<Command, String> {
         let mut words = line.split_whitespace();
         let verb = words.next().unwrap_or("");
@@ -214,8 +227,13 @@ impl Command {
                 Command::Gain(g)
             }
             "inject" => Command::Inject(Injection::parse(arg.unwrap_or(""))?),
+            "walls" | "fixtures" => match arg {
+                Some("none") => Command::Walls(WallSetSpec::from_json(r#"{"walls": []}"#).map_err(|e| e.to_string())?.walls),
+                Some(path) => Command::Walls(load_walls(path)?),
+                None => return Err("`walls` needs a wall-set file (or `none`)".into()),
+            },
             "quit" | "exit" => Command::Quit,
-            _ => return Err(format!("unknown command `{verb}` (enable, disable, deadman on|off, clutch on|off, reset, gain G, inject FAULT, quit)")),
+            _ => return Err(format!("unknown command `{verb}` (enable, disable, deadman on|off, clutch on|off, reset, gain G, inject FAULT, walls FILE|none, quit)")),
         })
     }
 }

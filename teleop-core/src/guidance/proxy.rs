@@ -81,14 +81,18 @@ pub(crate) fn allowed_normal(wall: &Wall, x: &Vec3) -> Vec3 {
 /// `x` if `wall` allows it, else its nearest surface point moved [`SKIN`] into the allowed
 /// region (a guide's nearest point itself: it has no inside to move into).
 fn onto_allowed(wall: &Wall, x: &Vec3) -> Vec3 {
-    if wall.violation(x).phi <= 0.0 {
+    let l = wall.violation(x);
+    if l.phi <= 0.0 {
         return *x;
     }
-    let s = wall.shape.closest_surface_point(x);
+    // The nearest surface point, `x - phi grad` (exact for the SDFs); the shapes are convex,
+    // so the normal there is the gradient at `x` (outside a solid, and inside it the nearest
+    // face's): one evaluation of the level.
+    let s = x - l.grad * l.phi;
     if wall.shape.is_guide() {
         return s;
     }
-    s + allowed_normal(wall, &s) * SKIN
+    s - l.grad * SKIN
 }
 
 /// The smallest speed limit of the guides among the proxy walls, m/s (`None`: no limit).
@@ -113,8 +117,13 @@ pub(crate) fn clamp_length(d: Vec3, max: f64) -> Vec3 {
 /// by nearest-point projections.
 fn settle(walls: &[Option<Wall>], side: Option<Side>, mut p: Vec3) -> Vec3 {
     for _ in 0..SETTLE_PASSES {
+        let before = p;
         for (_, w) in proxy_walls(walls).filter(|(_, w)| side.is_none_or(|s| w.side == s)) {
             p = onto_allowed(w, &p);
+        }
+        if p == before {
+            // Every wall allows it: further passes change nothing.
+            break;
         }
     }
     p
@@ -141,6 +150,9 @@ fn first_entry(wall: &Wall, p: &Vec3, d: &Vec3) -> Option<f64> {
 /// active set and the feasible candidate nearest the goal wins, which is the exact
 /// projection onto the convex intersection.
 fn nearest_on_planes(goal: &Vec3, planes: &[Plane], fallback: &Vec3) -> Vec3 {
+    if planes.is_empty() {
+        return *goal;
+    }
     let mut best: Option<(f64, Vec3)> = None;
     for mask in 0u8..(1 << planes.len()) {
         let Some(y) = project_on_subset(goal, planes, mask) else { continue };
@@ -225,11 +237,20 @@ pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3, dt
             goal = settle(walls, Some(Side::Inside), prev.position + limited);
         }
     }
-    let start = if prev.valid { prev.position } else { goal };
-    // A fresh or stale proxy (walls changed under it) starts from its nearest allowed point.
-    let mut p = settle(walls, None, start);
+    if !proxy_walls(walls).any(|(_, w)| w.side == Side::Outside) {
+        // No obstacle: nothing to sweep through, the goal is the proxy.
+        return goal;
+    }
+    // A proxy kept from the last tick is allowed (a restored one was settled when it was set,
+    // [`settled`]); a fresh one starts at the goal's nearest allowed point.
+    let mut p = if prev.valid { prev.position } else { settle(walls, None, goal) };
     for _ in 0..ROUNDS {
-        let next = settle(walls, None, sweep(walls, p, &goal));
+        let swept = sweep(walls, p, &goal);
+        if swept == goal {
+            // The way to the goal enters no obstacle: it is allowed, and the proxy.
+            return goal;
+        }
+        let next = settle(walls, None, swept);
         let moved = (next - p).norm_squared();
         p = next;
         if moved == 0.0 {
@@ -237,6 +258,15 @@ pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3, dt
         }
     }
     p
+}
+
+/// A proxy state put on the allowed side of the proxy walls (for a state restored from
+/// outside: a snapshot, walls set again).
+pub(crate) fn settled(walls: &[Option<Wall>], state: ProxyState) -> ProxyState {
+    match state.valid {
+        true => ProxyState::at(settle(walls, None, state.position)),
+        false => state,
+    }
 }
 
 /// The velocity of a proxy at `p` for a stick image at `x` moving with `v` (slave frame):

@@ -21,7 +21,7 @@
 
 use super::law::viscous;
 use super::passivity::{passivity_margin, PassivityReport};
-use super::proxy::{advance, allowed_normal, proxy_velocity, proxy_walls, ProxyState};
+use super::proxy::{advance, allowed_normal, proxy_velocity, proxy_walls, settled, ProxyState};
 use super::spec::WallSpec;
 use super::wall::Wall;
 use super::WallError;
@@ -212,7 +212,7 @@ impl WallSet {
 
     /// Restores a proxy state (from [`WallSet::proxy_state`]).
     pub fn set_proxy_state(&mut self, proxy: ProxyState) {
-        self.proxy = proxy;
+        self.proxy = settled(&self.walls, proxy);
     }
 
     /// Forgets the proxy (after a jump of the map or of the stick that the proxy must not

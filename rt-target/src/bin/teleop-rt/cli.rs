@@ -20,7 +20,7 @@ const DEFAULT_SECONDS: f64 = 60.0;
 
 const STDIN_SIGNALS_EXIT: &str = "\
 stdin commands (run): enable, disable, deadman on|off, clutch on|off, reset, gain G,
-  inject FAULT, quit. A bad line is reported and skipped; the end of stdin changes nothing.
+  inject FAULT, walls FILE|none (swap the fixtures; the slave is brought in, never thrown), quit. A bad line is reported and skipped; the end of stdin changes nothing.
 signals: SIGINT, SIGTERM, SIGHUP, SIGQUIT stop safely (exit report); SIGPIPE is ignored.
 exit status: 0 no fault, 3 after a fault, 2 refused (arguments, settings, description,
   explicit telemetry unavailable); a closed stdout loses the output, not the run";
@@ -107,6 +107,9 @@ struct Rig {
     /// No scripted operator: drive the switches with stdin commands
     #[arg(long)]
     no_script: bool,
+    /// Virtual fixtures from a wall-set file (teleop-core/data/walls/*.json), in force from the start
+    #[arg(long, value_name = "FILE")]
+    walls: Option<String>,
     /// Do not log events
     #[arg(long)]
     quiet: bool,
@@ -244,6 +247,7 @@ pub struct RunArgs {
     pub rig: Option<String>,
     pub no_telemetry: bool,
     pub no_script: bool,
+    pub walls: Option<String>,
     pub quiet: bool,
     pub ready: Option<String>,
     pub overrun_limit: Option<u32>,
@@ -278,6 +282,7 @@ impl Rig {
             rig: self.rig,
             no_telemetry: self.no_telemetry,
             no_script: self.no_script,
+            walls: self.walls,
             quiet: self.quiet,
             overrun_limit: self.overrun_limit,
             ..RunArgs::default()

@@ -70,7 +70,11 @@ fn telemetry_explicit(a: &RunArgs, cfg: &TeleopConfig) -> bool {
 
 pub fn run(a: &RunArgs, bench: bool) -> Result<i32, String> {
     let (cfg, desc, rate) = setup(a)?;
-    let controller = Controller::from_defaults();
+    let mut controller = Controller::from_defaults();
+    if let Some(f) = &a.walls {
+        let walls = rt_target::teleop::input::load_walls(f)?;
+        controller.set_walls(walls.as_slice()).map_err(|e| format!("fixtures `{f}`: {e}"))?;
+    }
     let inproc = desc.buses.iter().filter(|b| b.interface == "inproc").count();
     let nodes: usize = desc.buses.iter().map(|b| b.nodes.len()).sum();
     if desc.all_in_process() {
