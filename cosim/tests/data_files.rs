@@ -66,7 +66,10 @@ fn real(s: &Scenario, c: &str, v: &str) -> f64 {
 #[test]
 fn the_paper_scenarios_carry_the_papers_numbers() {
     let files = paper::scenario_files(&data("paper.json")).unwrap();
-    let all: Vec<Scenario> = files.iter().map(|f| Scenario::load(f).unwrap()).collect();
+    let every: Vec<Scenario> = files.iter().map(|f| Scenario::load(f).unwrap()).collect();
+    assert_eq!(every.len(), 16);
+    // The paper's own ten (tracking bounds); then the fixture experiments beyond it.
+    let (all, beyond): (Vec<Scenario>, Vec<Scenario>) = every.into_iter().partition(|s| s.metrics.fixture.is_none());
     assert_eq!(all.len(), 10);
     // §7: general motion at G_p = 0.5, 1, 2, 3 with a 2 kg object; bounds 5 mm and 5 deg. Each
     // in the SO(3) mode (the controller's default) and in the paper's Z-Y-Z mode.
@@ -121,6 +124,35 @@ fn the_paper_scenarios_carry_the_papers_numbers() {
     let (circ, r) = &walls[1];
     assert_eq!(real(circ, "controller", "Gp"), 1.0);
     assert_eq!((r.shape, r.radius, r.center, r.axis), (2, 0.020, [0.357, 0.0, 0.160], [0.0, 0.0, 1.0]));
+    // Beyond it: the pushes of 5, 10, 20 N against that cylinder, the slide round it, the circle
+    // as a guidance disc (the same circle, shape 9), the line; all on the rig the paper's runs use.
+    let names: Vec<&str> = beyond.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "boundary_circle_disc",
+            "boundary_cylinder_push5",
+            "boundary_cylinder_push10",
+            "boundary_cylinder_push20",
+            "boundary_cylinder_slide",
+            "path_line"
+        ]
+    );
+    for s in &beyond {
+        assert_eq!(real(s, "controller", "Gp"), 1.0, "{}", s.name);
+        assert_eq!(real(s, "controller", "master.counterbalance"), counterweights, "{}", s.name);
+        assert_eq!(real(s, "chula3", "payload"), 2.0, "{}", s.name);
+        let region = Region::of(s).unwrap();
+        if s.name.starts_with("boundary_cylinder") {
+            assert_eq!((region.shape, region.radius, region.center), (cr.shape, cr.radius, cr.center), "{}", s.name);
+        }
+    }
+    let disc = Region::of(&beyond[0]).unwrap();
+    assert_eq!((disc.shape, disc.radius, disc.center, disc.axis), (9, r.radius, r.center, r.axis));
+    for (s, f) in beyond[1..4].iter().zip([5.0, 10.0, 20.0]) {
+        assert_eq!(real(s, "operator", "force"), f);
+        assert_eq!(s.metrics.fixture.unwrap().penetration.unwrap().force, f);
+    }
 }
 
 #[test]

@@ -308,3 +308,23 @@ fn the_disc_brings_the_slave_down_onto_its_plane_and_keeps_it_inside() {
     // 22 mm at 0.05 m/s: 0.44 s.
     assert!(reached.is_some_and(|k| k < 460), "reached the plane at tick {reached:?}");
 }
+
+#[test]
+fn the_shipped_guides_build_and_their_bound_counts_the_stiffer_direction() {
+    let dir = format!("{}/data/walls", env!("CARGO_MANIFEST_DIR"));
+    for name in ["paper_circle_disc.json", "line_60mm.json"] {
+        let spec = WallSetSpec::from_json(&std::fs::read_to_string(format!("{dir}/{name}")).unwrap()).unwrap();
+        let set = spec.build().unwrap();
+        let w = *set.get(0).unwrap();
+        assert!(w.shape.is_guide() && w.proxy, "{name}");
+        let design = spec.design.unwrap();
+        assert!(set.passivity(design.ts, design.b).passive(), "{name}");
+        // The bound takes the larger of K1 across and k1_along.
+        let stiff = w.with_guide(GuideGains { k1_along: 10.0 * w.gains.k1, ..w.guide }).unwrap();
+        let report = WallSet::from_walls(&[stiff]).unwrap().passivity(design.ts, 0.0);
+        assert!((report.required - (10.0 * w.gains.k1 * design.ts / 2.0 + w.gains.k2)).abs() < 1e-12, "{name}");
+    }
+    // A guide cannot be an obstacle.
+    let kept_out = r#"{"walls": [{"shape": "plane", "center": [0, 0, 0], "allowed": "outside", "k1": 1, "k2": 0}]}"#;
+    assert!(WallSetSpec::from_json(kept_out).unwrap().build().is_err());
+}
