@@ -47,7 +47,7 @@ pub fn path_xy(trace: &Trace, region: &Region, title: &str) -> Result<String> {
     let (xi, yi) = (col(signals::X_MAPPED[0])?, col(signals::X_MAPPED[1])?);
     let panel = Panel {
         title: "path in the x-y plane".into(),
-        x_label: "x (mm)".into(),
+        x_label: "x (mm); o start, ● end".into(),
         y_label: "y (mm)".into(),
         series: vec![
             Series {

@@ -39,7 +39,8 @@ pub struct Panel {
     pub y_label: String,
     /// The lines.
     pub series: Vec<Series>,
-    /// Same scale on both axes (paths in a plane).
+    /// Same scale on both axes (paths in a plane: each path's start is marked with an open
+    /// circle, its end with a filled one).
     pub equal_aspect: bool,
 }
 
@@ -204,6 +205,20 @@ fn panel(s: &mut String, p: &Panel, x0: f64, y0: f64, w: f64, h: f64) {
             series.color,
             pts.join(" ")
         );
+        let finite: Vec<&(f64, f64)> = series.points.iter().filter(|q| q.0.is_finite() && q.1.is_finite()).collect();
+        if let (true, Some(a), Some(b)) = (p.equal_aspect && finite.len() > 2, finite.first(), finite.last()) {
+            if a != b {
+                for (q, fill) in [(a, "white"), (b, series.color.as_str())] {
+                    let _ = writeln!(
+                        s,
+                        "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"{fill}\" stroke=\"{}\" stroke-width=\"1.5\"/>",
+                        sx(q.0),
+                        sy(q.1),
+                        series.color
+                    );
+                }
+            }
+        }
     }
     // The legend, on a translucent box so the lines under it stay visible.
     let longest = p.series.iter().map(|s| s.label.chars().count()).max().unwrap_or(0) as f64;

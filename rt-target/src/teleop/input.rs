@@ -42,6 +42,11 @@ pub enum Injection {
 }
 
 /// A command to the loop.
+///
+/// `Copy`, fixture set included (about 1.2 KB): the loop takes commands from a preallocated
+/// ring and must neither allocate nor free, so a boxed fixture set (which the loop would drop)
+/// is no option; 64 slots of the ring cost some 80 KB, once, at the start.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Command {
     /// Enable switch on or off (takes over from the script).
