@@ -436,25 +436,28 @@ def test_the_papers_cylinder_pushes_back_with_j_transpose_f(ctl, io, reference, 
     out = drive(fmu, io, lines)
     same(out, reference(lines, gp=gp, walls=[wall]))
 
+    # The slave-side constraint: the slave's target x_sd never leaves the working area, while
+    # the stick's image goes 5 mm beyond it (wall.penetration); no force without contact.
     c, a, r = wall["center"], wall["axis"], wall["radius"]
-    for k, o in enumerate(out):
-        d = [o["x_sd"][i] - c[i] for i in range(3)]
+
+    def from_axis(x):
+        d = [x[i] - c[i] for i in range(3)]
         along = sum(d[i] * a[i] for i in range(3))
-        radial = [d[i] - along * a[i] for i in range(3)]
-        dist = math.hypot(*radial)
-        if abs(dist - r) < 1e-6:
-            continue
-        assert o["wall_contact"] == (dist > r), f"tick {k}: {dist} from the axis"
-        if dist < r:
-            assert o["wall_f"] == [0.0, 0.0, 0.0]
+        return math.hypot(*[d[i] - along * a[i] for i in range(3)])
+
+    for k, o in enumerate(out):
+        assert from_axis(o["x_sd"]) <= r + 1e-9, f"tick {k}: the target left the cylinder"
+        if not o["wall_contact"]:
+            assert o["wall_f"] == [0.0, 0.0, 0.0] and o["wall_penetration"] == 0.0, f"tick {k}"
     held = out[-1]
     # Bit 16: the paper's wall needs K1 Ts / 2 + K2 = 1.5 N.s/m (and the free-space damper's
     # 2 N.s/m) of physical damping; the modelled master has a few mN.s/m at the stick.
     assert held["wall_contact"] and held["status"] & 16 == 16
     d = [held["x_sd"][i] - c[i] for i in range(3)]
     dist = math.hypot(d[0], d[1])
-    assert dist == pytest.approx(0.015, abs=1e-9)
-    assert held["wall_penetration"] == pytest.approx(dist - r, abs=1e-12)
+    assert dist == pytest.approx(r, abs=1e-8)  # on the wall
+    # The image 15 mm from the axis: 5 mm beyond (the proxy is kept 1 nm inside the wall).
+    assert held["wall_penetration"] == pytest.approx(0.005, abs=2e-9)
     # At rest: F = K1 (penetration / G_p) n, n pointing back to the axis.
     push = wall["k1"] * held["wall_penetration"] / gp
     assert held["wall_f"] == pytest.approx([-push * d[0] / dist, -push * d[1] / dist, 0.0],
