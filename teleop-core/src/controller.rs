@@ -282,7 +282,7 @@ impl Controller {
         let models = ArmModels::new(&master, &slave, params.slave_payload)?;
         let mut mapping = Mapping::new(PositionGain::scalar(params.gp), gr, mode);
         mapping.set_frames(&params.mapping);
-        Ok(Controller {
+        let mut c = Controller {
             master,
             slave,
             params,
@@ -299,11 +299,9 @@ impl Controller {
             models,
             stiction: Stiction::default(),
             approach: Approach::at(Vec3::zeros()),
-        })
-        .map(|mut c: Controller| {
-            c.configure_walls();
-            c
-        })
+        };
+        c.configure_walls();
+        Ok(c)
     }
 
     /// Gives the walls the settings' constraint and period, and re-derives their bound.

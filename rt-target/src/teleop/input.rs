@@ -233,7 +233,7 @@ impl Command {
             }
             "inject" => Command::Inject(Injection::parse(arg.unwrap_or(""))?),
             "walls" | "fixtures" => match arg {
-                Some("none") => Command::Walls(WallSetSpec::from_json(r#"{"walls": []}"#).map_err(|e| e.to_string())?.walls),
+                Some("none") => Command::Walls(WallSpecList::EMPTY),
                 Some(path) => Command::Walls(load_walls(path)?),
                 None => return Err("`walls` needs a wall-set file (or `none`)".into()),
             },

@@ -179,6 +179,9 @@ impl WallSpecList {
         speed_limit: 0.0,
     };
 
+    /// No specs.
+    pub const EMPTY: WallSpecList = WallSpecList { items: [WallSpecList::UNUSED; MAX_WALLS], len: 0 };
+
     /// The specs, in file order.
     pub fn as_slice(&self) -> &[WallSpec] {
         &self.items[..self.len]
@@ -204,7 +207,7 @@ impl<'de> Deserialize<'de> for WallSpecList {
                 write!(f, "an array of at most {MAX_WALLS} walls")
             }
             fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<WallSpecList, A::Error> {
-                let mut list = WallSpecList { items: [WallSpecList::UNUSED; MAX_WALLS], len: 0 };
+                let mut list = WallSpecList::EMPTY;
                 while let Some(w) = seq.next_element::<WallSpec>()? {
                     let Some(slot) = list.items.get_mut(list.len) else {
                         return Err(A::Error::invalid_length(list.len + 1, &self));
