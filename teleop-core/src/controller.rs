@@ -34,7 +34,9 @@
 //! The tick allocates nothing, locks nothing and logs nothing.
 
 use crate::control::{FrictionCompensation, Pid, PidGains, Stiction, StictionSettings};
-use crate::guidance::{stick_damping, Approach, PassivityReport, WallEnergy, WallError, WallSet, WallSpec};
+use crate::guidance::{
+    stick_damping, stick_damping_exceeds, Approach, PassivityReport, WallEnergy, WallError, WallSet, WallSpec,
+};
 use crate::kinematics::{Calibration, Chula3, IkError, MasterArm, MasterState};
 use crate::mapping::{Mapping, MappingFrames, OrientationMode, PositionGain};
 use crate::math::{rot_to_row_major, rotation_angle, Pose, Vec3};
@@ -441,6 +443,12 @@ impl Controller {
         PassivityReport { required, available: b, margin: b - required }
     }
 
+    /// [`Controller::wall_passivity`]`.passive()`, as the tick asks it (no eigenvalue).
+    fn walls_passive(&self, jacobian: &nalgebra::Matrix6<f64>) -> bool {
+        let needed = self.wall_damping_needed - self.params.device_damping;
+        stick_damping_exceeds(jacobian, &self.params.master_friction.net_viscous(), needed)
+    }
+
     /// The walls in force.
     pub fn walls(&self) -> &WallSet {
         &self.walls
@@ -479,7 +487,7 @@ impl Controller {
         };
         // Walls only: without one nothing renders a force (and the free-space damper alone is
         // no wall).
-        if !self.walls.is_empty() && self.wall_passivity(&ms.jacobian).violated() {
+        if !self.walls.is_empty() && !self.walls_passive(&ms.jacobian) {
             out.status |= Status::WALL_NOT_PASSIVE;
         }
 

@@ -306,6 +306,11 @@ impl Mapping {
     pub fn map(&mut self, master: &Pose) -> MappedPose {
         let p = self.affine().to_slave(&master.p);
         let (r, degenerate, angular_rate) = match self.mode {
+            // G_r = 1: exp(log(R)) = R and the rate map is I (J(phi) J(phi)^-1); the direct form
+            // spares the tick both logarithms' trigonometry.
+            OrientationMode::So3 if self.gr == 1.0 => {
+                (master.r * self.master_ref.r.inverse() * self.slave_ref.r, false, Mat3::identity())
+            }
             OrientationMode::So3 => {
                 let phi = so3_log(&(master.r * self.master_ref.r.inverse()));
                 // w_sd = J(G_r phi) G_r phi', phi' = J(phi)^-1 w_m: G_r w_m only at G_r = 1

@@ -128,6 +128,27 @@ fn so3_mode_with_unit_gain_reproduces_the_masters_relative_rotation() {
 }
 
 #[test]
+fn so3_mode_at_unit_gain_is_the_general_formula_at_its_limit() {
+    // G_r = 1 takes a direct form; G_r a hair off it takes exp, log and the left Jacobians.
+    let mut rng = Rng::new(18);
+    for _ in 0..2000 {
+        let (rm0, rs0, rm) = (random_rotation(&mut rng), random_rotation(&mut rng), random_rotation(&mut rng));
+        if rotation_angle(&rm, &rm0) > 3.0 {
+            continue; // near a half turn the logarithm's axis is ill-conditioned
+        }
+        let map_at = |gr: f64| {
+            let (m0, s0) = (Pose { p: Vec3::zeros(), r: rm0 }, Pose { p: Vec3::zeros(), r: rs0 });
+            anchored(PositionGain::scalar(1.0), gr, OrientationMode::So3, &m0, &s0)
+                .map(&Pose { p: Vec3::zeros(), r: rm })
+        };
+        let (direct, general) = (map_at(1.0), map_at(1.0 + 1e-12));
+        assert!(rotation_angle(&direct.pose.r, &general.pose.r) < 1e-9);
+        assert!((direct.angular_rate - general.angular_rate).norm() < 1e-9);
+        assert_eq!(direct.angular_rate, Mat3::identity());
+    }
+}
+
+#[test]
 fn so3_mode_scales_the_rotation_angle_by_gr() {
     let axis = Vec3::new(0.0, 0.6, 0.8);
     for gr in [0.5, 2.0, 3.0] {

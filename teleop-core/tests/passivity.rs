@@ -9,7 +9,7 @@ use common::Rng;
 use nalgebra::{Matrix6, SymmetricEigen};
 use teleop_core::controller::ControllerParams;
 use teleop_core::guidance::passivity::symmetric_eigen_extremes;
-use teleop_core::guidance::{stick_damping, Side, WallSetSpec, WallSpec};
+use teleop_core::guidance::{stick_damping, stick_damping_exceeds, Side, WallSetSpec, WallSpec};
 use teleop_core::kinematics::{Chula3, MasterArm};
 use teleop_core::params::defaults;
 use teleop_core::tick::Status;
@@ -111,6 +111,29 @@ fn stick_damping_is_the_smallest_damping_over_directions() {
             assert_eq!(got.signum(), (1.0 - fraction).signum());
         }
     }
+}
+
+#[test]
+fn the_ticks_passivity_test_agrees_with_the_eigenvalue() {
+    // Either side of the bound, 1 % away, at random poses and for every sign of the net damping
+    // (the fast test's Sylvester criterion against the closed-form eigenvalue).
+    let arm = MasterArm::new(defaults::master_arm());
+    let joints = defaults::controller().master_friction.joints;
+    let mut rng = Rng::new(12);
+    for fraction in [0.0, 0.5, 0.9, 1.0, 1.3] {
+        for _ in 0..20 {
+            let q = rng.within(&arm.params.joint_min, &arm.params.joint_max);
+            let (j, net) = (geometric(&arm, &q), joints.map(|j| (1.0 - fraction) * j.viscous));
+            let b = stick_damping(&j, &net);
+            for d in [b * 0.99, b * 1.01, -b, 0.0, -1.0, 1.0, f64::NAN] {
+                assert_eq!(stick_damping_exceeds(&j, &net, d), b > d, "fraction {fraction}, d {d}, b {b} at {q:?}");
+            }
+        }
+    }
+    // A zero Jacobian cannot be moved (infinitely damped); a NaN one is never passive.
+    let b = [0.004, 0.005, 0.5, 7.0, 7.0, 7.0];
+    assert!(stick_damping_exceeds(&Matrix6::zeros(), &b, 1e9));
+    assert!(!stick_damping_exceeds(&Matrix6::from_element(f64::NAN), &b, 1.0));
 }
 
 #[test]

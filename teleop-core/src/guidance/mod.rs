@@ -80,7 +80,7 @@ pub mod wall;
 pub use approach::Approach;
 pub use law::{wall_force, Side, WallForce, WallGains};
 pub use observer::WallEnergy;
-pub use passivity::{max_passive_k1, passivity_margin, stick_damping, PassivityReport};
+pub use passivity::{max_passive_k1, passivity_margin, stick_damping, stick_damping_exceeds, PassivityReport};
 pub use proxy::ProxyState;
 pub use set::{ConstrainedTarget, GuidanceOutput, WallSet, MAX_WALLS};
 pub use shape::{Level, Shape, ShapeKind};

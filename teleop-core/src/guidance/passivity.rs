@@ -86,6 +86,31 @@ pub fn symmetric_eigen_extremes(m: &Mat3) -> (f64, f64) {
     (smallest.min(largest), largest.max(smallest))
 }
 
+/// `stick_damping(jacobian, joint_damping) > d`, without the eigenvalue where it can: with
+/// every joint damped (`b_i > 0`, the usual case), `1 / lambda_max(A) > d` for `d > 0` is
+/// `I - d A` positive definite (Sylvester's leading minors), a dozen products against the
+/// closed-form eigenvalue's `acos` and `cos`; the tick asks it every period. Other cases (a free
+/// or over-compensated joint, `d <= 0`, a non-finite input) take [`stick_damping`] itself.
+pub fn stick_damping_exceeds(jacobian: &Matrix6<f64>, joint_damping: &[f64; 6], d: f64) -> bool {
+    if !(d > 0.0 && joint_damping.iter().all(|&b| b > 0.0)) {
+        return stick_damping(jacobian, joint_damping) > d;
+    }
+    let column = |i: usize| Vec3::new(jacobian[(0, i)], jacobian[(1, i)], jacobian[(2, i)]);
+    let scale = (0..6).map(|i| column(i).norm_squared()).fold(0.0, f64::max);
+    let mut m = Mat3::identity();
+    for (i, &b) in joint_damping.iter().enumerate() {
+        let c = column(i);
+        // (A NaN column is kept: it fails the test below.)
+        let still = c.norm_squared() <= STILL_COLUMN * scale;
+        if !still {
+            m -= c * c.transpose() * (d / b);
+        }
+    }
+    let minor2 = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+    // NaN anywhere fails a comparison: never passive.
+    m[(0, 0)] > 0.0 && minor2 > 0.0 && m.determinant() > 0.0
+}
+
 /// A joint whose stick column is this small, relative to the largest, does not move the stick
 /// (the wrist joints of a wrist centred on the stick point give exact zeros).
 const STILL_COLUMN: f64 = 1e-20;

@@ -113,20 +113,35 @@ pub(crate) fn clamp_length(d: Vec3, max: f64) -> Vec3 {
     }
 }
 
-/// Puts `p` on the allowed side of the proxy walls of side `side` (or of all, for `None`)
-/// by nearest-point projections.
-fn settle(walls: &[Option<Wall>], side: Option<Side>, mut p: Vec3) -> Vec3 {
+/// Puts `p` on the allowed side of the proxy walls in `mask` (bit `i`: wall `i`) by
+/// nearest-point projections, cycling through them until every one allows the point (at most
+/// [`SETTLE_PASSES`] rounds).
+fn settle(walls: &[Option<Wall>], mask: u8, mut p: Vec3) -> Vec3 {
+    let n = (mask.count_ones() as usize).max(1);
+    // Projections in a row that found the point allowed (the one just projected onto counts:
+    // its projection is allowed by it).
+    let mut allowed = 0;
     for _ in 0..SETTLE_PASSES {
-        let before = p;
-        for (_, w) in proxy_walls(walls).filter(|(_, w)| side.is_none_or(|s| w.side == s)) {
-            p = onto_allowed(w, &p);
-        }
-        if p == before {
-            // Every wall allows it: further passes change nothing.
-            break;
+        for (_, w) in proxy_walls(walls).filter(|(i, _)| mask & (1 << i) != 0) {
+            let next = onto_allowed(w, &p);
+            allowed = if next == p { allowed + 1 } else { 1 };
+            p = next;
+            if allowed >= n {
+                return p;
+            }
         }
     }
     p
+}
+
+/// The proxy walls (bit `i`: wall `i`) for which `keep` holds.
+pub(crate) fn proxy_mask(walls: &[Option<Wall>], keep: impl Fn(&Wall) -> bool) -> u8 {
+    proxy_walls(walls).filter(|(_, w)| keep(w)).fold(0, |m, (i, _)| m | 1 << i)
+}
+
+/// Every proxy wall.
+fn all(walls: &[Option<Wall>]) -> u8 {
+    proxy_mask(walls, |_| true)
 }
 
 /// The walls rendered through the proxy, with their index in the set.
@@ -228,29 +243,30 @@ fn sweep(walls: &[Option<Wall>], mut p: Vec3, goal: &Vec3) -> Vec3 {
 /// `goal`, through the allowed region of the proxy walls of `walls`, at most a guide's speed
 /// limit times `dt` from the previous proxy.
 pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3, dt: f64) -> Vec3 {
-    let mut goal = settle(walls, Some(Side::Inside), *goal);
+    let areas = proxy_mask(walls, |w| w.side == Side::Inside);
+    let mut goal = settle(walls, areas, *goal);
     if let (true, Some(v)) = (prev.valid, speed_limit(walls)) {
         let step = goal - prev.position;
         let limited = clamp_length(step, v * dt);
         if limited != step {
             // Along the guide: back onto it where a chord leaves it (a circular path).
-            goal = settle(walls, Some(Side::Inside), prev.position + limited);
+            goal = settle(walls, areas, prev.position + limited);
         }
     }
-    if !proxy_walls(walls).any(|(_, w)| w.side == Side::Outside) {
+    if proxy_mask(walls, |w| w.side == Side::Outside) == 0 {
         // No obstacle: nothing to sweep through, the goal is the proxy.
         return goal;
     }
     // A proxy kept from the last tick is allowed (a restored one was settled when it was set,
     // [`settled`]); a fresh one starts at the goal's nearest allowed point.
-    let mut p = if prev.valid { prev.position } else { settle(walls, None, goal) };
+    let mut p = if prev.valid { prev.position } else { settle(walls, all(walls), goal) };
     for _ in 0..ROUNDS {
         let swept = sweep(walls, p, &goal);
         if swept == goal {
             // The way to the goal enters no obstacle: it is allowed, and the proxy.
             return goal;
         }
-        let next = settle(walls, None, swept);
+        let next = settle(walls, all(walls), swept);
         let moved = (next - p).norm_squared();
         p = next;
         if moved == 0.0 {
@@ -264,17 +280,18 @@ pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3, dt
 /// outside: a snapshot, walls set again).
 pub(crate) fn settled(walls: &[Option<Wall>], state: ProxyState) -> ProxyState {
     match state.valid {
-        true => ProxyState::at(settle(walls, None, state.position)),
+        true => ProxyState::at(settle(walls, all(walls), state.position)),
         false => state,
     }
 }
 
 /// The velocity of a proxy at `p` for a stick image at `x` moving with `v` (slave frame):
 /// the nearest-point map's derivative along `v`, `(P(x + v dt) - p) / dt` with `P` the
-/// nearest allowed point (on a surface or a guide the tangential part, scaled by the
-/// curvature as the proxy slides; all of `v` in free space), at most a guide's speed limit.
-pub(crate) fn proxy_velocity(walls: &[Option<Wall>], p: &Vec3, x: &Vec3, v: &Vec3, dt: f64) -> Vec3 {
-    let moved = (settle(walls, None, x + v * dt) - p) / dt;
+/// nearest point allowed by the walls in `touched` (those the proxy is on: the others do not
+/// bind within a tick; on a surface or a guide the tangential part, scaled by the curvature as
+/// the proxy slides; all of `v` in free space), at most a guide's speed limit.
+pub(crate) fn proxy_velocity(walls: &[Option<Wall>], touched: u8, p: &Vec3, x: &Vec3, v: &Vec3, dt: f64) -> Vec3 {
+    let moved = (settle(walls, touched, x + v * dt) - p) / dt;
     match speed_limit(walls) {
         Some(limit) => clamp_length(moved, limit),
         None => moved,

@@ -21,7 +21,7 @@
 
 use super::law::viscous;
 use super::passivity::{passivity_margin, PassivityReport};
-use super::proxy::{advance, allowed_normal, proxy_velocity, proxy_walls, settled, ProxyState};
+use super::proxy::{advance, proxy_velocity, proxy_walls, settled, ProxyState};
 use super::spec::WallSpec;
 use super::wall::Wall;
 use super::WallError;
@@ -248,13 +248,31 @@ impl WallSet {
         let p = advance(&self.walls, prev, &x_s, self.ts);
         out.proxy = ProxyState::at(p);
         let d_s = p - x_s;
+        let free = d_s.norm_squared() == 0.0;
+        // The walls the proxy is on: the largest stiffness and the dampers along the normals
+        // of the obstacles and areas among them, the first guide apart.
+        let gpt = map.gp.transpose();
+        let (mut touched, mut guide) = (0u8, None::<&Wall>);
+        let (mut k1, mut damping) = (0.0f64, Vec3::zeros());
+        for (i, w) in proxy_walls(&self.walls).filter(|_| !free) {
+            let level = w.violation(&p);
+            if level.phi < -TOUCH {
+                continue;
+            }
+            touched |= 1 << i;
+            if w.shape.is_guide() {
+                guide = guide.or(Some(w));
+            } else {
+                k1 = k1.max(w.gains.k1);
+                damping += damper(&(gpt * -level.grad), v_m, w);
+            }
+        }
         if self.constrain {
             let v_s = map.velocity_to_slave(v_m);
-            let free = d_s.norm_squared() == 0.0;
-            let velocity = if free { v_s } else { proxy_velocity(&self.walls, &p, &x_s, &v_s, self.ts) };
+            let velocity = if free { v_s } else { proxy_velocity(&self.walls, touched, &p, &x_s, &v_s, self.ts) };
             out.slave = Some(ConstrainedTarget { position: p, velocity, constrained: !free });
         }
-        if d_s.norm_squared() == 0.0 {
+        if touched == 0 {
             return;
         }
         let Some(gp_inv) = map.gp.try_inverse() else {
@@ -262,24 +280,6 @@ impl WallSet {
             return;
         };
         let d_m = gp_inv * d_s;
-        let gpt = map.gp.transpose();
-        let (mut k1, mut damping, mut touched) = (0.0f64, Vec3::zeros(), 0u8);
-        let mut guide: Option<&Wall> = None;
-        for (i, w) in proxy_walls(&self.walls) {
-            if w.violation(&p).phi < -TOUCH {
-                continue;
-            }
-            touched |= 1 << i;
-            if w.shape.is_guide() {
-                guide = guide.or(Some(w));
-                continue;
-            }
-            k1 = k1.max(w.gains.k1);
-            damping += damper(&(gpt * allowed_normal(w, &p)), v_m, w);
-        }
-        if touched == 0 {
-            return;
-        }
         let spring = match guide {
             None => d_m * k1,
             Some(g) => {
