@@ -28,12 +28,19 @@ use modeldescription::{Description, Model, ModelInfo, Setup, StepError, Value};
 use plant_fmus::dynamics::JointState;
 use plant_fmus::fmu::{check_plausible, declare_integration, internal_steps, MAX_INTERNAL_STEPS};
 use plant_fmus::models::defaults::{self, load_or, CHULA3_DYNAMICS_JSON};
+use plant_fmus::models::environment::{Environment, ObjectSpec, Primitive, MAX_OBJECTS};
+use plant_fmus::models::ft_sensor::{FtReading, FtSensor};
 use plant_fmus::models::{Chula3Data, Chula3Plant, Integrator};
+use teleop_core::codes::{CodeList, Coded};
 use teleop_core::kinematics::Chula3Params;
 use teleop_core::params::CHULA3_JSON;
 
-/// The model's own FMU-state bytes: the payload and the rig in force and the true joint state.
-const STATE: Record = Record { tag: "Chula III state", version: 2 };
+/// The model's own FMU-state bytes: the payload and the rig in force, the true joint state
+/// and the wrist sensor's filter and noise generator.
+const STATE: Record = Record { tag: "Chula III state", version: 3 };
+
+/// Largest `env[k].center` coordinate and `env[k].size`, m.
+const ENV_EXTENT: f64 = 10.0;
 
 /// The FMU's values; [`Model::declare`] maps each variable to a field.
 pub struct Chula3Fmu {
@@ -51,17 +58,41 @@ pub struct Chula3Fmu {
     q: [f64; 6],
     limits: i32,
     saturated: i32,
+    env: [ObjectSpec; MAX_OBJECTS],
+    ft_seed: i32,
+    ft_ideal: bool,
+    contact_f: [f64; 3],
+    contact_active: bool,
+    ft_f: [f64; 3],
+    ft_m: [f64; 3],
+    ft_saturated: bool,
+    sensor: FtSensor,
     geometry: Chula3Params,
     data: Chula3Data,
     plant: Chula3Plant,
 }
 
 impl Chula3Fmu {
-    fn publish(&mut self) {
+    /// The outputs after a step of `h` seconds (0 at initialization: the sensor's filter
+    /// starts at its input).
+    fn publish(&mut self, h: f64) {
         let o = self.plant.outputs();
         (self.theta, self.thetad, self.x, self.r, self.q) = (o.theta, o.thetad, o.x, o.r, o.q);
         self.limits = i32::from(o.limits);
         self.saturated = i32::from(self.plant.saturation_bits(&self.tau));
+        (self.contact_f, self.contact_active) = (o.contact_force, o.contact);
+        let truth = self.plant.wrist_wrench(&self.tau);
+        let reading = match self.ft_ideal {
+            true => FtReading { wrench: truth, saturated: false },
+            false => self.sensor.sample(&truth, h),
+        };
+        let w = reading.wrench;
+        (self.ft_f, self.ft_m, self.ft_saturated) = ([w[0], w[1], w[2]], [w[3], w[4], w[5]], reading.saturated);
+    }
+
+    /// The objects of the `env[k].*` parameters.
+    fn environment(&self) -> Result<Environment, String> {
+        Environment::from_specs(&self.env).map_err(|e| e.to_string())
     }
 
     /// `Err` if actuator angles `theta` and rates `thetad` are outside the arm's plausible
@@ -154,6 +185,39 @@ impl Model for Chula3Fmu {
             .output()
             .depends_on(none)
             .describe("bit i-1 set when tau[i] exceeded drive i's torque limit over the last step");
+        for k in 0..MAX_OBJECTS {
+            declare_object(t, k);
+        }
+        t.integer("ft.seed", |m| &mut m.ft_seed)
+            .parameter()
+            .fixed()
+            .start(1)
+            .min(0.0)
+            .describe("seed of the wrist sensor's noise (the same seed, the same noise on every run)");
+        t.boolean("ft.ideal", |m| &mut m.ft_ideal)
+            .parameter()
+            .fixed()
+            .start(false)
+            .describe("true: the wrist sensor reads the true wrench (no bias, noise, filter, range or counts)");
+        t.real_array("contact.F", |m| &mut m.contact_f)
+            .output()
+            .unit("N")
+            .depends_on(none)
+            .describe("force of the environment (env[k]) on the tool point, base frame (true)");
+        t.boolean("contact.active", |m| &mut m.contact_active)
+            .output()
+            .depends_on(none)
+            .describe("some object of the environment pushes on the tool");
+        t.real_array("ft.F", |m| &mut m.ft_f).output().unit("N").depends_on(none).describe(
+            "wrist sensor force: what the tool side applies to the sensor (contact, payload weight and inertia), sensor frame (the tool frame's axes), with the sensor's bias, noise, low-pass and counts",
+        );
+        t.real_array("ft.M", |m| &mut m.ft_m).output().unit("N.m").depends_on(none).describe(
+            "wrist sensor moment about the sensor's origin (the tool point at ft_sensor.tip in it), sensor frame",
+        );
+        t.boolean("ft.saturated", |m| &mut m.ft_saturated)
+            .output()
+            .depends_on(none)
+            .describe("some axis of the wrist sensor is at its range (its reading clipped)");
     }
 
     fn new(setup: &Setup<'_>) -> Result<Self, String> {
@@ -176,6 +240,15 @@ impl Model for Chula3Fmu {
             q: [0.0; 6],
             limits: 0,
             saturated: 0,
+            env: [ObjectSpec::default(); MAX_OBJECTS],
+            ft_seed: 1,
+            ft_ideal: false,
+            contact_f: [0.0; 3],
+            contact_active: false,
+            ft_f: [0.0; 3],
+            ft_m: [0.0; 3],
+            ft_saturated: false,
+            sensor: FtSensor::new(data.ft_sensor, 1),
             geometry,
             data,
             plant,
@@ -186,12 +259,15 @@ impl Model for Chula3Fmu {
         self.check_parameters()?;
         self.with_payload(self.payload, self.rig)?;
         self.plant.set_state(JointState { q: self.theta0, qd: [0.0; 6] });
-        self.publish();
+        self.plant.set_environment(self.environment()?);
+        self.sensor = FtSensor::new(self.data.ft_sensor, self.ft_seed as u64);
+        self.publish(0.0);
         Ok(())
     }
 
     fn check_parameters(&self) -> Result<(), String> {
-        self.plausible("theta0", &self.theta0, &[0.0; 6])
+        self.plausible("theta0", &self.theta0, &[0.0; 6])?;
+        self.environment().map(|_| ())
     }
 
     fn internal_steps(&self, h: f64) -> f64 {
@@ -203,14 +279,24 @@ impl Model for Chula3Fmu {
         // within its min/max by the layer, so this neither allocates nor fails here.
         let integrator = Integrator::from_fmu(self.integrator).map_err(StepError::Discard)?;
         self.plant.set_integration(integrator, self.h_internal).map_err(|e| StepError::Discard(e.to_string()))?;
+        // The env[k] parameters are tunable (and checked when changed).
+        self.plant.set_environment(self.environment().map_err(StepError::Discard)?);
         self.plant.advance(&self.tau, h).map_err(|e| StepError::Discard(e.to_string()))?;
-        self.publish();
+        self.publish(h);
         Ok(())
     }
 
     fn save_state(&self, out: &mut Vec<u8>) {
         let s = self.plant.state();
-        Writer::new(out, STATE).f64(self.plant.payload()).bool(self.plant.rig()).f64s(&s.q).f64s(&s.qd);
+        let (filtered, rng) = self.sensor.state();
+        Writer::new(out, STATE)
+            .f64(self.plant.payload())
+            .bool(self.plant.rig())
+            .f64s(&s.q)
+            .f64s(&s.qd)
+            .bool(filtered.is_some())
+            .f64s(&filtered.unwrap_or([0.0; 6]))
+            .u64(rng);
     }
 
     fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
@@ -218,14 +304,89 @@ impl Model for Chula3Fmu {
         let payload = r.f64("payload in force")?;
         let rig = r.bool("rig in force")?;
         let state = JointState { q: r.f64s("q")?, qd: r.f64s("qd")? };
+        let started = r.bool("sensor filter started")?;
+        let filtered: [f64; 6] = r.f64s("sensor filter")?;
+        let rng = r.u64("sensor noise state")?;
         r.finish()?;
+        if !filtered.iter().all(|v| v.is_finite()) {
+            return Err(format!("sensor filter: {filtered:?} is not finite"));
+        }
         // The payload in force is a copy of the parameter: checked as fmi2Set* checks it.
         let desc = Description::<Self>::of_model().map_err(|e| e.to_string())?;
         desc.check_value("payload", &Value::Real(payload)).map_err(|e| format!("payload in force: {e}"))?;
         self.plausible("Chula III state", &state.q, &state.qd)?;
         self.with_payload(payload, rig)?;
         self.plant.set_state(state);
+        self.sensor.set_state(started.then_some(filtered), rng);
         Ok(())
+    }
+}
+
+/// One vector of an object's settings as a parameter: name, field, start, range, meaning.
+struct VectorParam {
+    field: &'static str,
+    get: fn(&mut ObjectSpec) -> &mut [f64; 3],
+    start: [f64; 3],
+    range: (f64, f64),
+    what: &'static str,
+}
+
+/// A number of an object's settings.
+type ScalarField = fn(&mut ObjectSpec) -> &mut f64;
+
+/// The parameters of object `k` (0-based), `env[k+1].*`.
+fn declare_object(t: &mut Declarations<Chula3Fmu>, k: usize) {
+    let name = |field: &str| format!("env[{}].{field}", k + 1);
+    let describe = |what: &str| format!("object {}: {what}", k + 1);
+    t.integer_with(&name("shape"), move |m| &mut m.env[k].shape)
+        .parameter()
+        .tunable()
+        .start(0)
+        .min(0.0)
+        .max(f64::from(Primitive::max_code()))
+        .describe(&describe(&format!("0 none, {}", CodeList::<Primitive>::new())));
+    let vectors = [
+        VectorParam {
+            field: "center",
+            get: |o| &mut o.center,
+            start: [0.0; 3],
+            range: (-ENV_EXTENT, ENV_EXTENT),
+            what: "centre (a point of the plane), slave base frame",
+        },
+        VectorParam {
+            field: "axis",
+            get: |o| &mut o.axis,
+            start: [0.0, 0.0, 1.0],
+            range: (-1.0, 1.0),
+            what: "plane normal (out of the solid), box's third edge, cylinder axis; slave base frame",
+        },
+        VectorParam {
+            field: "size",
+            get: |o| &mut o.size,
+            start: [0.0; 3],
+            range: (0.0, ENV_EXTENT),
+            what: "box edges; sphere radius; cylinder radius and length",
+        },
+    ];
+    for v in vectors {
+        let get = v.get;
+        let d = t.real_slice(&name(v.field), 3, move |m| &mut get(&mut m.env[k])[..]);
+        d.parameter().tunable().start_each(&v.start).min(v.range.0).max(v.range.1).describe(&describe(v.what));
+        if v.field != "axis" {
+            d.unit("m").display_unit("mm");
+        }
+    }
+    let scalars: [(&str, ScalarField, f64, &str, &str); 3] = [
+        ("stiffness", |o| &mut o.stiffness, 1e7, "N/m", "contact stiffness"),
+        ("damping", |o| &mut o.damping, 1e5, "N.s/m", "contact damping on the speed into the object"),
+        ("friction", |o| &mut o.friction, 2.0, "", "Coulomb friction coefficient (no unit)"),
+    ];
+    for (field, get, max, unit, what) in scalars {
+        let d = t.real_slice(&name(field), 1, move |m| core::slice::from_mut(get(&mut m.env[k])));
+        d.parameter().tunable().start(0.0).min(0.0).max(max).describe(&describe(what));
+        if !unit.is_empty() {
+            d.unit(unit);
+        }
     }
 }
 

@@ -19,13 +19,16 @@
 //! the nominal model the controller computes with; with it off the plant is that model
 //! exactly (the payload a point mass at the tool point).
 
+use super::environment::{ContactForce, Environment};
+use super::ft_sensor::FtSensorData;
 use super::joint::{limit_bits, quantize, EndStop};
 use super::rig::{scaled_friction, scaled_masses, Chula3Rig};
 use super::{advance_checked, positive, Dynamics, Integration, Integrator, ModelError, StepFailure};
 use crate::dynamics::{Chain, Energy, JointState, Linearization, Transmission};
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
 use serde::Deserialize;
 use teleop_core::control::JointFriction;
+use teleop_core::dynamics::Wrench;
 use teleop_core::kinematics::dh::JointKind;
 use teleop_core::kinematics::{Chula3, Chula3Params};
 use teleop_core::math::{rot_to_row_major, Vec3};
@@ -72,6 +75,8 @@ pub struct Chula3Data {
     pub integration: Integration,
     /// How the true rig deviates from the nominal model.
     pub rig: Chula3Rig,
+    /// The wrist force/torque sensor.
+    pub ft_sensor: FtSensorData,
 }
 
 /// What the Chula III shows.
@@ -89,6 +94,10 @@ pub struct Chula3Outputs {
     pub r: [f64; 9],
     /// Bit `i` set while DH joint `i + 1` is beyond a limit (in its end stop).
     pub limits: u8,
+    /// The force of the environment on the tool, base frame, N.
+    pub contact_force: [f64; 3],
+    /// Some object of the environment pushes on the tool.
+    pub contact: bool,
 }
 
 /// The Chula III: kinematics, five-bar, dynamics with payload, drives and its state.
@@ -104,6 +113,10 @@ pub struct Chula3Plant {
     zero_offset: [f64; 6],
     payload: f64,
     rig: bool,
+    /// What the tool can touch.
+    env: Environment,
+    /// The payload's centre of mass in the tool frame (zero with the rig off).
+    payload_com: Vec3,
     state: JointState<6>,
 }
 
@@ -139,7 +152,8 @@ impl Chula3Plant {
         let transmission = Transmission { t: kin.five_bar().jacobian(), rotor: nominal.reflected_inertias() };
         let home = kin.home_joints().map_err(|e| ModelError::Data(format!("chula3.json home pose: {e:?}")))?;
         let state = JointState { q: kin.five_bar().actuators_from_joints(&home.q), qd: [0.0; 6] };
-        Ok(Chula3Plant { kin, chain, transmission, data, friction, zero_offset, payload, rig, state })
+        let env = Environment::EMPTY;
+        Ok(Chula3Plant { kin, chain, transmission, data, friction, zero_offset, payload, rig, env, payload_com, state })
     }
 
     /// The shipped arm (`teleop-core/data/chula3.json`, `plant-fmus/data/chula3_dynamics.json`)
@@ -183,6 +197,16 @@ impl Chula3Plant {
     /// The payload, kg.
     pub fn payload(&self) -> f64 {
         self.payload
+    }
+
+    /// The objects the tool can touch.
+    pub fn environment(&self) -> &Environment {
+        &self.env
+    }
+
+    /// Puts `env` in the arm's workspace.
+    pub fn set_environment(&mut self, env: Environment) {
+        self.env = env;
     }
 
     /// The true actuator state.
@@ -244,8 +268,26 @@ impl Chula3Plant {
     pub fn rate(&self, x: &JointState<6>, tau: &[f64; 6]) -> JointState<6> {
         let joints = self.joints(x);
         let tau_a = self.actuator_torques(x, tau);
-        let add = self.chain.actuator_forward_dynamics(&self.transmission, &joints.q, &joints.qd, &tau_a, None);
+        let wrench = self.contact_at(&joints).map(|(c, _)| Wrench { force: c.force, moment: Vec3::zeros() });
+        let add =
+            self.chain.actuator_forward_dynamics(&self.transmission, &joints.q, &joints.qd, &tau_a, wrench.as_ref());
         JointState { q: x.qd, qd: add }
+    }
+
+    /// The environment's force on the tool point at DH joint state `joints` and the tool
+    /// point's linear Jacobian in actuator coordinates, `None` without contact (or without
+    /// objects: free motion costs nothing more).
+    fn contact_at(&self, joints: &JointState<6>) -> Option<(ContactForce, SMatrix<f64, 3, 6>)> {
+        if self.env.is_empty() {
+            return None;
+        }
+        let kin = self.chain.kinematics();
+        let frames = kin.frames(&joints.q);
+        let linear = kin.jacobian_from_frames(&frames).fixed_rows::<3>(0).into_owned();
+        let v = linear * SVector::from(joints.qd);
+        let c = self.env.contact(&frames.tool.p, &v);
+        let j = linear * self.transmission.t;
+        c.active.then_some((c, j))
     }
 
     /// The actuator-space mass matrix `T^T M T + diag(rotor)` and the stiff parts over a step
@@ -262,12 +304,19 @@ impl Chula3Plant {
         let t = &self.transmission.t;
         let through = |m: [f64; 6]| t.tr_mul(&(SMatrix::from_diagonal(&m.into()) * t));
         let friction: [f64; 6] = core::array::from_fn(|i| self.friction[i].chord(x.qd[i], predicted.qd[i]));
-        Linearization {
+        let mut lin = Linearization {
             mass: t.tr_mul(&(self.chain.mass_matrix(&joints.q) * t))
                 + SMatrix::from_diagonal(&self.transmission.rotor.into()),
             stiffness: through(k),
             damping: through(d) + SMatrix::from_diagonal(&friction.into()),
+        };
+        // Contact at the start, or (its chord) where the step is heading: a step that enters
+        // a stiff object takes its spring implicitly from the start.
+        if let Some((c, j)) = self.contact_at(&joints).or_else(|| self.contact_at(&self.joints(predicted))) {
+            lin.stiffness += j.tr_mul(&(c.stiffness * j));
+            lin.damping += j.tr_mul(&(c.damping * j));
         }
+        lin
     }
 
     /// Advances the state over `h` seconds with `tau` held, in `ceil(h / h_internal)` equal
@@ -283,6 +332,7 @@ impl Chula3Plant {
     /// The outputs at the current state.
     pub fn outputs(&self) -> Chula3Outputs {
         let joints = self.joints(&self.state);
+        let contact = self.contact();
         let pose = self.chain.kinematics().forward(&joints.q);
         let p = &self.kin.params;
         Chula3Outputs {
@@ -294,7 +344,41 @@ impl Chula3Plant {
             x: pose.p.into(),
             r: rot_to_row_major(&pose.r),
             limits: limit_bits(&joints.q, &p.joint_min, &p.joint_max),
+            contact_force: contact.force.into(),
+            contact: contact.active,
         }
+    }
+
+    /// The environment's force on the tool at the current state.
+    pub fn contact(&self) -> ContactForce {
+        self.contact_at(&self.joints(&self.state)).map_or(ContactForce::none(), |(c, _)| c)
+    }
+
+    /// The wrench the tool side applies to the wrist sensor at the current state under
+    /// actuator torques `tau` (held), sensor frame (`[F; M]`, N and N·m, moment about the
+    /// sensor's origin): the contact force at the tool point and the payload's weight less its
+    /// mass times its acceleration, `F = F_c + m (g - a_c)`. What a perfect sensor reads.
+    pub fn wrist_wrench(&self, tau: &[f64; 6]) -> [f64; 6] {
+        let joints = self.joints(&self.state);
+        let qdd = self.transmission.t * SVector::from(self.rate(&self.state, tau).qd);
+        let kin = self.chain.kinematics();
+        let tool = kin.forward(&joints.q);
+        let com_at = |s: f64| {
+            let q: [f64; 6] = core::array::from_fn(|i| joints.q[i] + joints.qd[i] * s + 0.5 * qdd[i] * s * s);
+            let pose = kin.forward(&q);
+            pose.p + pose.r * self.payload_com
+        };
+        // Second difference along the path q(s) = q + qd s + qdd s^2 / 2: exact to O(s^2).
+        const S: f64 = 1e-3;
+        let com = com_at(0.0);
+        let a_com = (com_at(S) - com * 2.0 + com_at(-S)) / (S * S);
+        let inertial = (self.chain.dynamics().gravity - a_com) * self.payload;
+        let contact = self.contact().force;
+        let sensor = tool.p - tool.r * Vec3::from(self.data.ft_sensor.tip);
+        let force = contact + inertial;
+        let moment = (tool.p - sensor).cross(&contact) + (com - sensor).cross(&inertial);
+        let (f, m) = (tool.r.inverse() * force, tool.r.inverse() * moment);
+        [f.x, f.y, f.z, m.x, m.y, m.z]
     }
 
     /// Kinetic energy (links and rotors) and potential energy in gravity, J.

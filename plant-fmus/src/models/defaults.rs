@@ -34,8 +34,19 @@ impl DataFile for MasterArmData {
 
 impl DataFile for Chula3Data {
     const RANGES: &'static [FieldRange] =
-        &join::<18, 1, 19>(join::<9, 9, 18>(DYNAMICS_RANGES, RIG_RANGES), [range("payload", 0.0, 20.0)]);
+        &join::<18, 7, 25>(join::<9, 9, 18>(DYNAMICS_RANGES, RIG_RANGES), CHULA3_RANGES);
 }
+
+/// The Chula III file's own fields: the payload and the wrist sensor's.
+const CHULA3_RANGES: [FieldRange; 7] = [
+    range("payload", 0.0, 20.0),
+    range("range", 1e-3, 1e5),
+    range("resolution", 1e-12, 10.0),
+    range("noise", 0.0, 10.0),
+    range("bandwidth", 1.0, 1e5),
+    range("bias", -100.0, 100.0),
+    range("tip", -0.5, 0.5),
+];
 
 impl DataFile for OperatorData {
     const RANGES: &'static [FieldRange] = &[

@@ -22,6 +22,8 @@
 
 mod chula3;
 pub mod defaults;
+pub mod environment;
+pub mod ft_sensor;
 mod joint;
 mod master_arm;
 mod operator;
