@@ -184,6 +184,7 @@ fn tick_inputs(row: &[f64; 24]) -> TickInputs {
         slave_thetad: part(3),
         enable: true,
         clutch: false,
+        slave_ft: [0.0; 6],
     }
 }
 

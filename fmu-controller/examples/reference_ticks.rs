@@ -34,6 +34,9 @@ struct Line {
     slave_thetad: [f64; 6],
     enable: bool,
     clutch: bool,
+    /// The wrist sensor's reading (absent: zeros).
+    #[serde(default)]
+    slave_ft: [f64; 6],
     #[serde(default)]
     ts: Option<f64>,
     #[serde(default)]
@@ -108,6 +111,7 @@ fn run(input: impl BufRead, mut output: impl Write) -> Result<(), String> {
             slave_thetad: line.slave_thetad,
             enable: line.enable,
             clutch: line.clutch,
+            slave_ft: line.slave_ft,
         };
         writeln!(output, "{}", output_line(&ctl.step(&inputs))).map_err(|e| at(&e))?;
     }

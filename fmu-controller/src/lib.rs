@@ -52,6 +52,8 @@ pub struct TeleopController {
     slave_thetad: [f64; 6],
     enable: bool,
     clutch: bool,
+    slave_ft_f: [f64; 3],
+    slave_ft_m: [f64; 3],
     // parameters
     pub(crate) p: params::Parameters,
     // outputs: the core's table, and the FMU's own tick count
@@ -74,6 +76,14 @@ impl TeleopController {
             slave_thetad: self.slave_thetad,
             enable: self.enable,
             clutch: self.clutch,
+            slave_ft: [
+                self.slave_ft_f[0],
+                self.slave_ft_f[1],
+                self.slave_ft_f[2],
+                self.slave_ft_m[0],
+                self.slave_ft_m[1],
+                self.slave_ft_m[2],
+            ],
         }
     }
 
@@ -144,6 +154,14 @@ impl Model for TeleopController {
             .input()
             .start(false)
             .describe("clutch: the slave holds, the master moves freely");
+        t.real_array("slave.ft.F", |m| &mut m.slave_ft_f).input().start(0.0).unit("N").describe(
+            "the slave's wrist sensor force, its frame (the tool frame's axes): what the tool side applies to it",
+        );
+        t.real_array("slave.ft.M", |m| &mut m.slave_ft_m)
+            .input()
+            .start(0.0)
+            .unit("N.m")
+            .describe("the slave's wrist sensor moment about its origin, its frame");
         params::declare(t);
         declare_outputs(t);
         let none: &[&str] = &[];
@@ -160,6 +178,8 @@ impl Model for TeleopController {
             slave_thetad: [0.0; 6],
             enable: true,
             clutch: false,
+            slave_ft_f: [0.0; 3],
+            slave_ft_m: [0.0; 3],
             p: params::Parameters::default(),
             out: TickOutputs::default(),
             ticks: 0,

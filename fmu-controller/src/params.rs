@@ -7,6 +7,7 @@ use std::path::Path;
 use std::sync::OnceLock;
 use teleop_core::codes::{CodeList, Coded};
 use teleop_core::controller::{ControllerParams, SlaveConstraint, SlaveFeedForward};
+use teleop_core::force::{FeedbackMode, ForceFeedback};
 use teleop_core::guidance::{ShapeKind, WallError, WallSpec};
 use teleop_core::kinematics::calibration::{Calibration, Chula3Calibration, Chula3Lengths, MasterCalibration};
 use teleop_core::kinematics::{Chula3, Chula3Params, MasterArm, MasterArmParams};
@@ -99,6 +100,12 @@ pub struct Parameters {
     pub master_zero_offset: [f64; 6],
     pub slave_length_error: [f64; 4],
     pub slave_zero_offset: [f64; 6],
+    pub force_feedback: FeedbackMode,
+    pub kf: f64,
+    pub bias_estimate: bool,
+    pub payload_com: [f64; 3],
+    pub ft_cutoff: f64,
+    pub max_damping: f64,
 }
 
 impl Default for Parameters {
@@ -130,6 +137,12 @@ impl Default for Parameters {
             master_zero_offset: [0.0; 6],
             slave_length_error: [0.0; 4],
             slave_zero_offset: [0.0; 6],
+            force_feedback: ForceFeedback::default().mode,
+            kf: ForceFeedback::default().kf,
+            bias_estimate: ForceFeedback::default().bias_estimate,
+            payload_com: ForceFeedback::default().payload_com,
+            ft_cutoff: ForceFeedback::default().cutoff,
+            max_damping: ForceFeedback::default().max_damping,
         }
     }
 }
@@ -313,7 +326,8 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .min(file("slave_payload").min)
         .max(file("slave_payload").max)
         .unit("kg")
-        .describe("payload the controller assumes at the slave's tool point (its gravity and inertia feed-forward)");
+        .describe("payload the controller assumes at the slave's tool point (its gravity and inertia feed-forward; removed from the wrist sensor's reading)");
+    declare_force_feedback(t, &c.force_feedback);
     // Fixed, not tunable: a rotation set one element at a time would pass through matrices
     // that are none and be refused midway.
     let frame =
@@ -490,6 +504,59 @@ impl Data {
     }
 }
 
+/// The force-feedback parameters, starting at the data file's `force_feedback`.
+fn declare_force_feedback<M: HasParameters>(t: &mut Declarations<M>, c: &ForceFeedback) {
+    let file = params::range_of::<ControllerParams>;
+    t.coded("force_feedback", |m| &mut m.parameters().force_feedback)
+        .parameter()
+        .tunable()
+        .start(c.mode.code())
+        .min(f64::from(FeedbackMode::min_code()))
+        .max(f64::from(FeedbackMode::max_code()))
+        .describe(&format!("what the master feels of the slave's contact: {}", CodeList::<FeedbackMode>::meanings()));
+    t.real("Kf", |m| &mut m.parameters().kf)
+        .parameter()
+        .tunable()
+        .start(c.kf)
+        .min(file("kf").min)
+        .max(file("kf").max)
+        .describe("force scale: the operator feels Kf times the contact force, its direction mapped as positions are");
+    t.boolean("ft.bias_estimate", |m| &mut m.parameters().bias_estimate)
+        .parameter()
+        .tunable()
+        .start(c.bias_estimate)
+        .describe(
+        "take the wrist sensor's bias at each enable (the tool free and at rest then); false keeps the last estimate",
+    );
+    t.real_array("ft.payload_com", |m| &mut m.parameters().payload_com)
+        .parameter()
+        .tunable()
+        .start_each(&c.payload_com)
+        .min(file("payload_com").min)
+        .max(file("payload_com").max)
+        .unit("m")
+        .display_unit("mm")
+        .describe("the payload's centre of mass in the wrist sensor's frame (its mass is slave.payload)");
+    t.real("ft.cutoff", |m| &mut m.parameters().ft_cutoff)
+        .parameter()
+        .tunable()
+        .start(c.cutoff)
+        .min(file("cutoff").min)
+        .max(file("cutoff").max)
+        .unit("Hz")
+        .describe(
+            "cut-off of the contact estimate's first-order low-pass (its delay at low frequency: 1 / (2 pi cut-off))",
+        );
+    t.real("passivity.max_damping", |m| &mut m.parameters().max_damping)
+        .parameter()
+        .tunable()
+        .start(c.max_damping)
+        .min(file("max_damping").min)
+        .max(file("max_damping").max)
+        .unit("N.s/m")
+        .describe("largest damping the passivity controller (force_feedback 2) adds on the stick");
+}
+
 /// The controller's settings for the parameters `p` on the data file's `base`, or why they
 /// cannot be.
 fn controller_params(p: &Parameters, base: &ControllerParams) -> Result<ControllerParams, String> {
@@ -517,6 +584,14 @@ fn controller_params(p: &Parameters, base: &ControllerParams) -> Result<Controll
     c.slave_feedforward = p.feedforward;
     c.slave_payload = p.payload;
     c.slave_constraint = SlaveConstraint { enabled: p.slave_constraint, entry_speed: p.entry_speed };
+    c.force_feedback = ForceFeedback {
+        mode: p.force_feedback,
+        kf: p.kf,
+        bias_estimate: p.bias_estimate,
+        payload_com: p.payload_com,
+        cutoff: p.ft_cutoff,
+        max_damping: p.max_damping,
+    };
     c.calibration = Calibration {
         master: MasterCalibration { d_error: p.master_d_error, zero_offset: p.master_zero_offset },
         slave: Chula3Calibration {

@@ -47,8 +47,8 @@ fn a_record_that_is_not_one_of_this_build_is_refused_naming_it() {
     let cases: Vec<(EditFn, &str)> = vec![
         (
             // The next layout's number (the version is a u16, little-endian).
-            Box::new(move |m| m[snap - 2] = 5),
-            "controller snapshot: the state holds record `controller snapshot` version 5, this build reads version 4",
+            Box::new(move |m| m[snap - 2] = 6),
+            "controller snapshot: the state holds record `controller snapshot` version 6, this build reads version 5",
         ),
         (
             Box::new(move |m| m[snap..snap + 4].copy_from_slice(&7i32.to_le_bytes())),
@@ -66,7 +66,7 @@ fn a_record_that_is_not_one_of_this_build_is_refused_naming_it() {
             "parameters in force: value Real(1000000.0) for `Gp` is above max",
         ),
         (Box::new(|m| m.push(0)), "controller snapshot: 1 bytes left over after the last value"),
-        (Box::new(|m| m.truncate(m.len() - 1)), "controller snapshot: wall.energy.stick is truncated"),
+        (Box::new(|m| m.truncate(m.len() - 1)), "controller snapshot: passivity.energy is truncated"),
         (Box::new(|m| m[0] = 3), "controller state: the state holds record `con` version"),
     ];
     for (edit, why) in cases {

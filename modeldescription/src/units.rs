@@ -44,6 +44,7 @@ pub const UNITS: &[UnitDef] = &[
     UnitDef { name: "N", base: [1, 1, -2, 0, 0, 0, 0, 0], display: &[] },
     UnitDef { name: "N.m", base: [1, 2, -2, 0, 0, 0, 0, 0], display: &[] },
     UnitDef { name: "N.s/m", base: [1, 0, -1, 0, 0, 0, 0, 0], display: &[] },
+    UnitDef { name: "Hz", base: [0, 0, -1, 0, 0, 0, 0, 0], display: &[] },
     UnitDef { name: "N/m", base: [1, 0, -2, 0, 0, 0, 0, 0], display: N_MM },
     UnitDef { name: "N.m.s/rad", base: [1, 2, -1, 0, 0, 0, 0, -1], display: &[] },
     UnitDef { name: "N.m/rad", base: [1, 2, -2, 0, 0, 0, 0, -1], display: &[] },

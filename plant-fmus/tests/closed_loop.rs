@@ -54,6 +54,7 @@ fn run(gp: f64) -> Run {
             slave_thetad: s.thetad,
             enable: true,
             clutch: false,
+            slave_ft: [0.0; 6],
         });
         if t >= SETTLE {
             worst_pos = worst_pos.max(out.err_pos);

@@ -29,6 +29,7 @@ fn tick(ctl: &mut Controller, master: &mut MasterArmPlant, slave: &mut Chula3Pla
         slave_thetad: s.thetad,
         enable,
         clutch: false,
+        slave_ft: [0.0; 6],
     });
     master.advance(&MasterInputs { tau: out.master_tau, ..Default::default() }, TS).expect("master step");
     slave.advance(&out.slave_tau, TS).expect("slave step");

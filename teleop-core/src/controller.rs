@@ -34,6 +34,7 @@
 //! The tick allocates nothing, locks nothing and logs nothing.
 
 use crate::control::{FrictionCompensation, Pid, PidGains, Stiction, StictionSettings};
+use crate::force::{ContactEstimate, ForceFeedback, PassivityController};
 use crate::guidance::{
     stick_damping, stick_damping_exceeds, Approach, PassivityReport, WallEnergy, WallError, WallSet, WallSpec,
 };
@@ -44,6 +45,7 @@ pub use crate::tick::{Mode, Status, TickInputs, TickOutputs};
 use serde::Deserialize;
 
 mod dynamics;
+mod feedback;
 mod snapshot;
 pub use dynamics::{ArmModels, SlaveFeedForward};
 pub use snapshot::{Snapshot, StateVisitor};
@@ -123,13 +125,16 @@ pub struct ControllerParams {
     /// The walls' slave-side constraint (absent: on, at 0.05 m/s).
     #[serde(default)]
     pub slave_constraint: SlaveConstraint,
+    /// Force feedback from the slave's wrist sensor (absent: off, the paper).
+    #[serde(default)]
+    pub force_feedback: ForceFeedback,
 }
 
 #[cfg(feature = "std")]
 impl crate::params::DataFile for ControllerParams {
     const RANGES: &'static [crate::params::FieldRange] = {
         use crate::params::range;
-        &crate::params::join::<28, 6, 34>(
+        &crate::params::join::<33, 6, 39>(
             [
                 range("ts", 1e-5, 1.0),
                 range("gp", 0.01, 100.0),
@@ -166,6 +171,12 @@ impl crate::params::DataFile for ControllerParams {
                 // Below 1 mm/s a slave beyond a wall takes minutes to come in; above 1 m/s it
                 // is thrown.
                 range("entry_speed", 1e-3, 1.0),
+                // The codes of FeedbackMode (a test holds them to its table).
+                range("mode", 0.0, 2.0),
+                range("kf", 0.0, 100.0),
+                range("payload_com", -0.5, 0.5),
+                range("cutoff", 1.0, 1e4),
+                range("max_damping", 0.0, 1e4),
             ],
             crate::kinematics::calibration::RANGES,
         )
@@ -216,6 +227,10 @@ pub struct Controller {
     stiction: Stiction,
     /// The slave target's approach to the walls' proxy.
     approach: Approach,
+    /// The contact force estimate from the wrist sensor.
+    contact: ContactEstimate,
+    /// The force-feedback channel's passivity observer and controller.
+    passivity: PassivityController,
 }
 
 fn arr3(v: &Vec3) -> [f64; 3] {
@@ -268,6 +283,16 @@ fn validate(p: &ControllerParams) -> Result<OrientationMode, ParamError> {
     if !rest.iter().all(|v| v.is_finite() && *v >= 0.0) {
         return Err(ParamError::Invalid("friction fraction, dampings, entry speed must be finite and >= 0"));
     }
+    let ff = &p.force_feedback;
+    let ff_ok = [ff.kf, ff.max_damping].iter().all(|v| v.is_finite() && *v >= 0.0)
+        && ff.cutoff.is_finite()
+        && ff.cutoff > 0.0
+        && all_finite(&ff.payload_com);
+    if !ff_ok {
+        return Err(ParamError::Invalid(
+            "force feedback: Kf and the damping finite and >= 0, the cut-off > 0, the payload's centre finite",
+        ));
+    }
     Ok(mode)
 }
 
@@ -301,6 +326,8 @@ impl Controller {
             models,
             stiction: Stiction::default(),
             approach: Approach::at(Vec3::zeros()),
+            contact: ContactEstimate::default(),
+            passivity: PassivityController::default(),
         };
         c.configure_walls();
         Ok(c)
@@ -508,6 +535,12 @@ impl Controller {
         if mode == Mode::Disabled {
             self.reanchor = true;
         } else if was == Mode::Disabled || self.reanchor || (was == Mode::Clutched && mode == Mode::Enabled) {
+            // Enabled from rest with a free tool: the sensor's bias now.
+            if was == Mode::Disabled {
+                self.take_sensor_bias(inp, &slave_pose.r);
+            }
+            self.contact.restart();
+            self.passivity.reset();
             let held = self.slave.forward(&self.q_des);
             self.mapping.anchor(&ms.pose, &held);
             self.walls.reset_proxy();
@@ -627,6 +660,8 @@ impl Controller {
             out.wall_penetration = contact.penetration;
         }
         out.wall_energy = self.wall_energy.update(&ms.pose.p, &wall_force);
+        // Force feedback adds to the walls, through the same torque limits.
+        force += self.reflect(inp, &slave_frames, &ms, mode, &mut out);
         let tau = self.master.joint_torques(&ms.jacobian, &force, &moment);
         let fc = match mode {
             // Disabled, the master's own friction helps the stick stay where it was left.

@@ -45,6 +45,7 @@ pub mod codes;
 pub mod control;
 pub mod controller;
 pub mod dynamics;
+pub mod force;
 pub mod guidance;
 pub mod kinematics;
 pub mod mapping;

@@ -81,6 +81,11 @@ pub mod real {
     pub fn abs(x: f64) -> f64 {
         libm::fabs(x)
     }
+    /// Cube root.
+    #[inline]
+    pub fn cbrt(x: f64) -> f64 {
+        libm::cbrt(x)
+    }
 }
 
 use real::{atan2, cos, sin, sqrt};

@@ -68,6 +68,9 @@ pub struct TickInputs {
     pub enable: bool,
     /// Clutch pressed.
     pub clutch: bool,
+    /// The slave's wrist sensor, `[Fx, Fy, Fz, Mx, My, Mz]` in its frame (the tool frame's
+    /// axes), N and N·m: what the tool side applies to it (zeros without a sensor).
+    pub slave_ft: [f64; 6],
 }
 
 /// Z-Y-Z angles `[alpha, beta, gamma]` of the three orientations, rad: derived from the
@@ -130,6 +133,14 @@ pub struct TickOutputs {
     /// The walls' proxy, the allowed point the slave is held to, slave base frame, m (the
     /// image without proxy walls; `X_sd` when not enabled).
     pub wall_proxy: [f64; 3],
+    /// The environment's force on the slave's tool estimated from the wrist sensor, slave base
+    /// frame, N (zero with force feedback off).
+    pub force_estimate: [f64; 3],
+    /// The force reflected to the stick, master base frame, N (with the passivity
+    /// controller's damping; in the master's force with the walls').
+    pub force_reflected: [f64; 3],
+    /// The force-feedback channel's observed energy, J (>= 0: passive; mode 2 keeps it so).
+    pub passivity_energy: f64,
     /// Teleoperation mode.
     pub mode: Mode,
     /// Singularities the slave target is near.
@@ -160,6 +171,9 @@ impl Default for TickOutputs {
             wall_energy: 0.0,
             x_mapped: [0.0; 3],
             wall_proxy: [0.0; 3],
+            force_estimate: [0.0; 3],
+            force_reflected: [0.0; 3],
+            passivity_energy: 0.0,
             mode: Mode::Disabled,
             near: Singularities::default(),
             status: Status::empty(),
@@ -326,6 +340,24 @@ pub const OUTPUTS: &[Output] = &[
         .unit("m", "mm"),
     Output::reals("wall.proxy", |o| &mut o.wall_proxy, "the walls' proxy: the allowed point nearest the stick's image")
         .unit("m", "mm"),
+    Output::reals(
+        "force.reflected",
+        |o| &mut o.force_reflected,
+        "force reflected to the stick from the slave's contact (force_feedback 1, 2), master base frame",
+    )
+    .unit("N", ""),
+    Output::reals(
+        "passivity.energy",
+        |o| core::slice::from_mut(&mut o.passivity_energy),
+        "energy of the force-feedback channel's passivity observer (>= 0: passive; force_feedback 2 keeps it so)",
+    )
+    .unit("J", "mJ"),
+    Output::reals(
+        "force.estimate",
+        |o| &mut o.force_estimate,
+        "the environment's force on the slave's tool from its wrist sensor (bias, payload weight and inertia removed, low-passed), slave base frame",
+    )
+    .unit("N", ""),
 ];
 
 #[cfg(test)]

@@ -121,6 +121,42 @@ def test_chula3_falls_under_its_payload_onto_the_shoulder_stop(harnesses):
     fmu.freeInstance()
 
 
+def test_chula3_falls_onto_a_table_and_rests_where_k_delta_carries_it(harnesses):
+    """A table (env[1], a plane, friction 1) 20 mm under the tool, the arm unpowered: it lands and
+    comes to rest on it, the table's force F = k delta at the tool's depth, and the ideal wrist sensor
+    reads that force plus the payload's weight, in the tool frame."""
+    h = harnesses["chula3"]
+    fmu = h.slave("table")
+    z0 = 0.182
+    k = 1e4
+    fmu.setInteger([h.vr["env[1].shape"]], [1])
+    set_array(fmu, h, "env[1].center", [0.0, 0.0, z0 - 0.02])
+    set_array(fmu, h, "env[1].axis", [0.0, 0.0, 1.0])
+    # Friction enough to hold the leaning arm (it would slide off a frictionless table).
+    fmu.setReal(
+        [h.vr["env[1].stiffness"], h.vr["env[1].damping"], h.vr["env[1].friction"]], [k, 2 * math.sqrt(k * 5.0), 1.0]
+    )
+    fmu.setBoolean([h.vr["ft.ideal"]], [True])
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    assert not fmu.getBoolean([h.vr["contact.active"]])[0]
+    run(fmu, 5000)
+    assert fmu.getBoolean([h.vr["contact.active"]])[0]
+    x = array(fmu, h, "x", 3)
+    f = array(fmu, h, "contact.F", 3)
+    depth = (z0 - 0.02) - x[2]
+    assert depth > 0.0
+    assert f[2] == pytest.approx(k * depth, rel=1e-3, abs=1e-3)
+    # At rest but for the smoothed friction's creep (below 1 mm/s it is viscous).
+    assert abs(array(fmu, h, "thetad", 6)).max() < 5e-3
+    r = array(fmu, h, "R", 9).reshape(3, 3)
+    payload = fmu.getReal([h.vr["payload"]])[0]
+    sensed = r @ array(fmu, h, "ft.F", 3) - np.array([0.0, 0.0, -9.81 * payload])
+    assert np.linalg.norm(sensed - f) < 0.05, (sensed, f)
+    fmu.freeInstance()
+
+
 def test_operator_force_is_the_spring_damper_formula(harnesses):
     h = harnesses["operator"]
     fmu = h.ready("hand", K=400.0, B=5.0, K_rot=2.0, B_rot=0.1)

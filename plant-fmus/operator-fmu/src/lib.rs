@@ -315,20 +315,20 @@ impl Model for OperatorFmu {
             .start_each(&d.direction)
             .min(file("direction").min)
             .max(file("direction").max)
-            .describe("push direction (tasks 2, 5, 6), base frame");
+            .describe("push direction (tasks 2, 5, 6, 7), base frame");
         t.real_array("axis", |m| &mut m.axis)
             .parameter()
             .start_each(&d.axis)
             .min(file("axis").min)
             .max(file("axis").max)
-            .describe("circle axis (tasks 3, 4), base frame");
+            .describe("circle axis (tasks 3, 4); stroke direction (task 7), base frame");
         t.real("force", |m| &mut m.force)
             .parameter()
             .start(d.force)
             .min(file("force").min)
             .max(file("force").max)
             .unit("N")
-            .describe("pressing force along direction (task 5)");
+            .describe("pressing force along direction (task 5); the most the hand presses with along it (task 7)");
         t.real("wander", |m| &mut m.wander)
             .parameter()
             .start(d.wander)
@@ -336,7 +336,7 @@ impl Model for OperatorFmu {
             .max(file("wander").max)
             .unit("m")
             .display_unit("mm")
-            .describe("how far the hand wanders across its path (task 6)");
+            .describe("how far the hand wanders across its path (task 6); stroke amplitude along axis (task 7)");
         t.real_array("x0", |m| &mut m.x0)
             .parameter()
             .start_each(&home_x)

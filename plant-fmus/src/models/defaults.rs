@@ -50,7 +50,7 @@ const CHULA3_RANGES: [FieldRange; 7] = [
 
 impl DataFile for OperatorData {
     const RANGES: &'static [FieldRange] = &[
-        range("task", 0.0, 6.0),
+        range("task", 0.0, 7.0),
         range("amplitude", 0.0, 1.0),
         // Within a half turn about each axis: the SO(3) exponential is unique there.
         range("amplitude_rot", 0.0, core::f64::consts::PI),

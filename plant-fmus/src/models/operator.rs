@@ -21,7 +21,11 @@
 //!   `s(t) force` instead of its spring (a push of known force against a wall);
 //! - [`Task::Trace`]: along `direction` at `A / period` m/s as the push, wandering across it by
 //!   `s(t) wander (e1 sin 2 w0 t + e2 sin 3 w0 t)` (`e1`, `e2` perpendicular to `direction`): a
-//!   hand that follows a path unsteadily.
+//!   hand that follows a path unsteadily;
+//! - [`Task::Touch`]: along `direction` at `A / period` m/s as the push, stroking along `axis`
+//!   (its part across `direction`) by `s(t) wander sin w0 t`, with the spring's force along
+//!   `direction` capped at `force`: a hand that lowers the tool onto a surface and then
+//!   presses it with `force` (and strokes along it).
 
 use super::ModelError;
 use serde::Deserialize;
@@ -38,6 +42,8 @@ teleop_core::coded! {
         Orbit = 4, "orbit", "circle at radius amplitude about axis through the start point";
         Press = 5, "press", "hold, pressing with force along direction";
         Trace = 6, "trace", "move along direction as the push, wandering across it by wander";
+        Touch = 7, "touch",
+            "move along direction as the push, pressing with at most force along it, stroking along axis by wander";
     }
 }
 
@@ -110,6 +116,8 @@ pub struct Operator {
     plane: (Vec3, Vec3),
     /// Two unit vectors across `direction` (the trace's wander).
     across: (Vec3, Vec3),
+    /// The touch's stroke direction: `axis` across `direction` (zero if along it).
+    stroke: Vec3,
     start: Pose,
 }
 
@@ -175,7 +183,9 @@ impl Operator {
         let helper = if direction.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
         let e1 = direction.cross(&helper).normalize();
         let across = (e1, direction.cross(&e1));
-        Ok(Operator { data, task, direction, plane, across, start })
+        let stroke = axis - direction * direction.dot(&axis);
+        let stroke = if stroke.norm() > 1e-9 { stroke.normalize() } else { Vec3::zeros() };
+        Ok(Operator { data, task, direction, plane, across, stroke, start })
     }
 
     /// The script and gains in force.
@@ -234,6 +244,10 @@ impl Operator {
                 Pose { p: x0 + (u * phase.cos() + v * phase.sin()) * (s * d.amplitude), r: self.start.r }
             }
             Task::Press => self.start,
+            Task::Touch => {
+                let stroke = self.stroke * ((w0 * t).sin() * s * d.wander);
+                Pose { p: x0 + self.direction * (d.amplitude / d.period * integral) + stroke, r: self.start.r }
+            }
             Task::Trace => {
                 let (e1, e2) = self.across;
                 let wander = (e1 * (2.0 * w0 * t).sin() + e2 * (3.0 * w0 * t).sin()) * (s * d.wander);
@@ -251,6 +265,13 @@ impl Operator {
         if self.task == Task::Press {
             // Along the direction a known force, not the spring: the wall alone must hold it.
             spring += self.direction * (fade(t, d.ramp).0 * d.force - self.direction.dot(&spring));
+        }
+        if self.task == Task::Touch {
+            // Blocked by a surface the spring stretches: the hand presses no harder than force.
+            let along = self.direction.dot(&spring);
+            if along > d.force {
+                spring -= self.direction * (along - d.force);
+            }
         }
         HandWrench { force: spring - stick.v * d.b, moment: rotation * d.k_rot - stick.w * d.b_rot }
     }

@@ -153,6 +153,12 @@ impl<H: Hardware> Teleop<H> {
             super::ranges::RUN_TIME_S.check(&format!("the time of `{i}`"), *t)?;
             i.check(desc)?;
         }
+        if controller.params().force_feedback.mode != teleop_core::force::FeedbackMode::Off {
+            // The bus has no wrist sensor yet: force feedback would reflect a zero reading.
+            return Err("controller: force feedback needs a wrist force/torque sensor on the bus, which this rig's \
+                        bus description has none of: set force_feedback.mode to 0"
+                .into());
+        }
         let period = 1.0 / rate;
         let (gp, gr) = (*controller.mapping().gp(), controller.mapping().gr());
         let mut params = *controller.params();
@@ -483,6 +489,8 @@ impl<H: Hardware> CycleTask for Teleop<H> {
             slave_thetad: self.qd.slave,
             enable,
             clutch,
+            // No wrist sensor on the bus (force feedback is refused at start).
+            slave_ft: [0.0; 6],
         };
         self.out = self.controller.step(&tick);
         self.cmd = HwCommands {

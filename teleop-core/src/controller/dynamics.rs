@@ -92,6 +92,11 @@ impl ArmModels {
         t.into()
     }
 
+    /// Gravity as the slave's model has it, base frame, m/s².
+    pub fn slave_gravity_vector(&self) -> Vec3 {
+        self.slave.dynamics().gravity
+    }
+
     /// The slave's actuator torques that give actuator accelerations `thetadd` at DH joints `q`
     /// and rates `qd` (gravity and payload included, rotors on the actuators).
     pub fn slave_inverse_dynamics(&self, q: &[f64; 6], qd: &[f64; 6], thetadd: &[f64; 6]) -> [f64; 6] {

@@ -5,8 +5,13 @@
 use super::{Controller, Mode, ParamError};
 use crate::codes::Coded;
 use crate::control::{PidMemory, Stiction};
+use crate::force::{ContactEstimate, PassivityController};
 use crate::guidance::{Approach, ProxyState, WallEnergy};
 use crate::mapping::Mapping;
+use crate::math::Vec3;
+
+/// The largest sensor reading or bias a restored snapshot may hold, N or N·m.
+const MAX_SENSOR_READING: f64 = 1e4;
 
 /// Visits the named values of a [`Snapshot`] ([`Snapshot::visit`]). A saver reads each value;
 /// a loader overwrites it (and leaves it as it was when it refuses what it read, keeping the
@@ -46,12 +51,16 @@ pub struct Snapshot {
     pub stiction: Stiction,
     /// The walls' energy account (the force held since the last tick included).
     pub wall_energy: WallEnergy,
+    /// The wrist sensor's bias and the contact estimate's filters.
+    pub contact: ContactEstimate,
+    /// The force-feedback channel's energy account.
+    pub passivity: PassivityController,
 }
 
 impl Snapshot {
     /// The layout of [`Snapshot::visit`]'s values: bumped whenever a field is added, removed
     /// or changes size, so a saved snapshot of another layout is refused (a test pins it).
-    pub const LAYOUT: u16 = 4;
+    pub const LAYOUT: u16 = 5;
 
     /// Walks every value, in a fixed order.
     pub fn visit(&mut self, v: &mut impl StateVisitor) {
@@ -75,6 +84,17 @@ impl Snapshot {
         v.reals("wall.energy", core::slice::from_mut(&mut self.wall_energy.energy));
         v.reals("wall.energy.force", self.wall_energy.force.as_mut_slice());
         v.reals("wall.energy.stick", self.wall_energy.stick.as_mut_slice());
+        v.reals("ft.bias", &mut self.contact.bias);
+        v.reals("ft.force", self.contact.force.as_mut_slice());
+        v.reals("ft.accel", self.contact.accel.as_mut_slice());
+        let mut started = self.contact.velocity.is_some();
+        let mut velocity = self.contact.velocity.unwrap_or_else(Vec3::zeros);
+        v.flag("ft.started", &mut started);
+        v.reals("ft.velocity", velocity.as_mut_slice());
+        self.contact.velocity = started.then_some(velocity);
+        let mut energy = self.passivity.energy();
+        v.reals("passivity.energy", core::slice::from_mut(&mut energy));
+        self.passivity.set_energy(energy);
     }
 
     /// Whether every Real value is finite.
@@ -109,6 +129,8 @@ impl Controller {
             thetad_des: self.thetad_des,
             stiction: self.stiction,
             wall_energy: self.wall_energy,
+            contact: self.contact,
+            passivity: self.passivity,
         }
     }
 
@@ -153,6 +175,11 @@ impl Controller {
         if snap.wall_energy.stick.norm() > master_reach {
             return bad("controller snapshot: the wall energy's stick point is beyond the master's reach");
         }
+        // A sensor reads at most some kN; its bias and the estimate are bounded by that.
+        let sensor_bound = |v: &[f64]| v.iter().all(|x| x.abs() <= MAX_SENSOR_READING);
+        if !sensor_bound(&snap.contact.bias) || !sensor_bound(snap.contact.force.as_slice()) {
+            return bad("controller snapshot: the sensor's bias or the contact estimate is beyond any sensor's range");
+        }
         if snap.wall_energy.force.norm() > self.wall_force_bound(&snap.mapping) {
             return bad("controller snapshot: the held wall force is beyond what the walls can give");
         }
@@ -169,6 +196,8 @@ impl Controller {
         self.thetad_des = snap.thetad_des;
         self.stiction = snap.stiction;
         self.wall_energy = snap.wall_energy;
+        self.contact = snap.contact;
+        self.passivity = snap.passivity;
         Ok(())
     }
 
@@ -240,8 +269,14 @@ mod tests {
             ("wall.energy", 1),
             ("wall.energy.force", 3),
             ("wall.energy.stick", 3),
+            ("ft.bias", 6),
+            ("ft.force", 3),
+            ("ft.accel", 3),
+            ("ft.started", 1),
+            ("ft.velocity", 3),
+            ("passivity.energy", 1),
         ];
-        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (4, &want[..]));
+        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (5, &want[..]));
     }
 
     #[test]

@@ -95,6 +95,32 @@ fn onto_allowed(wall: &Wall, x: &Vec3) -> Vec3 {
     s - l.grad * SKIN
 }
 
+/// Which walls go through the proxy, by kind, and the guides' speed limit: what the tick asks
+/// of a set every time, found once when the set changes ([`ProxyWalls::of`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct ProxyWalls {
+    /// Bit `i`: wall `i` goes through the proxy.
+    pub all: u8,
+    /// The working areas among them (allowed inside; the guides too).
+    pub areas: u8,
+    /// The obstacles (kept out).
+    pub obstacles: u8,
+    /// The smallest speed limit of the guides, m/s (`None`: no limit).
+    pub speed_limit: Option<f64>,
+}
+
+impl ProxyWalls {
+    /// The proxy walls of `walls`.
+    pub fn of(walls: &[Option<Wall>]) -> ProxyWalls {
+        ProxyWalls {
+            all: proxy_mask(walls, |_| true),
+            areas: proxy_mask(walls, |w| w.side == Side::Inside),
+            obstacles: proxy_mask(walls, |w| w.side == Side::Outside),
+            speed_limit: speed_limit(walls),
+        }
+    }
+}
+
 /// The smallest speed limit of the guides among the proxy walls, m/s (`None`: no limit).
 fn speed_limit(walls: &[Option<Wall>]) -> Option<f64> {
     proxy_walls(walls)
@@ -122,7 +148,7 @@ fn settle(walls: &[Option<Wall>], mask: u8, mut p: Vec3) -> Vec3 {
     // its projection is allowed by it).
     let mut allowed = 0;
     for _ in 0..SETTLE_PASSES {
-        for (_, w) in proxy_walls(walls).filter(|(i, _)| mask & (1 << i) != 0) {
+        for (_, w) in in_mask(walls, mask) {
             let next = onto_allowed(w, &p);
             allowed = if next == p { allowed + 1 } else { 1 };
             p = next;
@@ -134,14 +160,25 @@ fn settle(walls: &[Option<Wall>], mask: u8, mut p: Vec3) -> Vec3 {
     p
 }
 
-/// The proxy walls (bit `i`: wall `i`) for which `keep` holds.
-pub(crate) fn proxy_mask(walls: &[Option<Wall>], keep: impl Fn(&Wall) -> bool) -> u8 {
-    proxy_walls(walls).filter(|(_, w)| keep(w)).fold(0, |m, (i, _)| m | 1 << i)
+/// The walls of `mask` (bit `i`: wall `i`) with their index, by the mask's bits: the set's
+/// other slots are not visited.
+pub(crate) fn in_mask(walls: &[Option<Wall>], mask: u8) -> impl Iterator<Item = (usize, &Wall)> {
+    let mut bits = mask;
+    core::iter::from_fn(move || {
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if let Some(w) = walls.get(i).and_then(Option::as_ref) {
+                return Some((i, w));
+            }
+        }
+        None
+    })
 }
 
-/// Every proxy wall.
-fn all(walls: &[Option<Wall>]) -> u8 {
-    proxy_mask(walls, |_| true)
+/// The proxy walls (bit `i`: wall `i`) for which `keep` holds.
+fn proxy_mask(walls: &[Option<Wall>], keep: impl Fn(&Wall) -> bool) -> u8 {
+    proxy_walls(walls).filter(|(_, w)| keep(w)).fold(0, |m, (i, _)| m | 1 << i)
 }
 
 /// The walls rendered through the proxy, with their index in the set.
@@ -242,10 +279,10 @@ fn sweep(walls: &[Option<Wall>], mut p: Vec3, goal: &Vec3) -> Vec3 {
 /// The proxy for this tick: from the previous state toward the stick's slave-space position
 /// `goal`, through the allowed region of the proxy walls of `walls`, at most a guide's speed
 /// limit times `dt` from the previous proxy.
-pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3, dt: f64) -> Vec3 {
-    let areas = proxy_mask(walls, |w| w.side == Side::Inside);
+pub(crate) fn advance(walls: &[Option<Wall>], kinds: &ProxyWalls, prev: &ProxyState, goal: &Vec3, dt: f64) -> Vec3 {
+    let areas = kinds.areas;
     let mut goal = settle(walls, areas, *goal);
-    if let (true, Some(v)) = (prev.valid, speed_limit(walls)) {
+    if let (true, Some(v)) = (prev.valid, kinds.speed_limit) {
         let step = goal - prev.position;
         let limited = clamp_length(step, v * dt);
         if limited != step {
@@ -253,20 +290,20 @@ pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3, dt
             goal = settle(walls, areas, prev.position + limited);
         }
     }
-    if proxy_mask(walls, |w| w.side == Side::Outside) == 0 {
+    if kinds.obstacles == 0 {
         // No obstacle: nothing to sweep through, the goal is the proxy.
         return goal;
     }
     // A proxy kept from the last tick is allowed (a restored one was settled when it was set,
     // [`settled`]); a fresh one starts at the goal's nearest allowed point.
-    let mut p = if prev.valid { prev.position } else { settle(walls, all(walls), goal) };
+    let mut p = if prev.valid { prev.position } else { settle(walls, kinds.all, goal) };
     for _ in 0..ROUNDS {
         let swept = sweep(walls, p, &goal);
         if swept == goal {
             // The way to the goal enters no obstacle: it is allowed, and the proxy.
             return goal;
         }
-        let next = settle(walls, all(walls), swept);
+        let next = settle(walls, kinds.all, swept);
         let moved = (next - p).norm_squared();
         p = next;
         if moved == 0.0 {
@@ -280,7 +317,7 @@ pub(crate) fn advance(walls: &[Option<Wall>], prev: &ProxyState, goal: &Vec3, dt
 /// outside: a snapshot, walls set again).
 pub(crate) fn settled(walls: &[Option<Wall>], state: ProxyState) -> ProxyState {
     match state.valid {
-        true => ProxyState::at(settle(walls, all(walls), state.position)),
+        true => ProxyState::at(settle(walls, ProxyWalls::of(walls).all, state.position)),
         false => state,
     }
 }
@@ -290,9 +327,17 @@ pub(crate) fn settled(walls: &[Option<Wall>], state: ProxyState) -> ProxyState {
 /// nearest point allowed by the walls in `touched` (those the proxy is on: the others do not
 /// bind within a tick; on a surface or a guide the tangential part, scaled by the curvature as
 /// the proxy slides; all of `v` in free space), at most a guide's speed limit.
-pub(crate) fn proxy_velocity(walls: &[Option<Wall>], touched: u8, p: &Vec3, x: &Vec3, v: &Vec3, dt: f64) -> Vec3 {
+pub(crate) fn proxy_velocity(
+    walls: &[Option<Wall>],
+    kinds: &ProxyWalls,
+    touched: u8,
+    p: &Vec3,
+    x: &Vec3,
+    v: &Vec3,
+    dt: f64,
+) -> Vec3 {
     let moved = (settle(walls, touched, x + v * dt) - p) / dt;
-    match speed_limit(walls) {
+    match kinds.speed_limit {
         Some(limit) => clamp_length(moved, limit),
         None => moved,
     }

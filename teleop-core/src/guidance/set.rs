@@ -21,7 +21,7 @@
 
 use super::law::viscous;
 use super::passivity::{passivity_margin, PassivityReport};
-use super::proxy::{advance, proxy_velocity, proxy_walls, settled, ProxyState};
+use super::proxy::{advance, in_mask, proxy_velocity, settled, ProxyState, ProxyWalls};
 use super::spec::WallSpec;
 use super::wall::Wall;
 use super::WallError;
@@ -107,6 +107,8 @@ pub struct WallSet {
     constrain: bool,
     /// The tick period, s (a guide's speed limit, the target's velocity).
     ts: f64,
+    /// The proxy walls by kind (kept with `walls`).
+    kinds: ProxyWalls,
 }
 
 /// The period [`WallSet::new`] assumes until [`WallSet::set_period`], s.
@@ -121,7 +123,14 @@ impl Default for WallSet {
 impl WallSet {
     /// No walls.
     pub const fn new() -> WallSet {
-        WallSet { walls: [None; MAX_WALLS], proxy: ProxyState::RESET, own_proxy: 0, constrain: false, ts: DEFAULT_TS }
+        WallSet {
+            walls: [None; MAX_WALLS],
+            proxy: ProxyState::RESET,
+            own_proxy: 0,
+            constrain: false,
+            ts: DEFAULT_TS,
+            kinds: ProxyWalls { all: 0, areas: 0, obstacles: 0, speed_limit: None },
+        }
     }
 
     /// The walls of `walls` (at most [`MAX_WALLS`]).
@@ -150,6 +159,7 @@ impl WallSet {
         if wall.proxy {
             self.own_proxy |= 1 << i;
         }
+        self.kinds = ProxyWalls::of(&self.walls);
         self.proxy = ProxyState::RESET;
         Ok(i)
     }
@@ -170,6 +180,7 @@ impl WallSet {
                 w.proxy = on || self.own_proxy & (1 << i) != 0;
             }
         }
+        self.kinds = ProxyWalls::of(&self.walls);
         self.proxy = ProxyState::RESET;
     }
 
@@ -233,7 +244,7 @@ impl WallSet {
                 out.add(i, &c.master.force, c.master.dr, c.depth_slave);
             }
         }
-        if proxy_walls(&self.walls).next().is_some() {
+        if self.kinds.all != 0 {
             self.add_proxy_force(&mut out, x_m, v_m, map, prev);
         }
         out
@@ -245,7 +256,7 @@ impl WallSet {
             // A bad sample must not poison the proxy: keep the previous one, no force.
             return;
         }
-        let p = advance(&self.walls, prev, &x_s, self.ts);
+        let p = advance(&self.walls, &self.kinds, prev, &x_s, self.ts);
         out.proxy = ProxyState::at(p);
         let d_s = p - x_s;
         let free = d_s.norm_squared() == 0.0;
@@ -254,7 +265,7 @@ impl WallSet {
         let gpt = map.gp.transpose();
         let (mut touched, mut guide) = (0u8, None::<&Wall>);
         let (mut k1, mut damping) = (0.0f64, Vec3::zeros());
-        for (i, w) in proxy_walls(&self.walls).filter(|_| !free) {
+        for (i, w) in in_mask(&self.walls, if free { 0 } else { self.kinds.all }) {
             let level = w.violation(&p);
             if level.phi < -TOUCH {
                 continue;
@@ -269,7 +280,8 @@ impl WallSet {
         }
         if self.constrain {
             let v_s = map.velocity_to_slave(v_m);
-            let velocity = if free { v_s } else { proxy_velocity(&self.walls, touched, &p, &x_s, &v_s, self.ts) };
+            let velocity =
+                if free { v_s } else { proxy_velocity(&self.walls, &self.kinds, touched, &p, &x_s, &v_s, self.ts) };
             out.slave = Some(ConstrainedTarget { position: p, velocity, constrained: !free });
         }
         if touched == 0 {

@@ -1,0 +1,70 @@
+//! The tick's force feedback ([`crate::force`]): the contact force estimated from the wrist
+//! sensor, reflected to the master, through the passivity controller in mode 2.
+
+use super::{Controller, Mode, TickInputs, TickOutputs};
+use crate::force::{FeedbackMode, PayloadModel};
+use crate::kinematics::dh::ChainFrames;
+use crate::kinematics::MasterState;
+use crate::math::{real, Rot3, Vec3};
+
+impl Controller {
+    /// The payload as the estimate assumes it: `slave_payload` at `force_feedback.payload_com`.
+    fn payload_model(&self) -> PayloadModel {
+        PayloadModel {
+            mass: self.params.slave_payload,
+            com: Vec3::from(self.params.force_feedback.payload_com),
+            gravity: self.models.slave_gravity_vector(),
+        }
+    }
+
+    /// At enable, with force feedback on and `bias_estimate`: the sensor's bias from this
+    /// reading (the tool free and at rest at orientation `r`).
+    pub(super) fn take_sensor_bias(&mut self, inp: &TickInputs, r: &Rot3) {
+        let ff = &self.params.force_feedback;
+        if ff.mode != FeedbackMode::Off && ff.bias_estimate {
+            let payload = self.payload_model();
+            self.contact.take_bias(&inp.slave_ft, r, &payload);
+        }
+    }
+
+    /// The force on the stick from the slave's contact (master base frame), filling the
+    /// outputs `force.estimate`, `force.reflected` and `passivity.energy`. Nothing (and no
+    /// cost) with force feedback off; nothing but the estimate unless enabled.
+    pub(super) fn reflect(
+        &mut self,
+        inp: &TickInputs,
+        slave_frames: &ChainFrames<6>,
+        ms: &MasterState,
+        mode: Mode,
+        out: &mut TickOutputs,
+    ) -> Vec3 {
+        let ff = self.params.force_feedback;
+        if ff.mode == FeedbackMode::Off {
+            return Vec3::zeros();
+        }
+        let ts = self.params.ts;
+        let qd_s = self.slave.five_bar().joint_rates(&inp.slave_thetad);
+        let j = self.slave.chain().jacobian_from_frames(slave_frames);
+        let v_s = j.fixed_rows::<3>(0) * nalgebra::Vector6::from(qd_s);
+        let alpha = 1.0 - real::exp(-core::f64::consts::TAU * ff.cutoff * ts);
+        let payload = self.payload_model();
+        let estimate = self.contact.update(&inp.slave_ft, &slave_frames.tool.r, &v_s, &payload, alpha, ts);
+        out.force_estimate = [estimate.x, estimate.y, estimate.z];
+        if mode != Mode::Enabled {
+            self.passivity.reset();
+            out.passivity_energy = 0.0;
+            return Vec3::zeros();
+        }
+        let gp = self.mapping.gp().0;
+        let Some(gp_inv) = gp.try_inverse() else { return Vec3::zeros() };
+        let scale = real::cbrt(real::abs(gp.determinant()));
+        let f_ref = gp_inv * estimate * (ff.kf * scale);
+        let f_m = match ff.mode {
+            FeedbackMode::Passive => self.passivity.update(&f_ref, &(gp_inv * v_s), &ms.v, ts, ff.max_damping),
+            _ => f_ref,
+        };
+        out.force_reflected = [f_m.x, f_m.y, f_m.z];
+        out.passivity_energy = self.passivity.energy();
+        f_m
+    }
+}
