@@ -179,3 +179,32 @@ fn at_rest_in_20_poses_the_payloads_weight_leaves_under_0_1_n_of_contact_force()
     }
     assert!(worst < 0.1, "largest residual {worst} N");
 }
+
+#[test]
+fn a_non_finite_sensor_reading_is_a_fault_only_where_force_feedback_reads_it() {
+    let master = MasterArmPlant::from_defaults().outputs();
+    let slave = Chula3Plant::from_defaults(2.0).expect("slave data").outputs();
+    for mode in [FeedbackMode::Off, FeedbackMode::Direct, FeedbackMode::Passive] {
+        let mut ctl = Controller::from_defaults();
+        let mut params = *ctl.params();
+        params.force_feedback.mode = mode;
+        ctl.set_params(params).expect("valid settings");
+        let mut inputs = TickInputs {
+            master_q: master.q,
+            master_qd: master.qd,
+            slave_theta: slave.theta,
+            slave_thetad: slave.thetad,
+            enable: true,
+            clutch: false,
+            slave_ft: [0.0, 0.0, -19.62, 0.0, 0.0, 0.0],
+        };
+        ctl.step(&inputs);
+        inputs.slave_ft[2] = f64::NAN;
+        let out = ctl.step(&inputs);
+        let faulted = out.status.contains(teleop_core::Status::NON_FINITE_INPUT);
+        assert_eq!(faulted, mode != FeedbackMode::Off, "{mode:?}");
+        let finite =
+            out.master_tau.iter().chain(&out.force_reflected).chain(&out.force_estimate).all(|v| v.is_finite());
+        assert!(finite, "{mode:?}: {out:?}");
+    }
+}

@@ -486,7 +486,9 @@ impl Controller {
         let finite = all_finite(&inp.master_q)
             && all_finite(&inp.master_qd)
             && all_finite(&inp.slave_theta)
-            && all_finite(&inp.slave_thetad);
+            && all_finite(&inp.slave_thetad)
+            // The wrist sensor counts only where force feedback reads it.
+            && (self.params.force_feedback.mode == crate::force::FeedbackMode::Off || all_finite(&inp.slave_ft));
         if !finite {
             return self.fault_outputs(Status::NON_FINITE_INPUT);
         }
