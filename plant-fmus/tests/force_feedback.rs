@@ -6,6 +6,8 @@
 //! - Steady pressing on a 10^3 N/m table: it pushes back `hand force / Kf` (within 10 %), at
 //!   G_p 1 and 2, Kf 1 and 2, direct (mode 1) and with the passivity controller (mode 2); the
 //!   contact holds, its force steady (standard deviation under 5 % of the mean).
+//! - On stiff tables (10^4, 10^5 N/m, G_p 1, Kf 1) the same with the passivity controller,
+//!   while direct reflection bounces off them.
 //! - Gravity removal: the payload at rest in 20 poses, the sensor's bias taken at the first,
 //!   leaves less than 0.1 N of estimated contact force.
 
@@ -129,6 +131,24 @@ fn pressing_a_table_with_passive_feedback_it_pushes_back_the_hands_force_over_kf
     assert!(failures.is_empty(), "{failures:#?}");
     // The control: where the loop gain G_p Kf is 2, direct reflection bounces off the table.
     assert!(direct_unstable > 0, "direct reflection held everywhere: the comparison shows nothing");
+}
+
+#[test]
+fn on_stiff_tables_the_passivity_controller_holds_the_contact_where_direct_reflection_bounces() {
+    // 10^4 and 10^5 N/m: 5 and 50 times the 10^3 N/m where direct reflection already bounces
+    // at a loop gain G_p Kf of 2 (at 1, here, it bounces from 10^4 N/m on).
+    let mut failures = Vec::new();
+    for stiffness in [1e4, 1e5] {
+        for mode in [FeedbackMode::Direct, FeedbackMode::Passive] {
+            let m = press(Press { stiffness, gp: 1.0, mode, kf: 1.0, seconds: 5.0 });
+            eprintln!("{mode:?}, k = {stiffness:.0e} N/m: {m:?}");
+            let held = (m.mean - m.hand).abs() <= 0.1 * m.hand && m.lost == 0 && m.sd <= 0.05 * m.mean;
+            if held != (mode == FeedbackMode::Passive) {
+                failures.push(format!("{mode:?}, k = {stiffness:.0e} N/m: held {held}, {m:?}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! sensor, reflected to the master, through the passivity controller in mode 2.
 
 use super::{Controller, Mode, TickInputs, TickOutputs};
-use crate::force::{FeedbackMode, PayloadModel};
+use crate::force::{EnvPort, FeedbackMode, PayloadModel};
 use crate::kinematics::dh::ChainFrames;
 use crate::kinematics::MasterState;
 use crate::math::{real, Rot3, Vec3};
@@ -49,7 +49,7 @@ impl Controller {
         let alpha = 1.0 - real::exp(-core::f64::consts::TAU * ff.cutoff * ts);
         let payload = self.payload_model();
         let estimate = self.contact.update(&inp.slave_ft, &slave_frames.tool.r, &v_s, &payload, alpha, ts);
-        out.force_estimate = [estimate.x, estimate.y, estimate.z];
+        out.force_estimate = [estimate.filtered.x, estimate.filtered.y, estimate.filtered.z];
         if mode != Mode::Enabled {
             self.passivity.reset();
             out.passivity_energy = 0.0;
@@ -58,9 +58,15 @@ impl Controller {
         let gp = self.mapping.gp().0;
         let Some(gp_inv) = gp.try_inverse() else { return Vec3::zeros() };
         let scale = real::cbrt(real::abs(gp.determinant()));
-        let f_ref = gp_inv * estimate * (ff.kf * scale);
+        let to_master = gp_inv * (ff.kf * scale);
+        let f_ref = to_master * estimate.filtered;
         let f_m = match ff.mode {
-            FeedbackMode::Passive => self.passivity.update(&f_ref, &(gp_inv * v_s), &ms.v, ts, ff.max_damping),
+            // The environment's port sees the unfiltered force: the low-pass's delay is inside
+            // the observed channel, so the energy it makes is counted.
+            FeedbackMode::Passive => {
+                let env = EnvPort { force: to_master * estimate.raw, velocity: gp_inv * v_s };
+                self.passivity.update(&f_ref, &env, &ms.v, ts, ff.max_damping)
+            }
             _ => f_ref,
         };
         out.force_reflected = [f_m.x, f_m.y, f_m.z];

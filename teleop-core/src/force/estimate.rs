@@ -27,7 +27,7 @@
 //! est.take_bias(&hanging, &level, &payload);
 //! let pressed = [0.3, 0.0, -19.62 + 0.2 + 5.0, 0.0, 0.0, 0.0];
 //! let f = est.update(&pressed, &level, &Vec3::zeros(), &payload, 1.0, 1e-3);
-//! assert!((f - Vec3::new(0.0, 0.0, 5.0)).norm() < 1e-12);
+//! assert!((f.filtered - Vec3::new(0.0, 0.0, 5.0)).norm() < 1e-12);
 //! ```
 
 use crate::math::{Rot3, Vec3};
@@ -51,6 +51,15 @@ impl PayloadModel {
         let m = self.com.cross(&f);
         [f.x, f.y, f.z, m.x, m.y, m.z]
     }
+}
+
+/// One update's contact force, base frame, N.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactForce {
+    /// From this reading alone (the sensor's own low-pass is its only delay).
+    pub raw: Vec3,
+    /// Through the estimate's low-pass: what is reflected.
+    pub filtered: Vec3,
 }
 
 /// The contact force estimate's state: the bias, the low-passes, the last velocity.
@@ -78,7 +87,7 @@ impl ContactEstimate {
         self.velocity = None;
     }
 
-    /// The filtered contact force after the reading `reading` at orientation `r`, the tool
+    /// The contact force after the reading `reading` at orientation `r`, the tool
     /// point moving with `v` (base frame), with low-pass coefficient `alpha` (`1 - exp(-2 pi
     /// f_c ts)`; 1 filters nothing) and period `ts`.
     pub fn update(
@@ -89,7 +98,7 @@ impl ContactEstimate {
         payload: &PayloadModel,
         alpha: f64,
         ts: f64,
-    ) -> Vec3 {
+    ) -> ContactForce {
         let f_sensor = Vec3::new(reading[0] - self.bias[0], reading[1] - self.bias[1], reading[2] - self.bias[2]);
         let first = self.velocity.is_none();
         let a = match self.velocity {
@@ -100,6 +109,6 @@ impl ContactEstimate {
         self.accel = if first { a } else { self.accel + (a - self.accel) * alpha };
         let raw = r * f_sensor - payload.gravity * payload.mass + self.accel * payload.mass;
         self.force = if first { raw } else { self.force + (raw - self.force) * alpha };
-        self.force
+        ContactForce { raw, filtered: self.force }
     }
 }

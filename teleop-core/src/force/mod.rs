@@ -23,8 +23,8 @@
 pub mod estimate;
 pub mod tdpa;
 
-pub use estimate::{ContactEstimate, PayloadModel};
-pub use tdpa::PassivityController;
+pub use estimate::{ContactEstimate, ContactForce, PayloadModel};
+pub use tdpa::{EnvPort, PassivityController};
 
 use serde::Deserialize;
 
