@@ -101,5 +101,33 @@ fn contact(c: &mut Criterion, name: &str, walls: &[teleop_core::guidance::WallSp
     });
 }
 
-criterion_group!(benches, kinematics, tick, tick_in_contact);
+/// The tick with force feedback through the passivity controller (mode 2), the sensor
+/// reading the 2 kg payload and a 5 N contact: the estimate, the reflection and the observer
+/// every tick, the stick moving so the controller's damping acts.
+fn tick_with_force_feedback(c: &mut Criterion) {
+    let mut ctl = Controller::from_defaults();
+    let mut p = *ctl.params();
+    p.force_feedback.mode = teleop_core::force::FeedbackMode::Passive;
+    ctl.set_params(p).unwrap();
+    let qm = ctl.master().params.home;
+    let qs = ctl.slave().home_joints().unwrap().q;
+    let theta = ctl.slave().five_bar().actuators_from_joints(&qs);
+    let weight = [0.0, 0.0, -2.0 * 9.81, 0.0, 0.0, 0.0];
+    let mut inp = TickInputs { master_q: qm, slave_theta: theta, enable: true, slave_ft: weight, ..Default::default() };
+    ctl.step(&inp);
+    inp.slave_ft[2] += 5.0;
+    let mut k = 0u32;
+    c.bench_function("controller_tick_force_feedback", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let s = (k % 1000) as f64 * 1e-5;
+            inp.master_q[2] = qm[2] + s;
+            inp.master_qd[2] = 0.01;
+            inp.slave_thetad[1] = 0.01 * (k % 2) as f64;
+            black_box(ctl.step(black_box(&inp)))
+        })
+    });
+}
+
+criterion_group!(benches, kinematics, tick, tick_in_contact, tick_with_force_feedback);
 criterion_main!(benches);
