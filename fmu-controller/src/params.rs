@@ -100,12 +100,7 @@ pub struct Parameters {
     pub master_zero_offset: [f64; 6],
     pub slave_length_error: [f64; 4],
     pub slave_zero_offset: [f64; 6],
-    pub force_feedback: FeedbackMode,
-    pub kf: f64,
-    pub bias_estimate: bool,
-    pub payload_com: [f64; 3],
-    pub ft_cutoff: f64,
-    pub max_damping: f64,
+    pub force_feedback: ForceFeedback,
 }
 
 impl Default for Parameters {
@@ -137,12 +132,7 @@ impl Default for Parameters {
             master_zero_offset: [0.0; 6],
             slave_length_error: [0.0; 4],
             slave_zero_offset: [0.0; 6],
-            force_feedback: ForceFeedback::default().mode,
-            kf: ForceFeedback::default().kf,
-            bias_estimate: ForceFeedback::default().bias_estimate,
-            payload_com: ForceFeedback::default().payload_com,
-            ft_cutoff: ForceFeedback::default().cutoff,
-            max_damping: ForceFeedback::default().max_damping,
+            force_feedback: ForceFeedback::default(),
         }
     }
 }
@@ -507,28 +497,28 @@ impl Data {
 /// The force-feedback parameters, starting at the data file's `force_feedback`.
 fn declare_force_feedback<M: HasParameters>(t: &mut Declarations<M>, c: &ForceFeedback) {
     let file = params::range_of::<ControllerParams>;
-    t.coded("force_feedback", |m| &mut m.parameters().force_feedback)
+    t.coded("force_feedback", |m| &mut m.parameters().force_feedback.mode)
         .parameter()
         .tunable()
         .start(c.mode.code())
         .min(f64::from(FeedbackMode::min_code()))
         .max(f64::from(FeedbackMode::max_code()))
         .describe(&format!("what the master feels of the slave's contact: {}", CodeList::<FeedbackMode>::meanings()));
-    t.real("Kf", |m| &mut m.parameters().kf)
+    t.real("Kf", |m| &mut m.parameters().force_feedback.kf)
         .parameter()
         .tunable()
         .start(c.kf)
         .min(file("kf").min)
         .max(file("kf").max)
         .describe("force scale: the operator feels Kf times the contact force, its direction mapped as positions are");
-    t.boolean("ft.bias_estimate", |m| &mut m.parameters().bias_estimate)
+    t.boolean("ft.bias_estimate", |m| &mut m.parameters().force_feedback.bias_estimate)
         .parameter()
         .tunable()
         .start(c.bias_estimate)
         .describe(
         "take the wrist sensor's bias at each enable (the tool free and at rest then); false keeps the last estimate",
     );
-    t.real_array("ft.payload_com", |m| &mut m.parameters().payload_com)
+    t.real_array("ft.payload_com", |m| &mut m.parameters().force_feedback.payload_com)
         .parameter()
         .tunable()
         .start_each(&c.payload_com)
@@ -537,7 +527,7 @@ fn declare_force_feedback<M: HasParameters>(t: &mut Declarations<M>, c: &ForceFe
         .unit("m")
         .display_unit("mm")
         .describe("the payload's centre of mass in the wrist sensor's frame (its mass is slave.payload)");
-    t.real("ft.cutoff", |m| &mut m.parameters().ft_cutoff)
+    t.real("ft.cutoff", |m| &mut m.parameters().force_feedback.cutoff)
         .parameter()
         .tunable()
         .start(c.cutoff)
@@ -547,14 +537,24 @@ fn declare_force_feedback<M: HasParameters>(t: &mut Declarations<M>, c: &ForceFe
         .describe(
             "cut-off of the contact estimate's first-order low-pass (its delay at low frequency: 1 / (2 pi cut-off))",
         );
-    t.real("passivity.max_damping", |m| &mut m.parameters().max_damping)
+    t.real("passivity.max_damping", |m| &mut m.parameters().force_feedback.max_damping)
         .parameter()
         .tunable()
         .start(c.max_damping)
         .min(file("max_damping").min)
         .max(file("max_damping").max)
         .unit("N.s/m")
-        .describe("largest damping the passivity controller (force_feedback 2) adds on the stick");
+        .describe("largest damping the passivity controller (force_feedback 2) adds on the stick, and the contact damping gives");
+    t.real("force.contact_damping", |m| &mut m.parameters().force_feedback.contact_damping)
+        .parameter()
+        .tunable()
+        .start(c.contact_damping)
+        .min(file("contact_damping").min)
+        .max(file("contact_damping").max)
+        .unit("s/m")
+        .describe(
+            "damping on the stick along the reflected force, per newton of it (N.s/m per N: it stops a stiff contact's bouncing)",
+        );
 }
 
 /// The controller's settings for the parameters `p` on the data file's `base`, or why they
@@ -584,14 +584,7 @@ fn controller_params(p: &Parameters, base: &ControllerParams) -> Result<Controll
     c.slave_feedforward = p.feedforward;
     c.slave_payload = p.payload;
     c.slave_constraint = SlaveConstraint { enabled: p.slave_constraint, entry_speed: p.entry_speed };
-    c.force_feedback = ForceFeedback {
-        mode: p.force_feedback,
-        kf: p.kf,
-        bias_estimate: p.bias_estimate,
-        payload_com: p.payload_com,
-        cutoff: p.ft_cutoff,
-        max_damping: p.max_damping,
-    };
+    c.force_feedback = p.force_feedback;
     c.calibration = Calibration {
         master: MasterCalibration { d_error: p.master_d_error, zero_offset: p.master_zero_offset },
         slave: Chula3Calibration {

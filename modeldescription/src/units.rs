@@ -49,6 +49,8 @@ pub const UNITS: &[UnitDef] = &[
     UnitDef { name: "N.m.s/rad", base: [1, 2, -1, 0, 0, 0, 0, -1], display: &[] },
     UnitDef { name: "N.m/rad", base: [1, 2, -2, 0, 0, 0, 0, -1], display: &[] },
     UnitDef { name: "m/s", base: [0, 1, -1, 0, 0, 0, 0, 0], display: MM_S },
+    // Damping per newton of force (the controller's force.contact_damping).
+    UnitDef { name: "s/m", base: [0, -1, 1, 0, 0, 0, 0, 0], display: &[] },
     UnitDef { name: "rad/s", base: [0, 0, -1, 0, 0, 0, 0, 1], display: DEG_S },
     UnitDef { name: "m/s2", base: [0, 1, -2, 0, 0, 0, 0, 0], display: &[] },
     UnitDef { name: "rad/s2", base: [0, 0, -2, 0, 0, 0, 0, 1], display: &[] },

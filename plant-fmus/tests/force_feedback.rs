@@ -3,16 +3,18 @@
 //! bias, noise, low-pass and counts), the tool lowered onto a table at z = 150 mm and pressed
 //! with 5 N by the hand (operator task 7).
 //!
-//! - Steady pressing on a 10^3 N/m table: it pushes back `hand force / Kf` (within 10 %), at
-//!   G_p 1 and 2, Kf 1 and 2, direct (mode 1) and with the passivity controller (mode 2); the
-//!   contact holds, its force steady (standard deviation under 5 % of the mean).
-//! - On stiff tables (10^4, 10^5 N/m, G_p 1, Kf 1) the same with the passivity controller,
-//!   while direct reflection bounces off them.
+//! - Steady pressing on 10^3, 10^4 and 10^5 N/m tables with the passivity controller (mode 2):
+//!   the table pushes back `hand force / Kf` (within 10 %), at G_p 1 and 2, Kf 1 and 2; the
+//!   contact holds, its force steady (standard deviation under 5 % of the mean; 20 % on
+//!   10^5 N/m at a loop gain G_p Kf of 2, where one encoder count is 8 to 16 N).
+//! - On 10^5 N/m direct reflection (mode 1) bounces where mode 2 holds; without the contact
+//!   damping mode 2 bounces too (at G_p 2 on 10^4 N/m).
 //! - Gravity removal: the payload at rest in 20 poses, the sensor's bias taken at the first,
 //!   leaves less than 0.1 N of estimated contact force.
 
 use plant_fmus::models::ft_sensor::FtSensor;
 use plant_fmus::models::{defaults, environment, Chula3Plant, MasterArmPlant, MasterInputs, Operator, StickState};
+use teleop_core::controller::ControllerParams;
 use teleop_core::force::FeedbackMode;
 use teleop_core::mapping::PositionGain;
 use teleop_core::math::{rot_from_row_major, Pose, Vec3};
@@ -48,8 +50,11 @@ struct Measured {
 }
 
 fn press(p: Press) -> Measured {
+    press_with(*Controller::from_defaults().params(), p)
+}
+
+fn press_with(mut params: ControllerParams, p: Press) -> Measured {
     let mut ctl = Controller::from_defaults();
-    let mut params = *ctl.params();
     params.force_feedback.mode = p.mode;
     params.force_feedback.kf = p.kf;
     ctl.set_params(params).expect("valid settings");
@@ -113,42 +118,49 @@ fn press(p: Press) -> Measured {
 #[test]
 fn pressing_a_table_with_passive_feedback_it_pushes_back_the_hands_force_over_kf() {
     let mut failures = Vec::new();
-    let mut direct_unstable = 0;
-    for (gp, kf) in [(1.0, 1.0), (2.0, 1.0), (1.0, 2.0)] {
-        for mode in [FeedbackMode::Direct, FeedbackMode::Passive] {
-            let m = press(Press { stiffness: 1e3, gp, mode, kf, seconds: 5.0 });
-            // The observer's account dips below zero where the controller's damping is capped.
-            eprintln!("{mode:?}, G_p = {gp}, Kf = {kf}: {m:?}; least energy {:.1e} J", m.least_energy);
+    for stiffness in [1e3, 1e4, 1e5] {
+        for (gp, kf) in [(1.0, 1.0), (2.0, 1.0), (1.0, 2.0)] {
+            let m = press(Press { stiffness, gp, mode: FeedbackMode::Passive, kf, seconds: 5.0 });
+            eprintln!("k = {stiffness:.0e} N/m, G_p = {gp}, Kf = {kf}: {m:?}");
             let want = m.hand / kf;
-            let held = (m.mean - want).abs() <= 0.1 * want && m.lost == 0 && m.sd <= 0.05 * m.mean;
-            match mode {
-                FeedbackMode::Passive if !held => failures.push(format!("G_p = {gp}, Kf = {kf}: {m:?}")),
-                FeedbackMode::Direct if !held => direct_unstable += 1,
-                _ => {}
+            // One count of the master's encoders is 8 to 16 N on 10^5 N/m at a loop gain
+            // G_p Kf of 2: the force is held, not steadied to 5 %, there.
+            let steady = match stiffness < 1e5 || gp * kf == 1.0 {
+                true => 0.05,
+                false => 0.2,
+            };
+            // The account dips below zero by up to 1.8 mJ: the slave's PIDs settling into the
+            // table while the stick is still, which no damping on the stick can take back.
+            let passive = m.least_energy > -2.5e-3;
+            if (m.mean - want).abs() > 0.1 * want || m.lost > 0 || m.sd > steady * m.mean || !passive {
+                failures.push(format!("k = {stiffness:.0e} N/m, G_p = {gp}, Kf = {kf}: {m:?}"));
             }
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
-    // The control: where the loop gain G_p Kf is 2, direct reflection bounces off the table.
-    assert!(direct_unstable > 0, "direct reflection held everywhere: the comparison shows nothing");
 }
 
 #[test]
-fn on_stiff_tables_the_passivity_controller_holds_the_contact_where_direct_reflection_bounces() {
-    // 10^4 and 10^5 N/m: 5 and 50 times the 10^3 N/m where direct reflection already bounces
-    // at a loop gain G_p Kf of 2 (at 1, here, it bounces from 10^4 N/m on).
-    let mut failures = Vec::new();
-    for stiffness in [1e4, 1e5] {
-        for mode in [FeedbackMode::Direct, FeedbackMode::Passive] {
-            let m = press(Press { stiffness, gp: 1.0, mode, kf: 1.0, seconds: 5.0 });
-            eprintln!("{mode:?}, k = {stiffness:.0e} N/m: {m:?}");
-            let held = (m.mean - m.hand).abs() <= 0.1 * m.hand && m.lost == 0 && m.sd <= 0.05 * m.mean;
-            if held != (mode == FeedbackMode::Passive) {
-                failures.push(format!("{mode:?}, k = {stiffness:.0e} N/m: held {held}, {m:?}"));
-            }
-        }
-    }
-    assert!(failures.is_empty(), "{failures:#?}");
+fn on_a_stiff_table_the_passivity_controller_holds_the_contact_where_direct_reflection_bounces() {
+    // 10^5 N/m, 25 times the K < 2b/T bound of plain impedance rendering at 1 kHz with the
+    // stick's damping; with the contact damping direct reflection holds 10^4 N/m.
+    let direct = press(Press { stiffness: 1e5, gp: 1.0, mode: FeedbackMode::Direct, kf: 1.0, seconds: 5.0 });
+    let passive = press(Press { stiffness: 1e5, gp: 1.0, mode: FeedbackMode::Passive, kf: 1.0, seconds: 5.0 });
+    eprintln!("direct: {direct:?}\npassive: {passive:?}");
+    assert!(direct.lost > 100, "direct reflection held 10^5 N/m: the comparison shows nothing: {direct:?}");
+    let m = passive;
+    assert!(m.lost == 0 && m.sd < 0.05 * m.mean && (m.mean - m.hand).abs() < 0.1 * m.hand, "{m:?}");
+}
+
+#[test]
+fn without_contact_damping_a_stiff_table_bounces_at_a_loop_gain_of_two() {
+    // The control for the contact damping: the passivity controller alone keeps the channel
+    // passive, but nothing takes the impact's energy away.
+    let mut params = *Controller::from_defaults().params();
+    params.force_feedback.contact_damping = 0.0;
+    let m = press_with(params, Press { stiffness: 1e4, gp: 2.0, mode: FeedbackMode::Passive, kf: 1.0, seconds: 5.0 });
+    eprintln!("{m:?}");
+    assert!(m.lost > 100, "held without contact damping: {m:?}");
 }
 
 #[test]

@@ -134,7 +134,7 @@ pub struct ControllerParams {
 impl crate::params::DataFile for ControllerParams {
     const RANGES: &'static [crate::params::FieldRange] = {
         use crate::params::range;
-        &crate::params::join::<33, 6, 39>(
+        &crate::params::join::<34, 6, 40>(
             [
                 range("ts", 1e-5, 1.0),
                 range("gp", 0.01, 100.0),
@@ -177,6 +177,7 @@ impl crate::params::DataFile for ControllerParams {
                 range("payload_com", -0.5, 0.5),
                 range("cutoff", 1.0, 1e4),
                 range("max_damping", 0.0, 1e4),
+                range("contact_damping", 0.0, 1e3),
             ],
             crate::kinematics::calibration::RANGES,
         )
@@ -284,13 +285,13 @@ fn validate(p: &ControllerParams) -> Result<OrientationMode, ParamError> {
         return Err(ParamError::Invalid("friction fraction, dampings, entry speed must be finite and >= 0"));
     }
     let ff = &p.force_feedback;
-    let ff_ok = [ff.kf, ff.max_damping].iter().all(|v| v.is_finite() && *v >= 0.0)
+    let ff_ok = [ff.kf, ff.max_damping, ff.contact_damping].iter().all(|v| v.is_finite() && *v >= 0.0)
         && ff.cutoff.is_finite()
         && ff.cutoff > 0.0
         && all_finite(&ff.payload_com);
     if !ff_ok {
         return Err(ParamError::Invalid(
-            "force feedback: Kf and the damping finite and >= 0, the cut-off > 0, the payload's centre finite",
+            "force feedback: Kf and the dampings finite and >= 0, the cut-off > 0, the payload's centre finite",
         ));
     }
     Ok(mode)

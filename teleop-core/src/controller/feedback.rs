@@ -2,7 +2,7 @@
 //! sensor, reflected to the master, through the passivity controller in mode 2.
 
 use super::{Controller, Mode, TickInputs, TickOutputs};
-use crate::force::{EnvPort, FeedbackMode, PayloadModel};
+use crate::force::{contact_damping, EnvPort, FeedbackMode, PayloadModel};
 use crate::kinematics::dh::ChainFrames;
 use crate::kinematics::MasterState;
 use crate::math::{real, Rot3, Vec3};
@@ -27,7 +27,8 @@ impl Controller {
         }
     }
 
-    /// The force on the stick from the slave's contact (master base frame), filling the
+    /// The force on the stick from the slave's contact (master base frame: the reflected
+    /// force, through the passivity controller in mode 2, and the contact damping), filling the
     /// outputs `force.estimate`, `force.reflected` and `passivity.energy`. Nothing (and no
     /// cost) with force feedback off; nothing but the estimate unless enabled.
     pub(super) fn reflect(
@@ -69,6 +70,8 @@ impl Controller {
             }
             _ => f_ref,
         };
+        // Beside the channel: its energy account is the channel's alone.
+        let f_m = f_m + contact_damping(&f_ref, &ms.v, ff.contact_damping, ff.max_damping);
         out.force_reflected = [f_m.x, f_m.y, f_m.z];
         out.passivity_energy = self.passivity.energy();
         f_m

@@ -5,6 +5,9 @@
 //!   a first-order low-pass.
 //! - [`tdpa`]: the time-domain passivity observer and controller (Hannaford & Ryu, 2002) on
 //!   the master port.
+//! - [`damping`]: damping on the stick along the reflected force, in proportion to it: the
+//!   dissipation that stops a stiff contact's bouncing (a passive element beside the
+//!   channel, as a wall's `K2` is).
 //!
 //! The reflected force is `F_ref = Kf s G_p^-1 F_e` (master base frame): `Kf` times the
 //! contact force `F_e`, its direction mapped as positions are (`G_p^-1` takes a slave-side
@@ -20,9 +23,11 @@
 //! 3 ms from a contact to the force on the stick, besides the slave's own lag. The passivity
 //! controller is what keeps that delay from destabilising stiff contact.
 
+pub mod damping;
 pub mod estimate;
 pub mod tdpa;
 
+pub use damping::contact_damping;
 pub use estimate::{ContactEstimate, ContactForce, PayloadModel};
 pub use tdpa::{EnvPort, PassivityController};
 
@@ -57,8 +62,12 @@ pub struct ForceFeedback {
     pub payload_com: [f64; 3],
     /// Cut-off of the estimate's low-pass, Hz.
     pub cutoff: f64,
-    /// Largest damping the passivity controller adds on the stick, N·s/m.
+    /// Largest damping the passivity controller adds on the stick, N·s/m (also the most
+    /// the contact damping gives).
     pub max_damping: f64,
+    /// Contact damping on the stick along the reflected force, per newton of it, s/m
+    /// ([`contact_damping`]).
+    pub contact_damping: f64,
 }
 
 impl Default for ForceFeedback {
@@ -70,6 +79,7 @@ impl Default for ForceFeedback {
             payload_com: [0.0, 0.0, 0.05],
             cutoff: 100.0,
             max_damping: 300.0,
+            contact_damping: 40.0,
         }
     }
 }
