@@ -33,6 +33,9 @@ pub enum Command {
     /// The paper's experiments: table, CSVs and plots
     #[command(after_help = EXIT_STATUS)]
     Paper(PaperCmd),
+    /// The contact experiments (force feedback on a table): table, CSVs
+    #[command(after_help = EXIT_STATUS)]
+    Contact(ContactCmd),
     /// Every combination of the sweep's values, in parallel; table on stdout and a CSV
     #[command(after_help = EXIT_STATUS)]
     Sweep(SweepCmd),
@@ -99,6 +102,19 @@ pub struct PaperCmd {
     #[arg(long, value_name = "FILE", default_value = "cosim/data/paper.json")]
     pub list: PathBuf,
     /// Where the table, CSVs and plots go
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct ContactCmd {
+    /// Run `cargo xtask dist` first (done anyway when an FMU is missing)
+    #[arg(long)]
+    pub build: bool,
+    /// The list of experiments
+    #[arg(long, value_name = "FILE", default_value = "cosim/data/contact.json")]
+    pub list: PathBuf,
+    /// Where the table and CSVs go
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
 }

@@ -6,6 +6,7 @@
 
 pub mod calibrate;
 pub mod component;
+pub mod contact;
 pub mod error;
 pub mod fmulog;
 pub mod metrics;

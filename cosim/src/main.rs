@@ -37,7 +37,7 @@ macro_rules! err {
 mod cli;
 
 use clap::Parser as _;
-use cli::{BenchCmd, CalibrateCmd, Cli, Command as Cmd, PaperCmd, RunCmd, SweepCmd};
+use cli::{BenchCmd, CalibrateCmd, Cli, Command as Cmd, ContactCmd, PaperCmd, RunCmd, SweepCmd};
 
 fn main() -> ExitCode {
     let args = match Cli::try_parse() {
@@ -52,6 +52,7 @@ fn main() -> ExitCode {
     let result = match &args.command {
         Cmd::Run(c) => cmd_run(c, &args.fmu_dir),
         Cmd::Paper(c) => cmd_paper(c, &args.fmu_dir),
+        Cmd::Contact(c) => cmd_contact(c, &args.fmu_dir),
         Cmd::Sweep(c) => cmd_sweep(c, &args.fmu_dir),
         Cmd::Bench(c) => cmd_bench(c, &args.fmu_dir),
         Cmd::Calibrate(c) => cmd_calibrate(c, &args.fmu_dir),
@@ -138,22 +139,52 @@ fn xtask_dist() -> Result<()> {
 }
 
 /// `paper`: every scenario of the list. Returns whether all pass.
-fn cmd_paper(args: &PaperCmd, fmu_dir: &Path) -> Result<bool> {
-    let list = &args.list;
+/// The scenarios of a list file, with their FMUs built first if asked or missing.
+fn list_scenarios(list: &Path, build: bool, fmu_dir: &Path) -> Result<Vec<Scenario>> {
     let files = paper::scenario_files(list)?;
     let scenarios: Vec<Scenario> = files.iter().map(|f| Scenario::load(f)).collect::<Result<_>>()?;
-    let missing = || -> Result<bool> {
-        for s in &scenarios {
-            let system = System::load(&s.system, fmu_dir);
-            if system.map(|sys| sys.components.iter().any(|c| !c.fmu.exists())).unwrap_or(true) {
-                return Ok(true);
-            }
-        }
-        Ok(false)
-    };
-    if args.build || missing()? {
+    let missing = scenarios.iter().any(|s| {
+        let system = System::load(&s.system, fmu_dir);
+        system.map(|sys| sys.components.iter().any(|c| !c.fmu.exists())).unwrap_or(true)
+    });
+    if build || missing {
         xtask_dist()?;
     }
+    Ok(scenarios)
+}
+
+/// `contact`: the contact experiments' table. Returns whether every run passes.
+fn cmd_contact(args: &ContactCmd, fmu_dir: &Path) -> Result<bool> {
+    let scenarios = list_scenarios(&args.list, args.build, fmu_dir)?;
+    let out = &args.out;
+    let (mut rows, mut all) = (Vec::new(), true);
+    for s in &scenarios {
+        let (trace, outcome) = paper::run(s, fmu_dir, true)?;
+        trace.write_csv(&out.join(format!("{}.csv", s.name)))?;
+        paper::write_plots(s, &trace, out)?;
+        let Some(c) = outcome.contact else {
+            return Err(Error::Spec(format!(
+                "scenario `{}` in {} has no contact metrics",
+                s.name,
+                args.list.display()
+            )));
+        };
+        all &= outcome.pass();
+        rows.push(cosim::contact::row(s, &c));
+    }
+    let text = cosim::contact::render(&rows);
+    outln!("\nContact with force feedback in co-simulation: the hand presses with 5 N; the table pushes");
+    outln!("back hand / Kf within 10 %, steady (standard deviation < 5 % of the mean), never left.\n");
+    out!("{text}");
+    let table_file = out.join("contact_table.txt");
+    std::fs::write(&table_file, &text).map_err(|e| Error::file(&table_file, e))?;
+    outln!("\nCSVs and this table are in {}/", out.display());
+    Ok(all)
+}
+
+fn cmd_paper(args: &PaperCmd, fmu_dir: &Path) -> Result<bool> {
+    let list = &args.list;
+    let scenarios = list_scenarios(list, args.build, fmu_dir)?;
     let out = &args.out;
     let docs = &args.docs;
     let doc_plots = paper::doc_plots(list)?;

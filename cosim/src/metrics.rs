@@ -99,6 +99,8 @@ pub struct Outcome {
     pub boundary: Option<Boundary>,
     /// If the scenario checks a fixture.
     pub fixture: Option<Fixture>,
+    /// If the scenario checks a contact.
+    pub contact: Option<crate::contact::Contact>,
 }
 
 impl Outcome {
@@ -107,6 +109,7 @@ impl Outcome {
         self.tracking.is_none_or(|t| t.pass)
             && self.boundary.is_none_or(|b| b.pass)
             && self.fixture.is_none_or(|f| f.pass)
+            && self.contact.is_none_or(|c| c.pass)
     }
 }
 
@@ -337,5 +340,9 @@ pub fn evaluate(trace: &Trace, scenario: &Scenario) -> Result<Outcome> {
         None => None,
         Some(f) => Some(fixture(trace, &Region::of(scenario)?, f)?),
     };
-    Ok(Outcome { tracking, boundary, fixture })
+    let contact = match &m.contact {
+        None => None,
+        Some(c) => Some(crate::contact::evaluate(trace, scenario, c)?),
+    };
+    Ok(Outcome { tracking, boundary, fixture, contact })
 }

@@ -73,6 +73,22 @@ pub struct FixtureSpec {
     pub progress: Option<f64>,
 }
 
+/// The contact criteria: the tool on the object `env[1]` of the Chula III, pressed by the
+/// hand (operator task 7).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// The steady window: from this time to the end of the run, s.
+    pub from: f64,
+    /// The contact force's mean is within this share of the hand's force over `Kf`.
+    pub tolerance: f64,
+    /// Its standard deviation is at most this share of its mean.
+    pub oscillation: f64,
+    /// The tool bounces no longer than this after its first touch, s (impact runs).
+    #[serde(default)]
+    pub bounce_within: Option<f64>,
+}
+
 /// Which metrics a scenario computes.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -86,6 +102,9 @@ pub struct MetricsSpec {
     /// Fixture criteria, if checked.
     #[serde(default)]
     pub fixture: Option<FixtureSpec>,
+    /// Contact criteria, if checked.
+    #[serde(default)]
+    pub contact: Option<ContactSpec>,
 }
 
 /// Plots a scenario asks for.

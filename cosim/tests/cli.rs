@@ -64,8 +64,9 @@ fn version_is_the_crate_version() {
 
 #[test]
 fn every_command_has_help_naming_its_options() {
-    let cases: [(&[&str], &[&str]); 6] = [
-        (&["--help"], &["run", "paper", "sweep", "bench", "--fmu-dir", "[default: dist]"]),
+    let cases: [(&[&str], &[&str]); 7] = [
+        (&["--help"], &["run", "paper", "contact", "sweep", "bench", "--fmu-dir", "[default: dist]"]),
+        (&["contact", "--help"], &["--build", "--list", "cosim/data/contact.json", "--out"]),
         (&["run", "--help"], &["--out", "--signals", "--system", "--init", "--stop", "--step", "--fmu-dir"]),
         (&["paper", "--help"], &["--build", "--docs", "--list", "cosim/data/paper.json", "--out"]),
         (&["sweep", "--help"], &["--jobs", "--out", "available cores"]),

@@ -33,7 +33,8 @@ fn every_paper_scenario_meets_the_papers_bounds() {
     for gp in [0.5, 1.0, 2.0, 3.0] {
         for mode in ["so3", "paper_zyz"] {
             let runs = list.iter().filter(|s| {
-                let row = paper::row(s, &cosim::Outcome { tracking: None, boundary: None, fixture: None });
+                let row =
+                    paper::row(s, &cosim::Outcome { tracking: None, boundary: None, fixture: None, contact: None });
                 s.metrics.tracking.is_some()
                     && s.metrics.boundary.is_none()
                     && row[2] == format!("{gp}")
@@ -239,4 +240,27 @@ fn the_ssp_package_wires_what_system_json_wires() {
     let t2 = Simulation::new(&from_json, &rec).unwrap().run(grid, &s.settings, Init::Propagate, &mut |_| {}).unwrap();
     assert_eq!(t1, t2);
     assert!(metrics::signals::X_SD.iter().all(|n| t1.index(n).is_some()));
+}
+
+#[test]
+fn in_the_contact_runs_the_controller_estimates_the_tables_force_through_the_wrist_sensor() {
+    // The chain chula3 ft.F/ft.M -> controller slave.ft.F/M -> force.estimate, through the FMUs
+    // and the system's wiring: on the soft table the estimate is the true contact force (the
+    // sensor's noise and counts, the payload's weight and inertia removed) to 0.2 N.
+    let dist = dist();
+    let files = paper::scenario_files(&root().join("cosim/data/contact.json")).unwrap();
+    assert_eq!(files.len(), 8, "{files:?}");
+    for f in &files {
+        let s = Scenario::load(f).unwrap();
+        let (trace, outcome) = paper::run(&s, &dist, false).unwrap();
+        let c = outcome.contact.expect("contact metrics");
+        assert!(c.first_touch.is_some() && c.force > 0.0 && c.peak.is_finite(), "{}: {c:?}", s.name);
+        if s.name == "contact_k1e3_gp1" {
+            let truth = trace.column("chula3.contact.F[3]").unwrap();
+            let estimate = trace.column("controller.force.estimate[3]").unwrap();
+            let from = truth.len() - 1000;
+            let mean = |v: &[f64]| v[from..].iter().sum::<f64>() / 1000.0;
+            assert!((mean(&truth) - mean(&estimate)).abs() < 0.2, "{} vs {}", mean(&truth), mean(&estimate));
+        }
+    }
 }

@@ -18,10 +18,13 @@ fn the_system_wires_the_design_loop() {
     assert_eq!(names, ["operator", "master_arm", "controller", "chula3"]);
     assert_eq!(s.components[2].fmu, Path::new("/fmus/teleop_controller.fmu"));
     // docs/interface.md: hand wrench 3 + 3, stick state 3 + 3 + 9 + 3, q/qd 6 + 6, torques 6 + 6,
-    // slave state 6 + 6 scalar connections; and the operator's deadman to the controller's enable.
-    assert_eq!(s.connections.len(), 6 + 18 + 12 + 12 + 12 + 1);
+    // slave state 6 + 6, wrist sensor 3 + 3 scalar connections; and the operator's deadman to
+    // the controller's enable.
+    assert_eq!(s.connections.len(), 6 + 18 + 12 + 12 + 12 + 6 + 1);
     let c = s.connections.iter().find(|c| c.to.variable == "master.q[6]").unwrap();
     assert_eq!((c.from.component.as_str(), c.from.variable.as_str()), ("master_arm", "q[6]"));
+    let c = s.connections.iter().find(|c| c.to.variable == "slave.ft.M[3]").unwrap();
+    assert_eq!((c.from.component.as_str(), c.from.variable.as_str()), ("chula3", "ft.M[3]"));
     let c = s.connections.iter().find(|c| c.to.variable == "enable").unwrap();
     assert_eq!((c.from.component.as_str(), c.from.variable.as_str()), ("operator", "deadman"));
 }

@@ -143,7 +143,13 @@ fn scenario(settings: &[(&str, cosim::Value)]) -> cosim::Scenario {
             .iter()
             .map(|(v, x)| cosim::Setting { component: "controller".into(), variable: (*v).into(), value: *x })
             .collect(),
-        metrics: cosim::scenario::MetricsSpec { settle: 0.5, tracking: Some(SPEC), boundary: None, fixture: None },
+        metrics: cosim::scenario::MetricsSpec {
+            settle: 0.5,
+            tracking: Some(SPEC),
+            boundary: None,
+            fixture: None,
+            contact: None,
+        },
         plots: Vec::new(),
     }
 }
@@ -220,4 +226,62 @@ fn true_pose_errors_map_the_stick_as_the_controller_does_in_both_modes() {
     let e = cosim::truth::errors(&plants(2.0, |_| 1.0), &s).unwrap();
     // Off by the missing turn, (G_p - G_r) 0.3 rad/s over 0.998 s (and the 0.01 rad tilt).
     assert!((e.rot[1000] - 0.3 * 0.998).abs() < 1e-3, "{}", e.rot[1000]);
+}
+
+/// A table pressed from 1 s on: the tool falls onto it at 0.1 m/s, bounces off for 50 ms at
+/// 1.1 s, then the force settles at 5 N + 0.1 sin(2 pi 10 t) (the hand 5 N).
+fn pressing(kf: f64) -> (Trace, cosim::Scenario) {
+    use cosim::contact::signals as c;
+    let tr = trace(3001, 1e-3, |t| {
+        let touching = t >= 1.0 && !(1.1..1.15).contains(&t);
+        let f = if touching { 5.0 / kf + 0.1 * (std::f64::consts::TAU * 10.0 * t).sin() } else { 0.0 };
+        let z = if t < 1.0 { 0.150 + 0.1 * (1.0 - t) } else { 0.150 };
+        vec![
+            (c::CONTACT_F[0], 0.3),
+            (c::CONTACT_F[1], 0.0),
+            (c::CONTACT_F[2], f),
+            (c::CONTACT, f64::from(u8::from(touching))),
+            (c::HAND_F[0], 0.0),
+            (c::HAND_F[1], 0.0),
+            (c::HAND_F[2], -5.0),
+            (c::TOOL[0], 0.4),
+            (c::TOOL[1], 0.0),
+            (c::TOOL[2], z),
+            (c::ENERGY, -1e-4 * (t - 2.0).max(0.0)),
+        ]
+    });
+    let mut s = scenario(&[("Kf", cosim::Value::Real(kf))]);
+    for (k, a) in [0.0, 0.0, 1.0].into_iter().enumerate() {
+        s.settings.push(cosim::Setting {
+            component: "chula3".into(),
+            variable: format!("env[1].axis[{}]", k + 1),
+            value: cosim::Value::Real(a),
+        });
+    }
+    (tr, s)
+}
+
+#[test]
+fn contact_metrics_are_the_closed_forms() {
+    let spec = cosim::scenario::ContactSpec { from: 2.0, tolerance: 0.1, oscillation: 0.05, bounce_within: Some(0.2) };
+    for kf in [1.0, 2.0] {
+        let (tr, s) = pressing(kf);
+        let c = cosim::contact::evaluate(&tr, &s, &spec).unwrap();
+        // Whole periods of the sine from 2 s: mean 5 / Kf, standard deviation 0.1 / sqrt 2.
+        assert!((c.force - 5.0 / kf).abs() < 1e-3, "{c:?}");
+        assert!((c.sd - 0.1 / 2f64.sqrt()).abs() < 1e-3, "{c:?}");
+        assert!((c.hand - 5.0).abs() < 1e-12 && c.kf == kf && c.error.abs() < 1e-3, "{c:?}");
+        assert_eq!(c.first_touch, Some(1.0));
+        assert!((c.impact_speed - 0.1).abs() < 1e-9, "{c:?}");
+        assert!((c.bouncing - 0.149).abs() < 1e-9, "{c:?}");
+        assert!((c.peak - (5.0 / kf + 0.1)).abs() < 1e-3 && c.off == 0.0, "{c:?}");
+        assert!((c.least_energy + 1e-4).abs() < 1e-9, "{c:?}");
+        assert!(c.pass, "{c:?}");
+    }
+    // Bouncing longer than allowed, or oscillating more: it fails.
+    let (tr, s) = pressing(1.0);
+    let strict = cosim::scenario::ContactSpec { bounce_within: Some(0.1), ..spec };
+    assert!(!cosim::contact::evaluate(&tr, &s, &strict).unwrap().pass);
+    let steady = cosim::scenario::ContactSpec { oscillation: 0.01, ..spec };
+    assert!(!cosim::contact::evaluate(&tr, &s, &steady).unwrap().pass);
 }
