@@ -3,8 +3,12 @@
 //! under `[package.metadata.fmu-examples]`, into `target/test-fmus/`.
 //!
 //! `cargo xtask docs [--check]`: builds the same FMU libraries and writes the interface
-//! contract `docs/interface.md` from them (see [`interface`]); `--check` only compares and
-//! exits with 1 when the file is not what would be written.
+//! contract `docs/interface.md` from them (see [`interface`]) and a copy of the arms' URDF
+//! models in `docs/urdf/`; `--check` only compares and exits with 1 when a file is not what
+//! would be written.
+//!
+//! `cargo xtask urdf`: writes the URDF models of both arms into `dist/urdf/` (see [`urdf`]);
+//! `dist` writes them too, beside the FMUs.
 //!
 //! FMU crates are found by `[package.metadata.fmu] model-identifier = "..."` in their
 //! Cargo.toml, so new crates need no change here. The XML and documentation come from the
@@ -15,6 +19,7 @@ mod discover;
 mod interface;
 mod library;
 mod ssp;
+mod urdf;
 mod xmlscan;
 
 use std::process::{Command, ExitCode};
@@ -22,11 +27,14 @@ use std::process::{Command, ExitCode};
 use discover::{FmuTarget, Kind};
 
 const USAGE: &str = concat!(
-    "usage: cargo xtask dist [--examples] | cargo xtask docs [--check]\n",
+    "usage: cargo xtask dist [--examples] | cargo xtask docs [--check] | cargo xtask urdf\n",
     "  dist        build every crate with [package.metadata.fmu] and write dist/<id>.fmu\n",
+    "              (and the arms' URDF models, dist/urdf/*.urdf)\n",
     "  --examples  also package [package.metadata.fmu-examples] into target/test-fmus/<id>.fmu\n",
-    "  docs        build the same crates and write docs/interface.md from their tables\n",
-    "  --check     write nothing; exit 1 when docs/interface.md is not current",
+    "  docs        build the same crates and write docs/interface.md from their tables, and\n",
+    "              docs/urdf/*.urdf\n",
+    "  --check     write nothing; exit 1 when docs/interface.md or docs/urdf/ is not current\n",
+    "  urdf        write the arms' URDF models, dist/urdf/*.urdf",
 );
 
 /// The closed loop's system file, relative to the workspace root.
@@ -39,6 +47,7 @@ fn main() -> ExitCode {
         ["dist", "--examples"] => ("dist", dist(true).map(|()| true)),
         ["docs"] => ("docs", docs(false)),
         ["docs", "--check"] => ("docs", docs(true)),
+        ["urdf"] => ("urdf", discover::workspace(&mut cargo()).and_then(|ws| write_urdf(&ws.root)).map(|()| true)),
         _ => {
             eprintln!("{USAGE}");
             return ExitCode::from(2);
@@ -60,6 +69,7 @@ fn cargo() -> Command {
 
 fn dist(examples: bool) -> Result<(), String> {
     let ws = discover::workspace(&mut cargo())?;
+    write_urdf(&ws.root)?;
     let mut targets: Vec<FmuTarget> = ws.targets.iter().filter(|t| examples || t.kind == Kind::Lib).cloned().collect();
     if !ws.targets.iter().any(|t| t.kind == Kind::Lib) {
         println!(
@@ -95,32 +105,53 @@ fn libraries(ws: &discover::Workspace) -> Vec<FmuTarget> {
     libs
 }
 
-/// Writes `docs/interface.md`, or with `check` tells whether it is current (`Ok(false)`: not).
+/// Writes `docs/interface.md` and `docs/urdf/`, or with `check` tells whether they are current
+/// (`Ok(false)`: not).
 fn docs(check: bool) -> Result<bool, String> {
     let ws = discover::workspace(&mut cargo())?;
     let libs = libraries(&ws);
     build(&libs)?;
-    let text = interface::generate(&ws.root, &interface::load(&libs, &ws.target_dir)?)?;
-    let out = ws.root.join(interface::OUTPUT);
-    if !check {
-        std::fs::write(&out, &text).map_err(|e| format!("{}: {e}", out.display()))?;
-        println!("xtask docs: wrote {}", out.display());
-        return Ok(true);
+    let mut files =
+        vec![(interface::OUTPUT.to_owned(), interface::generate(&ws.root, &interface::load(&libs, &ws.target_dir)?)?)];
+    files.extend(urdf::models().map(|(name, text)| (format!("{}/{name}", urdf::DOCS_DIR), text)));
+    let mut current = true;
+    for (path, text) in &files {
+        current &= if check { is_current(&ws, path, text)? } else { write(&ws.root, path, text).map(|()| true)? };
     }
-    let current = std::fs::read_to_string(&out).unwrap_or_default();
-    let Some(diff) = interface::first_difference(&current, &text) else {
-        println!("xtask docs: {} is current", interface::OUTPUT);
+    Ok(current)
+}
+
+/// Whether the file at `path` (relative to the root) is `text`; when not, says where they
+/// differ and writes `text` under the target directory for a diff.
+fn is_current(ws: &discover::Workspace, path: &str, text: &str) -> Result<bool, String> {
+    let current = std::fs::read_to_string(ws.root.join(path)).unwrap_or_default();
+    let Some(diff) = interface::first_difference(&current, text) else {
+        println!("xtask docs: {path} is current");
         return Ok(true);
     };
-    let fresh = ws.target_dir.join("interface.md");
-    std::fs::write(&fresh, &text).map_err(|e| format!("{}: {e}", fresh.display()))?;
+    let fresh = ws.target_dir.join("docs-check").join(path);
+    write(&ws.target_dir.join("docs-check"), path, text)?;
     eprintln!(
-        "xtask docs: {} is not what the tables give ({diff}); see `diff -u {} {}`, and run `cargo xtask docs`",
-        interface::OUTPUT,
-        interface::OUTPUT,
+        "xtask docs: {path} is not what would be generated ({diff}); see `diff -u {path} {}`, and run `cargo xtask docs`",
         fresh.display()
     );
     Ok(false)
+}
+
+/// Writes `text` to `path` under `root`, making its folder.
+fn write(root: &std::path::Path, path: &str, text: &str) -> Result<(), String> {
+    let out = root.join(path);
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    std::fs::write(&out, text).map_err(|e| format!("{}: {e}", out.display()))?;
+    println!("xtask: wrote {}", out.display());
+    Ok(())
+}
+
+/// `dist/urdf/*.urdf`, the arms' URDF models.
+fn write_urdf(root: &std::path::Path) -> Result<(), String> {
+    urdf::models().iter().try_for_each(|(name, text)| write(root, &format!("{}/{name}", urdf::DIST_DIR), text))
 }
 
 /// `dist/<system>.ssp` from the system file, once every FMU it names is in `dist/`.
