@@ -14,7 +14,7 @@ cargo build -p teleop-core --no-default-features
 # The FMUs first: Rust import tests and pytest load them from dist/ (and target/test-fmus/).
 echo "== cargo xtask dist --examples (every FMU into dist/, the layer's example FMU)"
 cargo xtask dist --examples
-echo "== cargo xtask docs --check (docs/interface.md is what the FMUs' tables give)"
+echo "== cargo xtask docs --check (docs/interface.md is what the FMUs' tables give, docs/urdf/ what the arms' data give)"
 cargo xtask docs --check
 echo "== cargo test"
 rm -f target/fuzz-report.txt
