@@ -126,6 +126,6 @@ fn fd_rig_frames_and_reports_unchanged() {
 }
 
 const EXPECTED_CLASSIC: [(u64, u64, u64); 2] =
-    [(1719, 0xf99677259fd0ee2a, 0x9aa6326f00ae07da), (1719, 0x8cc708f5bf44660b, 0x99ae9ba4598ffb6a)];
+    [(1719, 0xf99677259fd0ee2a, 0xb5bbc8bd6bed25ba), (1719, 0x8cc708f5bf44660b, 0x25ab60c9c30ce15e)];
 const EXPECTED_FD: [(u64, u64, u64); 2] =
-    [(3045, 0x2f672e9c29019144, 0xc8b5bc30de174312), (3051, 0x17c0e8b95eabc981, 0xc4d2043d78410f3d)];
+    [(3045, 0x2f672e9c29019144, 0x6af4f5cd71146798), (3051, 0x17c0e8b95eabc981, 0x41620c838a62bc6f)];

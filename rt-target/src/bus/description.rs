@@ -1,5 +1,6 @@
 //! The bus description: which CAN interfaces the rig has, which drive sits on which bus, how
-//! its PDOs are mapped and how drive units relate to joint SI units. Read from JSON
+//! its PDOs are mapped and how drive units relate to joint SI units; and, on one bus, the
+//! slave's wrist force/torque sensor (`ft_sensor`). Read from JSON
 //! (`rt-target/data/bus*.json`) and checked before anything touches a bus.
 
 use serde::Deserialize;
@@ -57,7 +58,49 @@ pub struct BusConfig {
     #[serde(default)]
     pub fd: Option<FdConfig>,
     /// The drives.
+    #[serde(default)]
     pub nodes: Vec<NodeConfig>,
+    /// The slave's wrist force/torque sensor, when it is on this bus.
+    #[serde(default)]
+    pub ft_sensor: Option<FtSensorConfig>,
+}
+
+/// The slave's wrist force/torque sensor: a CANopen node that streams its wrench as two TPDOs
+/// on every SYNC (layout: [`crate::canopen::profile::ft_sensor`]).
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FtSensorConfig {
+    /// CANopen node id, 1..=127, unique on its bus.
+    pub node_id: u8,
+    /// Counts per N of the force readings; when absent the master reads the sensor's own
+    /// (object 0x2100:1) at boot. When given, the sensor must agree.
+    #[serde(default)]
+    pub counts_per_newton: Option<u32>,
+    /// Counts per N·m of the moment readings (0x2100:2), as `counts_per_newton`.
+    #[serde(default)]
+    pub counts_per_newton_metre: Option<u32>,
+    /// Cycles without a complete reading (both TPDOs of one SYNC) after which the sensor is
+    /// lost: with force feedback on, a fault.
+    pub timeout_cycles: u32,
+    /// Producer heartbeat period of the sensor, ms (object 0x1017).
+    pub heartbeat_ms: u16,
+    /// The master reports the sensor silent after this long without a heartbeat, ms.
+    pub heartbeat_timeout_ms: u16,
+    /// Present when the sensor is emulated: what the emulated one differs in from the plant
+    /// model's sensor (`ft_sensor` of `plant-fmus/data/chula3_dynamics.json`).
+    #[serde(default)]
+    pub sim: Option<SimFtSensor>,
+}
+
+/// The emulated wrist sensor: the plant model's sensor (range, resolution, noise, low-pass,
+/// bias) with these changes.
+#[derive(Clone, Copy, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimFtSensor {
+    /// Offsets of the unloaded sensor, `[Fx, Fy, Fz]` N then `[Mx, My, Mz]` N·m, instead of
+    /// the model's.
+    #[serde(default)]
+    pub bias: Option<[f64; 6]>,
 }
 
 /// CAN FD settings of a bus.
@@ -234,6 +277,16 @@ impl BusDescription {
         BusDescription::from_json(&text).map_err(|e| DescriptionError(format!("{}: {}", path.display(), e.0)))
     }
 
+    /// The wrist sensor and the index of its bus, if the rig has one.
+    pub fn ft_sensor(&self) -> Option<(usize, &FtSensorConfig)> {
+        self.buses.iter().enumerate().find_map(|(i, b)| b.ft_sensor.as_ref().map(|s| (i, s)))
+    }
+
+    /// Every node id of every bus, drives and sensor.
+    pub fn node_ids(&self) -> Vec<u8> {
+        self.buses.iter().flat_map(BusConfig::node_ids).collect()
+    }
+
     /// True when every bus is `inproc`: the virtual rig in this process.
     pub fn all_in_process(&self) -> bool {
         self.buses.iter().all(|b| b.interface == "inproc")
@@ -269,6 +322,9 @@ impl BusDescription {
                 joints.push((n.arm, n.joint));
             }
         }
+        if self.buses.iter().filter(|b| b.ft_sensor.is_some()).count() > 1 {
+            return err("more than one ft_sensor: the slave has one wrist".into());
+        }
         Ok(())
     }
 }
@@ -284,6 +340,11 @@ impl BusConfig {
         self.fd.is_some_and(|fd| fd.data_bitrate > self.bitrate)
     }
 
+    /// The node ids on this bus: the drives, then the sensor.
+    pub fn node_ids(&self) -> impl Iterator<Item = u8> + '_ {
+        self.nodes.iter().map(|n| n.node_id).chain(self.ft_sensor.map(|s| s.node_id))
+    }
+
     fn validate(&self) -> Result<(), DescriptionError> {
         let e = |m: String| Err(DescriptionError(format!("bus `{}`: {m}", self.name)));
         if self.bitrate == 0 || self.bitrate > 1_000_000 {
@@ -294,8 +355,15 @@ impl BusConfig {
                 return e(format!("data bitrate {} below nominal or above 12 Mbit/s", fd.data_bitrate));
             }
         }
-        if self.nodes.is_empty() || self.nodes.len() > MAX_AXES {
-            return e(format!("{} nodes (1..={MAX_AXES} per bus)", self.nodes.len()));
+        let devices = self.nodes.len() + usize::from(self.ft_sensor.is_some());
+        if devices == 0 || devices > MAX_AXES {
+            return e(format!("{devices} nodes (1..={MAX_AXES} per bus, the sensor counted)"));
+        }
+        if let Some(s) = &self.ft_sensor {
+            if self.nodes.iter().any(|n| n.node_id == s.node_id) {
+                return e(format!("node id {} used twice (a drive and the ft_sensor)", s.node_id));
+            }
+            s.validate().map_err(|m| DescriptionError(format!("bus `{}`, ft_sensor {}: {m}", self.name, s.node_id)))?;
         }
         for (i, n) in self.nodes.iter().enumerate() {
             if self.nodes[..i].iter().any(|m| m.node_id == n.node_id) {
@@ -303,6 +371,29 @@ impl BusConfig {
             }
             n.validate(self.is_fd())
                 .map_err(|m| DescriptionError(format!("bus `{}`, node {}: {m}", self.name, n.node_id)))?;
+        }
+        Ok(())
+    }
+}
+
+impl FtSensorConfig {
+    fn validate(&self) -> Result<(), String> {
+        if !(1..=127).contains(&self.node_id) {
+            return Err("node id outside 1..=127".into());
+        }
+        if self.counts_per_newton == Some(0) || self.counts_per_newton_metre == Some(0) {
+            return Err("counts_per_newton and counts_per_newton_metre must be positive".into());
+        }
+        if self.timeout_cycles == 0 {
+            return Err("timeout_cycles must be positive".into());
+        }
+        if self.heartbeat_ms == 0 || self.heartbeat_timeout_ms <= self.heartbeat_ms {
+            return Err("heartbeat_timeout_ms must exceed a non-zero heartbeat_ms".into());
+        }
+        if let Some(b) = self.sim.and_then(|s| s.bias) {
+            if !b.iter().all(|x| x.is_finite()) {
+                return Err("sim.bias must be finite".into());
+            }
         }
         Ok(())
     }

@@ -35,9 +35,9 @@
 //!
 //! # Per cycle
 //!
-//! One SYNC (classic, no counter), every RPDO and every TPDO of every node (FD frames on an FD
-//! bus), and each node's heartbeat (classic, 1 byte) once per heartbeat period, pro rata.
-//! SDO, NMT and EMCY are acyclic and not counted.
+//! One SYNC (classic, no counter), every RPDO and every TPDO of every node, the wrist sensor's
+//! included (FD frames on an FD bus), and each node's heartbeat (classic, 1 byte) once per
+//! heartbeat period, pro rata. SDO, NMT and EMCY are acyclic and not counted.
 
 use super::description::{BusConfig, BusDescription};
 use super::frame::fd_padded_len;
@@ -140,6 +140,13 @@ pub fn bus_load(bus: &BusConfig, cycle_hz: f64) -> BusLoad {
             pdo_s += frame_time(bus, bytes(objs), fd);
         }
         hb_per_s += 1000.0 / f64::from(node.heartbeat_ms);
+    }
+    if let Some(s) = &bus.ft_sensor {
+        for objs in crate::canopen::profile::ft_sensor::TPDOS {
+            tpdo += 1;
+            pdo_s += frame_time(bus, objs.iter().map(|o| usize::from(o.bits()) / 8).sum(), fd);
+        }
+        hb_per_s += 1000.0 / f64::from(s.heartbeat_ms);
     }
     let sync_s = frame_time(bus, 0, false);
     let hb_s = hb_per_s * cycle * frame_time(bus, 1, false);

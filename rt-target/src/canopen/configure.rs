@@ -1,11 +1,11 @@
-//! The SDO configuration a master writes to each drive at boot, derived from the bus
-//! description: the drive profile's identity checks, SYNC and cycle, every PDO (by the CiA 301
+//! The SDO configuration a master writes to each node at boot, derived from the bus
+//! description: the device profile's identity checks, SYNC and cycle, every PDO (by the CiA 301
 //! procedure: invalidate, clear mapping, write entries, set count, set transmission type,
 //! validate), the profile's parameters (mode, limits, quick stop option), heartbeat, the
 //! profile's read-backs.
 
 use super::cob;
-use super::od;
+use super::od::{self, PdoObject};
 use super::pdo::MAX_PDOS;
 use super::profile::ProfileSteps;
 use crate::bus::description::NodeConfig;
@@ -40,6 +40,39 @@ pub enum Step {
         /// What the object is, for the error message.
         what: &'static str,
     },
+    /// SDO upload of a value the node's profile takes ([`super::profile::DriveProfile::on_upload`]).
+    Read {
+        /// Index.
+        index: u16,
+        /// Sub-index.
+        sub: u8,
+        /// What the object is, for the error message.
+        what: &'static str,
+    },
+}
+
+/// What the CiA 301 part of a node's configuration needs: its id, its PDOs, its heartbeat.
+pub struct Plan<'a> {
+    /// Node id.
+    pub node_id: u8,
+    /// Objects of each RPDO, in order.
+    pub rpdo: Vec<&'a [PdoObject]>,
+    /// Objects of each TPDO, in order.
+    pub tpdo: Vec<&'a [PdoObject]>,
+    /// Producer heartbeat period, ms.
+    pub heartbeat_ms: u16,
+}
+
+impl Plan<'_> {
+    /// The plan of a drive of the description.
+    pub fn of_drive(node: &NodeConfig) -> Plan<'_> {
+        Plan {
+            node_id: node.node_id,
+            rpdo: node.rpdo.iter().map(Vec::as_slice).collect(),
+            tpdo: node.tpdo.iter().map(Vec::as_slice).collect(),
+            heartbeat_ms: node.heartbeat_ms,
+        }
+    }
 }
 
 fn w(index: u16, sub: u8, value: u32, len: u8) -> Step {
@@ -47,8 +80,8 @@ fn w(index: u16, sub: u8, value: u32, len: u8) -> Step {
 }
 
 /// The configuration script of `node` for SYNC COB-ID `sync_cob` and cycle `cycle_us`, around
-/// the steps of its drive profile.
-pub fn script(node: &NodeConfig, profile: ProfileSteps, sync_cob: u16, cycle_us: u32) -> Vec<Step> {
+/// the steps of its device profile.
+pub fn script(node: &Plan, profile: ProfileSteps, sync_cob: u16, cycle_us: u32) -> Vec<Step> {
     let id = node.node_id;
     let mut s = profile.identity;
     s.extend([w(od::SYNC_COB_ID, 0, u32::from(sync_cob), 4), w(od::COMM_CYCLE_PERIOD, 0, cycle_us, 4)]);

@@ -198,6 +198,19 @@ pub enum BootError {
         /// Value read (masked).
         found: u32,
     },
+    /// A value the node's profile reads at boot is one it cannot use (a zero scale).
+    Unusable {
+        /// Node.
+        node: u8,
+        /// Object index.
+        index: u16,
+        /// Sub-index.
+        sub: u8,
+        /// What the object is.
+        what: &'static str,
+        /// Value read.
+        found: u32,
+    },
     /// These drives did not reach "operation enabled" in time.
     NotEnabled(NodeSet),
     /// The bus refused a frame.
@@ -211,6 +224,9 @@ impl core::fmt::Display for BootError {
             BootError::Sdo { node, index, sub, error } => write!(f, "node {node}: SDO {index:04X}:{sub:02X} {error}"),
             BootError::Mismatch { node, index, what, expected, found } => {
                 write!(f, "node {node}: {what} ({index:04X}) is {found:#x}, the bus description says {expected:#x}")
+            }
+            BootError::Unusable { node, index, sub, what, found } => {
+                write!(f, "node {node}: {what} ({index:04X}:{sub:02X}) reads {found}, which cannot be used")
             }
             BootError::NotEnabled(s) => write!(f, "drive(s) {s} did not reach operation enabled"),
             BootError::Bus(e) => write!(f, "bus: {e}"),

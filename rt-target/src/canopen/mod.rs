@@ -1,7 +1,7 @@
 //! CANopen: the CiA 301 services this rig uses (NMT, SYNC, heartbeat, expedited SDO, PDO,
 //! EMCY), the CiA 402 state machine, unit conversion, the master (split by job: node
-//! configuration, boot, cyclic exchange, health) and the drive profiles it drives the
-//! application objects with (CiA 402 today).
+//! configuration, boot, cyclic exchange, health) and the device profiles it drives the
+//! application objects with (CiA 402 drives, the wrist force/torque sensor).
 
 pub mod cia402;
 pub mod cob;

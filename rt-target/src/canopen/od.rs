@@ -1,5 +1,6 @@
-//! Object dictionary indices as CiA 301 (communication) and CiA 402 (drives) define them, and
-//! the process-data objects this rig maps into PDOs.
+//! Object dictionary indices as CiA 301 (communication) and CiA 402 (drives) define them, those
+//! of the wrist force/torque sensor ([`crate::canopen::profile::ft_sensor`]), and the
+//! process-data objects this rig maps into PDOs.
 
 use serde::Deserialize;
 
@@ -51,6 +52,13 @@ pub const TORQUE_ACTUAL: u16 = 0x6077;
 pub const TARGET_POSITION: u16 = 0x607A;
 /// Software position limit (sub 1 min, sub 2 max), increments.
 pub const SOFTWARE_POSITION_LIMIT: u16 = 0x607D;
+/// The wrist sensor's status per group (sub 1 forces, sub 2 moments), u8 (CiA 404 "AI status").
+pub const FT_STATUS: u16 = 0x6150;
+/// The wrist sensor's readings in counts (sub 1-3 Fx, Fy, Fz; sub 4-6 Mx, My, Mz), i16
+/// (CiA 404 "AI input process value").
+pub const FT_VALUE: u16 = 0x7130;
+/// The wrist sensor's scale (manufacturer area): sub 1 counts per N, sub 2 counts per N·m, u32.
+pub const FT_SCALE: u16 = 0x2100;
 
 /// Which way a process-data object travels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -82,11 +90,27 @@ pub enum PdoObject {
     TorqueActual,
     /// 0x6061, i8.
     ModesDisplay,
+    /// 0x7130:1, i16: the wrist sensor's Fx in counts.
+    ForceX,
+    /// 0x7130:2, i16.
+    ForceY,
+    /// 0x7130:3, i16.
+    ForceZ,
+    /// 0x7130:4, i16: the wrist sensor's Mx in counts.
+    MomentX,
+    /// 0x7130:5, i16.
+    MomentY,
+    /// 0x7130:6, i16.
+    MomentZ,
+    /// 0x6150:1, u8: the status of the force readings.
+    ForceStatus,
+    /// 0x6150:2, u8: the status of the moment readings.
+    MomentStatus,
 }
 
 impl PdoObject {
     /// Every mappable object.
-    pub const ALL: [PdoObject; 8] = [
+    pub const ALL: [PdoObject; 16] = [
         PdoObject::Controlword,
         PdoObject::TargetTorque,
         PdoObject::TargetPosition,
@@ -95,6 +119,24 @@ impl PdoObject {
         PdoObject::VelocityActual,
         PdoObject::TorqueActual,
         PdoObject::ModesDisplay,
+        PdoObject::ForceX,
+        PdoObject::ForceY,
+        PdoObject::ForceZ,
+        PdoObject::MomentX,
+        PdoObject::MomentY,
+        PdoObject::MomentZ,
+        PdoObject::ForceStatus,
+        PdoObject::MomentStatus,
+    ];
+
+    /// The wrench's six readings, in `[Fx, Fy, Fz, Mx, My, Mz]` order.
+    pub const WRENCH: [PdoObject; 6] = [
+        PdoObject::ForceX,
+        PdoObject::ForceY,
+        PdoObject::ForceZ,
+        PdoObject::MomentX,
+        PdoObject::MomentY,
+        PdoObject::MomentZ,
     ];
 
     /// Object dictionary index.
@@ -108,6 +150,26 @@ impl PdoObject {
             PdoObject::VelocityActual => VELOCITY_ACTUAL,
             PdoObject::TorqueActual => TORQUE_ACTUAL,
             PdoObject::ModesDisplay => MODES_DISPLAY,
+            PdoObject::ForceX
+            | PdoObject::ForceY
+            | PdoObject::ForceZ
+            | PdoObject::MomentX
+            | PdoObject::MomentY
+            | PdoObject::MomentZ => FT_VALUE,
+            PdoObject::ForceStatus | PdoObject::MomentStatus => FT_STATUS,
+        }
+    }
+
+    /// Sub-index (0 for the drives' objects, the channel for the sensor's).
+    pub fn sub(self) -> u8 {
+        match self {
+            PdoObject::ForceX | PdoObject::ForceStatus => 1,
+            PdoObject::ForceY | PdoObject::MomentStatus => 2,
+            PdoObject::ForceZ => 3,
+            PdoObject::MomentX => 4,
+            PdoObject::MomentY => 5,
+            PdoObject::MomentZ => 6,
+            _ => 0,
         }
     }
 
@@ -116,13 +178,22 @@ impl PdoObject {
         match self {
             PdoObject::Controlword | PdoObject::Statusword | PdoObject::TargetTorque | PdoObject::TorqueActual => 16,
             PdoObject::TargetPosition | PdoObject::PositionActual | PdoObject::VelocityActual => 32,
-            PdoObject::ModesDisplay => 8,
+            PdoObject::ModesDisplay | PdoObject::ForceStatus | PdoObject::MomentStatus => 8,
+            PdoObject::ForceX
+            | PdoObject::ForceY
+            | PdoObject::ForceZ
+            | PdoObject::MomentX
+            | PdoObject::MomentY
+            | PdoObject::MomentZ => 16,
         }
     }
 
     /// True for signed integer types (sign-extended when unpacked).
     pub fn signed(self) -> bool {
-        !matches!(self, PdoObject::Controlword | PdoObject::Statusword)
+        !matches!(
+            self,
+            PdoObject::Controlword | PdoObject::Statusword | PdoObject::ForceStatus | PdoObject::MomentStatus
+        )
     }
 
     /// Which PDO kind may carry it.
@@ -133,10 +204,9 @@ impl PdoObject {
         }
     }
 
-    /// The CiA 301 mapping entry `index << 16 | subindex << 8 | bit length` (all these objects
-    /// live at sub-index 0).
+    /// The CiA 301 mapping entry `index << 16 | subindex << 8 | bit length`.
     pub fn mapping_entry(self) -> u32 {
-        u32::from(self.index()) << 16 | u32::from(self.bits())
+        u32::from(self.index()) << 16 | u32::from(self.sub()) << 8 | u32::from(self.bits())
     }
 
     /// The object a mapping entry names, if it is one of ours.

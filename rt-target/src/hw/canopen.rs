@@ -3,7 +3,7 @@
 //! the start of every read, so master and drives can share one thread and one clock.
 
 use super::faulty::FaultyBus;
-use super::{ArmFeedback, Hardware, HwCommands, HwFeedback, HwHealth};
+use super::{ArmFeedback, FtFeedback, Hardware, HwCommands, HwFeedback, HwHealth};
 use crate::bus::description::{Arm, BusDescription, PerArm};
 use crate::bus::CanBus;
 use crate::canopen::cia402::DriveState;
@@ -38,6 +38,8 @@ pub struct CanopenHardware<B> {
     links: Vec<Link<B>>,
     /// `map[arm][joint - 1]` = (bus, axis index on it).
     map: PerArm<[(u8, u8); 6]>,
+    /// The bus of the wrist sensor, with its node id.
+    ft: Option<(usize, u8)>,
     boot: Boot,
     boot_requested: bool,
     boot_error: Option<crate::canopen::BootError>,
@@ -79,6 +81,7 @@ impl<B: CanBus> CanopenHardware<B> {
         Ok(CanopenHardware {
             links,
             map,
+            ft: desc.ft_sensor().map(|(bus, s)| (bus, s.node_id)),
             boot: Boot::Needed,
             boot_requested: false,
             boot_error: None,
@@ -129,6 +132,18 @@ impl<B: CanBus> CanopenHardware<B> {
         }
     }
 
+    fn fill_ft(&self, out: &mut FtFeedback) {
+        let Some((bus, node)) = self.ft else {
+            *out = FtFeedback::default();
+            return;
+        };
+        let w = self.links[bus].feedback.wrench.unwrap_or_default();
+        (out.present, out.node, out.fresh) = (true, node, w.fresh);
+        if let Some(r) = w.reading.filter(|r| r.complete) {
+            (out.wrench, out.saturated) = (r.wrench, r.saturated);
+        }
+    }
+
     fn fill(&self, arm: Arm, out: &mut ArmFeedback) {
         for j in 0..6 {
             let (b, i) = self.map[arm][j];
@@ -162,6 +177,7 @@ impl<B: CanBus> Hardware for CanopenHardware<B> {
             h.booting = self.boot == Boot::Running;
             fb.master.fresh = [false; 6];
             fb.slave.fresh = [false; 6];
+            fb.ft.fresh = false;
             fb.health = h;
             return;
         }
@@ -194,6 +210,7 @@ impl<B: CanBus> Hardware for CanopenHardware<B> {
         (h.silent, h.faulted, h.nmt_problem) = (silent, faulted, nmt);
         self.fill(Arm::Master, &mut fb.master);
         self.fill(Arm::Slave, &mut fb.slave);
+        self.fill_ft(&mut fb.ft);
         fb.health = h;
     }
 

@@ -56,6 +56,22 @@ pub struct HwHealth {
     pub rx_lost: u64,
 }
 
+/// The slave's wrist force/torque sensor this cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FtFeedback {
+    /// The rig has one (the bus description puts it on a bus).
+    pub present: bool,
+    /// Its node id.
+    pub node: u8,
+    /// `[Fx, Fy, Fz, Mx, My, Mz]`, sensor frame, N and N·m: the last complete reading (zero
+    /// before the first).
+    pub wrench: [f64; 6],
+    /// A complete reading arrived this cycle.
+    pub fresh: bool,
+    /// The last reading is clipped at the sensor's range.
+    pub saturated: bool,
+}
+
 /// Feedback of both arms and the health of what carries it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HwFeedback {
@@ -63,6 +79,8 @@ pub struct HwFeedback {
     pub master: ArmFeedback,
     /// The slave arm (actuator angles).
     pub slave: ArmFeedback,
+    /// The slave's wrist sensor.
+    pub ft: FtFeedback,
     /// Drives and buses.
     pub health: HwHealth,
 }

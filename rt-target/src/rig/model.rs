@@ -14,6 +14,10 @@ pub trait JointModel: Send {
     /// One step of `dt` under the drives' torques `tau`; false when the model refused it (a
     /// non-finite result), its state then kept.
     fn advance_by(&mut self, tau: &[f64; 6], dt: f64) -> bool;
+    /// The wrench on its wrist sensor ([`ArmPlant::wrist_wrench`]); `None` without one.
+    fn wrist_wrench(&self, _tau: &[f64; 6], _at_rest: bool) -> Option<[f64; 6]> {
+        None
+    }
 }
 
 /// A plant model behind the drives of one arm.
@@ -51,5 +55,8 @@ impl<M: JointModel> ArmPlant for ModelArm<M> {
     }
     fn failed_steps(&self) -> u64 {
         self.failed
+    }
+    fn wrist_wrench(&self, tau: &[f64; 6], at_rest: bool) -> Option<[f64; 6]> {
+        self.model.wrist_wrench(tau, at_rest)
     }
 }

@@ -20,6 +20,12 @@ pub trait ArmPlant: Send {
     fn set_state(&mut self, q: &[f64; 6], qd: &[f64; 6]);
     /// Steps the model refused so far.
     fn failed_steps(&self) -> u64;
+    /// The wrench the tool side applies to a wrist force/torque sensor (sensor frame, `[F; M]`,
+    /// N and N·m) under the drives' torques `drive_torque` held, or with the arm held at rest
+    /// when `at_rest` (a brake engaged); `None` for an arm without one.
+    fn wrist_wrench(&self, _drive_torque: &[f64; 6], _at_rest: bool) -> Option<[f64; 6]> {
+        None
+    }
 }
 
 impl<P: ArmPlant + ?Sized> ArmPlant for Box<P> {
@@ -37,6 +43,9 @@ impl<P: ArmPlant + ?Sized> ArmPlant for Box<P> {
     }
     fn failed_steps(&self) -> u64 {
         (**self).failed_steps()
+    }
+    fn wrist_wrench(&self, drive_torque: &[f64; 6], at_rest: bool) -> Option<[f64; 6]> {
+        (**self).wrist_wrench(drive_torque, at_rest)
     }
 }
 
@@ -110,13 +119,15 @@ pub struct ArmLink<P> {
     steps: u64,
     /// Where each braked axis was when its brake engaged (the brake holds it there).
     locked: [Option<f64>; 6],
+    /// The drives' torques of the last step.
+    tau: [f64; 6],
 }
 
 impl<P: ArmPlant> ArmLink<P> {
     /// `plant`, stepped by `dt` (the SYNC period) per cycle.
     pub fn new(plant: P, dt: f64) -> ArmLink<P> {
         let cells: Arc<[JointCell; 6]> = Arc::new(Default::default());
-        let link = ArmLink { plant, cells, dt, steps: 0, locked: [None; 6] };
+        let link = ArmLink { plant, cells, dt, steps: 0, locked: [None; 6], tau: [0.0; 6] };
         link.publish();
         link
     }
@@ -151,6 +162,7 @@ impl<P: ArmPlant> ArmLink<P> {
             return false;
         }
         let tau = self.cells.each_ref().map(|c| load(&c.torque));
+        self.tau = tau;
         let q_now = self.plant.q();
         for (j, c) in self.cells.iter().enumerate() {
             let braked = c.braked.load(Ordering::Relaxed);
@@ -184,6 +196,12 @@ impl<P: ArmPlant> ArmLink<P> {
     /// The plant.
     pub fn plant(&self) -> &P {
         &self.plant
+    }
+
+    /// The wrench on the arm's wrist sensor after the last step ([`ArmPlant::wrist_wrench`]):
+    /// with a brake engaged the arm is taken at rest.
+    pub fn wrist_wrench(&self) -> Option<[f64; 6]> {
+        self.plant.wrist_wrench(&self.tau, self.locked.iter().any(Option::is_some))
     }
 
     /// Plant steps taken (SYNCs served, braked or not).

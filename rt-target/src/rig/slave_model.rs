@@ -20,6 +20,12 @@ impl JointModel for Chula3Plant {
     fn advance_by(&mut self, tau: &[f64; 6], dt: f64) -> bool {
         self.advance(tau, dt).is_ok()
     }
+    fn wrist_wrench(&self, tau: &[f64; 6], at_rest: bool) -> Option<[f64; 6]> {
+        // At rest the drives' torques are not what holds the arm (its brakes are): the
+        // torques that hold it still give the static wrench, the payload's weight.
+        let held = if at_rest { self.holding_torques(&self.state().q) } else { *tau };
+        Some(Chula3Plant::wrist_wrench(self, &held))
+    }
 }
 
 impl ModelArm<Chula3Plant> {

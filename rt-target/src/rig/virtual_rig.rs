@@ -1,11 +1,12 @@
 //! The drive side of the virtual rig: per bus a rack of emulated drives whose axes are joints
 //! of the two arm plants; stepped once per cycle (as a [`Peer`] of the master's hardware in one
-//! process, or on its own in `teleop-rt emulate`).
+//! process, or on its own in `teleop-rt emulate`); the wrist sensor, when the description has
+//! one, measures the slave plant's wrist wrench.
 
 use super::plant::{ArmLink, ArmPlant, PlantAxis};
 use crate::bus::description::{Arm, BusDescription};
 use crate::bus::CanBus;
-use crate::emulator::{DriveEmulator, DriveRack};
+use crate::emulator::{DriveEmulator, DriveRack, FtSensorEmulator};
 use crate::hw::canopen::Peer;
 
 /// Emulated drives on every bus of a description, moving two arm plants.
@@ -37,7 +38,7 @@ impl<B: CanBus> VirtualRig<B> {
                 let link = if n.arm == Arm::Master { &master } else { &slave };
                 drives.push(DriveEmulator::new(n, cfg, link.axis(n.joint, &sim), &sim));
             }
-            racks.push((DriveRack::new(drives), bus));
+            racks.push((DriveRack::new(drives).with_ft_sensor(FtSensorEmulator::emulating(cfg)?), bus));
         }
         Ok(VirtualRig { racks, master, slave })
     }
@@ -48,7 +49,23 @@ impl<B: CanBus> VirtualRig<B> {
             rack.poll(bus, now_us);
         }
         self.master.service();
-        self.slave.service();
+        let stepped = self.slave.service();
+        // The sensor measures the slave as it is after its step (as the drives' positions are).
+        if stepped && self.ft_sensor().is_some() {
+            if let (Some(w), Some(s)) = (self.slave.wrist_wrench(), self.ft_sensor_mut()) {
+                s.set_load(w);
+            }
+        }
+    }
+
+    /// The emulated wrist sensor, if the description has one.
+    pub fn ft_sensor(&self) -> Option<&FtSensorEmulator> {
+        self.racks.iter().find_map(|(r, _)| r.ft_sensor())
+    }
+
+    /// The emulated wrist sensor, mutably (a push on the tool, silence).
+    pub fn ft_sensor_mut(&mut self) -> Option<&mut FtSensorEmulator> {
+        self.racks.iter_mut().find_map(|(r, _)| r.ft_sensor_mut())
     }
 
     /// The master arm's plant and link.

@@ -61,6 +61,9 @@ pub struct InjectionRecord {
     pub cycle: u64,
     /// Whether the rig was running (aligned or enabled) then: only then is a safe stop owed.
     pub supervised: bool,
+    /// Whether the injection owes a safe stop while the rig runs (a silence of the wrist
+    /// sensor owes none when force feedback does not rely on it).
+    pub owed: bool,
     /// Cycles from it to the first safe stop after it, for an injection that owes one.
     pub reaction_cycles: Option<u64>,
 }
@@ -99,6 +102,8 @@ pub struct Teleop<H> {
     controller: Controller,
     sm: StateMachine,
     safety: SafetyMonitor,
+    /// The wrist sensor's node when force feedback does not rely on it (its loss is no fault).
+    unwatched_ft_node: Option<u8>,
     slave_stop: SlaveStop,
     hold_gains: [PidGains; 6],
     trusted: TrustedFeedback,
@@ -153,10 +158,13 @@ impl<H: Hardware> Teleop<H> {
             super::ranges::RUN_TIME_S.check(&format!("the time of `{i}`"), *t)?;
             i.check(desc)?;
         }
-        if controller.params().force_feedback.mode != teleop_core::force::FeedbackMode::Off {
-            // The bus has no wrist sensor yet: force feedback would reflect a zero reading.
-            return Err("controller: force feedback needs a wrist force/torque sensor on the bus, which this rig's \
-                        bus description has none of: set force_feedback.mode to 0"
+        let force_feedback = controller.params().force_feedback.mode != teleop_core::force::FeedbackMode::Off;
+        if force_feedback && desc.ft_sensor().is_none() {
+            // Force feedback would reflect a zero reading.
+            return Err("controller: force feedback needs the slave's wrist force/torque sensor, and the bus \
+                        description has none: add an `ft_sensor` (node_id, timeout_cycles, heartbeat_ms, \
+                        heartbeat_timeout_ms) to one of its buses, as data/bus-ft.json does, or set \
+                        force_feedback.mode to 0"
                 .into());
         }
         let period = 1.0 / rate;
@@ -178,7 +186,12 @@ impl<H: Hardware> Teleop<H> {
             hw,
             controller,
             sm: StateMachine::new(),
-            safety: SafetyMonitor::new(cfg.safety, desc),
+            safety: if force_feedback {
+                SafetyMonitor::new(cfg.safety, desc).watching_ft_sensor(desc)
+            } else {
+                SafetyMonitor::new(cfg.safety, desc)
+            },
+            unwatched_ft_node: desc.ft_sensor().map(|(_, s)| s.node_id).filter(|_| !force_feedback),
             slave_stop: cfg.safety.slave_stop,
             hold_gains,
             trusted: TrustedFeedback::default(),
@@ -295,11 +308,13 @@ impl<H: Hardware> Teleop<H> {
         let n = self.record.injections_total;
         self.record.injections_total += 1;
         let supervised = matches!(self.sm.state(), TeleopState::Aligned | TeleopState::Enabled);
-        let rec = InjectionRecord { injection: i, cycle: self.cycle, supervised, reaction_cycles: None };
+        let unwatched = matches!(i, Injection::Silence(node) if Some(node) == self.unwatched_ft_node);
+        let owed = i.owes_safe_stop(&self.safety_settings) && !unwatched;
+        let rec = InjectionRecord { injection: i, cycle: self.cycle, supervised, owed, reaction_cycles: None };
         if let Some(slot) = self.record.injections.get_mut(n as usize) {
             *slot = Some(rec);
         }
-        if supervised && i.owes_safe_stop(&self.safety_settings) {
+        if supervised && owed {
             // A full list (16 injections and no stop) forgets the oldest.
             let slot = self.pending.iter().position(Option::is_none).unwrap_or(0);
             self.pending[slot] = Some((n, i, self.cycle));
@@ -489,8 +504,11 @@ impl<H: Hardware> CycleTask for Teleop<H> {
             slave_thetad: self.qd.slave,
             enable,
             clutch,
-            // No wrist sensor on the bus (force feedback is refused at start).
-            slave_ft: [0.0; 6],
+            // The last complete reading (zero without a sensor): held while the sensor is late
+            // within its timeout; past it, or clipped, the safety monitor stops the rig (master
+            // torques zero, the slave held or quick-stopped), so no stale or clipped force is
+            // reflected beyond that.
+            slave_ft: self.fb.ft.wrench,
         };
         self.out = self.controller.step(&tick);
         self.cmd = HwCommands {

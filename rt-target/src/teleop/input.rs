@@ -117,7 +117,7 @@ impl Injection {
     /// Refuses an injection naming a node or a bus that `desc` does not have (or an identifier
     /// that is no CAN identifier), with a message saying what there is.
     pub fn check(&self, desc: &BusDescription) -> Result<(), String> {
-        let nodes: Vec<u8> = desc.buses.iter().flat_map(|b| b.nodes.iter().map(|n| n.node_id)).collect();
+        let nodes = desc.node_ids();
         let node_ok = |n: u8| {
             if nodes.contains(&n) {
                 Ok(())

@@ -39,6 +39,11 @@ pub enum FaultKind {
     FollowingError,
     /// Too many missed deadlines in a row.
     Overruns,
+    /// With force feedback on: no complete reading from the wrist sensor for its timeout (or
+    /// its heartbeat or NMT state lost).
+    FtSensorLost,
+    /// With force feedback on: the wrist sensor's reading is clipped at its range.
+    FtSaturated,
 }
 
 impl FaultKind {
@@ -59,15 +64,23 @@ impl FaultKind {
             FaultKind::TorqueLimit => "torque_limit",
             FaultKind::FollowingError => "following_error",
             FaultKind::Overruns => "overruns",
+            FaultKind::FtSensorLost => "ft_sensor_lost",
+            FaultKind::FtSaturated => "ft_saturated",
         }
     }
 
     /// True when the slave's feedback can still be trusted, so that it may hold position
-    /// instead of quick-stopping.
+    /// instead of quick-stopping. A lost or clipped wrist sensor leaves the joints' feedback
+    /// as it was.
     pub fn feedback_trusted(self) -> bool {
         matches!(
             self,
-            FaultKind::PositionLimit | FaultKind::VelocityLimit | FaultKind::TorqueLimit | FaultKind::FollowingError
+            FaultKind::PositionLimit
+                | FaultKind::VelocityLimit
+                | FaultKind::TorqueLimit
+                | FaultKind::FollowingError
+                | FaultKind::FtSensorLost
+                | FaultKind::FtSaturated
         )
     }
 }
@@ -117,10 +130,31 @@ impl core::fmt::Display for Fault {
             FaultKind::DriveFault => write!(f, " EMCY {:04X}", self.code)?,
             FaultKind::BusOff => write!(f, " bus {}", self.code)?,
             FaultKind::BootFailed | FaultKind::EnableTimeout | FaultKind::NmtLost | FaultKind::DriveNotEnabled => {}
-            FaultKind::HeartbeatLost => {}
+            FaultKind::HeartbeatLost | FaultKind::FtSaturated => {}
             _ => write!(f, ": {:.6} beyond {:.6}", self.value, self.limit)?,
         }
         write!(f, " at cycle {}", self.cycle)
+    }
+}
+
+impl SafetyMonitor {
+    /// The wrist sensor's faults, when watched: silent past its timeout (counted as the drives'
+    /// feedback is), its heartbeat or NMT state lost, or (while the rig runs) clipped.
+    fn check_ft_sensor(&mut self, fb: &HwFeedback, live: bool, cycle: u64) -> Option<Fault> {
+        let timeout = self.ft_timeout?;
+        let (ft, h) = (&fb.ft, &fb.health);
+        self.ft_missed = if ft.fresh { 0 } else { self.ft_missed.saturating_add(1) };
+        let lost = self.ft_missed > timeout || h.silent.contains(ft.node) || h.nmt_problem.contains(ft.node);
+        let kind = if lost {
+            FaultKind::FtSensorLost
+        } else if live && ft.saturated {
+            FaultKind::FtSaturated
+        } else {
+            return None;
+        };
+        let mut f = Fault::new(kind, cycle);
+        (f.node, f.value, f.limit) = (ft.node, f64::from(self.ft_missed), f64::from(timeout));
+        Some(f)
     }
 }
 
@@ -139,6 +173,9 @@ pub struct SafetyMonitor {
     limits: PerArm<ArmLimits>,
     missed: PerArm<[u32; 6]>,
     saturated: PerArm<[u32; 6]>,
+    /// The wrist sensor's timeout (cycles), when force feedback relies on it.
+    ft_timeout: Option<u32>,
+    ft_missed: u32,
 }
 
 impl SafetyMonitor {
@@ -152,13 +189,28 @@ impl SafetyMonitor {
             (l.position_min[j], l.position_max[j], l.torque_max[j]) =
                 (n.limits.position_min, n.limits.position_max, n.limits.torque_max);
         }
-        SafetyMonitor { settings, limits, missed: PerArm::default(), saturated: PerArm::default() }
+        SafetyMonitor {
+            settings,
+            limits,
+            missed: PerArm::default(),
+            saturated: PerArm::default(),
+            ft_timeout: None,
+            ft_missed: 0,
+        }
+    }
+
+    /// Watches the wrist sensor of `desc` too (force feedback reflects it): its silence for
+    /// its `timeout_cycles` and a clipped reading are faults. Without a sensor, nothing.
+    pub fn watching_ft_sensor(mut self, desc: &BusDescription) -> SafetyMonitor {
+        self.ft_timeout = desc.ft_sensor().map(|(_, s)| s.timeout_cycles);
+        self
     }
 
     /// Forgets the counters (after a reset).
     pub fn clear(&mut self) {
         self.missed = PerArm::default();
         self.saturated = PerArm::default();
+        self.ft_missed = 0;
     }
 
     /// True when every drive is enabled and its feedback is fresh, finite and within limits:
@@ -190,7 +242,7 @@ impl SafetyMonitor {
         following_error: &[f64; 6],
     ) -> Option<Fault> {
         let cycle = timing.cycle;
-        let s = &self.settings;
+        let s = self.settings;
         if state == TeleopState::Fault {
             return None;
         }
@@ -201,18 +253,22 @@ impl SafetyMonitor {
         }
         if state == TeleopState::Disabled {
             self.missed = PerArm::default();
+            self.ft_missed = 0;
             return None;
         }
         let h = &fb.health;
         if let Some(e) = h.boot_error {
             let mut f = Fault::new(FaultKind::BootFailed, cycle);
-            if let crate::canopen::BootError::Sdo { node, .. } | crate::canopen::BootError::Mismatch { node, .. } = e {
+            use crate::canopen::BootError;
+            if let BootError::Sdo { node, .. } | BootError::Mismatch { node, .. } | BootError::Unusable { node, .. } = e
+            {
                 f.node = node;
             }
             return Some(f);
         }
         if !h.running {
             self.missed = PerArm::default();
+            self.ft_missed = 0;
             return None;
         }
         if let Some(bus) = h.bus_off {
@@ -245,6 +301,9 @@ impl SafetyMonitor {
                     return Some(Fault::at(FaultKind::DriveNotEnabled, cycle, a, j, node, 0.0, 0.0));
                 }
             }
+        }
+        if let Some(f) = self.check_ft_sensor(fb, live, cycle) {
+            return Some(f);
         }
         if !live {
             return None;

@@ -300,7 +300,7 @@ fn exit_report(
     );
     let bound = rt_target::teleop::Injection::reaction_bound_cycles(&cfg.safety);
     for r in rec.injections.iter().flatten() {
-        let reaction = match (r.reaction_cycles, r.supervised && r.injection.owes_safe_stop(&cfg.safety)) {
+        let reaction = match (r.reaction_cycles, r.supervised && r.owed) {
             (Some(c), _) => c.to_string(),
             (None, true) => "none".to_string(),
             (None, false) => "-".to_string(),

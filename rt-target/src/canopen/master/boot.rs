@@ -106,7 +106,7 @@ impl NodeBoot {
 
 fn object(step: Step) -> (u16, u8) {
     match step {
-        Step::Write { index, sub, .. } | Step::Check { index, sub, .. } => (index, sub),
+        Step::Write { index, sub, .. } | Step::Check { index, sub, .. } | Step::Read { index, sub, .. } => (index, sub),
     }
 }
 
@@ -208,14 +208,15 @@ impl CanopenMaster {
     /// Per node: takes the outcome of its transfer, fails it on its timeout, starts its next.
     fn configure_step<B: CanBus + ?Sized>(&mut self, bus: &mut B, now_us: u64) -> Result<(), BootError> {
         for n in &mut self.nodes {
-            let (id, script, b) = (n.setup.id, &n.setup.script, &mut n.boot);
+            let (id, script, b, profile) = (n.setup.id, &n.setup.script, &mut n.boot, &mut n.profile);
             if let Some(outcome) = b.outcome.take() {
                 let step = script[b.step];
                 let (index, sub) = object(step);
                 let response = outcome.map_err(|error| BootError::Sdo { node: id, index, sub, error })?;
-                if let (Step::Check { mask, expect, what, .. }, SdoResponse::Uploaded { value, .. }) = (step, response)
-                {
-                    if value & mask != expect {
+                match (step, response) {
+                    (Step::Check { mask, expect, what, .. }, SdoResponse::Uploaded { value, .. })
+                        if value & mask != expect =>
+                    {
                         return Err(BootError::Mismatch {
                             node: id,
                             index,
@@ -224,6 +225,12 @@ impl CanopenMaster {
                             found: value & mask,
                         });
                     }
+                    (Step::Read { what, .. }, SdoResponse::Uploaded { value, .. })
+                        if !profile.on_upload(index, sub, value) =>
+                    {
+                        return Err(BootError::Unusable { node: id, index, sub, what, found: value });
+                    }
+                    _ => {}
                 }
                 b.step += 1;
             }
@@ -234,7 +241,7 @@ impl CanopenMaster {
             if !b.sdo.busy() && b.step < script.len() {
                 let request = match script[b.step] {
                     Step::Write { index, sub, value, len } => SdoRequest::Download { index, sub, value, len },
-                    Step::Check { index, sub, .. } => SdoRequest::Upload { index, sub },
+                    Step::Check { index, sub, .. } | Step::Read { index, sub, .. } => SdoRequest::Upload { index, sub },
                 };
                 if let Err(SdoError::Bus(e)) = b.sdo.start(bus, request, now_us) {
                     self.counters.send_failures += 1;

@@ -12,6 +12,7 @@ use crate::canopen::cia402::DriveState;
 use crate::canopen::cob::{self, Cob};
 use crate::canopen::emcy::Emcy;
 use crate::canopen::nmt::{self, NmtState};
+use crate::canopen::profile::ft_sensor::WrenchReading;
 use crate::canopen::profile::Intent;
 
 /// One axis's command for a cycle, in joint SI units.
@@ -62,11 +63,24 @@ pub struct AxisFeedback {
     pub emcy: Option<Emcy>,
 }
 
+/// The wrist sensor's feedback, in SI.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WrenchFeedback {
+    /// Node id.
+    pub node_id: u8,
+    /// The reading as of its last TPDOs (`None` before its scale is known).
+    pub reading: Option<WrenchReading>,
+    /// A complete reading (both TPDOs of one SYNC) arrived since the previous `read`.
+    pub fresh: bool,
+}
+
 /// Feedback of one bus for one cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Feedback {
     axes: [AxisFeedback; MAX_AXES],
     len: usize,
+    /// The wrist sensor, when it is on this bus.
+    pub wrench: Option<WrenchFeedback>,
 }
 
 impl Default for Feedback {
@@ -83,7 +97,7 @@ impl Default for Feedback {
             fresh: false,
             emcy: None,
         };
-        Feedback { axes: [blank; MAX_AXES], len: 0 }
+        Feedback { axes: [blank; MAX_AXES], len: 0, wrench: None }
     }
 }
 
@@ -175,9 +189,15 @@ impl CanopenMaster {
     /// Call once per cycle before [`CanopenMaster::write`]. Non-blocking, allocation-free.
     pub fn read<B: CanBus + ?Sized>(&mut self, bus: &mut B, now_us: u64, feedback: &mut Feedback) {
         self.drain(bus, now_us);
-        feedback.len = self.nodes.len();
+        feedback.len = self.axes;
         let cycle_s = self.cycle_us as f64 * 1e-6;
-        for (n, out) in self.nodes.iter_mut().zip(feedback.axes.iter_mut()) {
+        let (drives, sensor) = self.nodes.split_at_mut(self.axes);
+        feedback.wrench = sensor.first_mut().map(|n| {
+            let reading = n.profile.wrench();
+            let fresh = core::mem::take(&mut n.pdos.fresh) && reading.is_some_and(|r| r.complete);
+            WrenchFeedback { node_id: n.setup.id, reading, fresh }
+        });
+        for (n, out) in drives.iter_mut().zip(feedback.axes.iter_mut()) {
             let d = n.profile.feedback(cycle_s);
             *out = AxisFeedback {
                 node_id: n.setup.id,

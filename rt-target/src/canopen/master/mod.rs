@@ -9,6 +9,10 @@
 //!   SYNC) and the intents (enable, quick stop, disable, fault reset);
 //! - [`health`]: heartbeats, NMT states, EMCYs, the counters, [`CanopenMaster::health`].
 //!
+//! The wrist force/torque sensor, when the description puts it on the bus, is one more node
+//! after the drives: booted, configured and watched as they are, its TPDOs decoded by its
+//! profile into [`Feedback::wrench`].
+//!
 //! What the objects in the PDOs mean (CiA 402 today) is each node's drive profile,
 //! [`super::profile`].
 //!
@@ -23,12 +27,12 @@ pub mod node;
 
 pub use super::profile::Intent;
 pub use boot::BootProgress;
-pub use cyclic::{AxisCommand, AxisFeedback, Commands, Feedback};
+pub use cyclic::{AxisCommand, AxisFeedback, Commands, Feedback, WrenchFeedback};
 
 use super::cob;
 use crate::bus::description::{Arm, BusDescription, DescriptionError, Timeouts};
 use crate::bus::load::{bus_load, LoadError};
-use node::Node;
+use node::{BusParams, Node};
 
 /// A description that the master refuses.
 #[derive(Clone, Debug, PartialEq)]
@@ -57,7 +61,9 @@ pub struct CanopenMaster {
     brs: bool,
     cycle_us: u64,
     timeouts: Timeouts,
+    /// The drives (`axes` of them, in the description's order), then the sensor if any.
     nodes: Vec<Node>,
+    axes: usize,
     by_id: [u8; 128],
     sequencer: boot::Sequencer,
     /// SYNCs sent.
@@ -82,13 +88,17 @@ impl CanopenMaster {
             return Err(ConfigError::Load(LoadError { limit: desc.load_limit, loads: vec![load] }));
         }
         let cycle_us = desc.cycle_us();
-        let max_bytes = if cfg.is_fd() { 64 } else { 8 };
-        let sdo_timeout_us = u64::from(desc.timeouts.sdo_ms) * 1000;
+        let params = BusParams {
+            sdo_timeout_us: u64::from(desc.timeouts.sdo_ms) * 1000,
+            max_bytes: if cfg.is_fd() { 64 } else { 8 },
+            sync_cob: cob::SYNC,
+            cycle_us: cycle_us as u32,
+        };
+        let mut nodes: Vec<Node> = cfg.nodes.iter().map(|n| Node::new(n, &params)).collect();
+        nodes.extend(cfg.ft_sensor.iter().map(|s| Node::sensor(s, &params)));
         let mut by_id = [NO_NODE; 128];
-        let mut nodes = Vec::with_capacity(cfg.nodes.len());
-        for (i, n) in cfg.nodes.iter().enumerate() {
-            by_id[usize::from(n.node_id)] = i as u8;
-            nodes.push(Node::new(n, sdo_timeout_us, max_bytes, cob::SYNC, cycle_us as u32));
+        for (i, n) in nodes.iter().enumerate() {
+            by_id[usize::from(n.setup.id)] = i as u8;
         }
         Ok(CanopenMaster {
             name: cfg.name.clone(),
@@ -96,6 +106,7 @@ impl CanopenMaster {
             brs: cfg.brs(),
             cycle_us,
             timeouts: desc.timeouts,
+            axes: cfg.nodes.len(),
             nodes,
             by_id,
             sequencer: boot::Sequencer::default(),
@@ -109,20 +120,25 @@ impl CanopenMaster {
         &self.name
     }
 
-    /// Number of axes on this bus.
+    /// Number of axes (drives) on this bus.
     pub fn len(&self) -> usize {
-        self.nodes.len()
+        self.axes
     }
 
-    /// True for a bus without axes (never, after validation).
+    /// True for a bus without axes (one that carries only the wrist sensor).
     pub fn is_empty(&self) -> bool {
-        self.nodes.is_empty()
+        self.axes == 0
+    }
+
+    /// True when the wrist sensor is on this bus.
+    pub fn has_ft_sensor(&self) -> bool {
+        self.nodes.len() > self.axes
     }
 
     /// The index in [`Commands::axes`] / [`Feedback::axes`] of the axis driving `joint` of
     /// `arm`, if it is on this bus.
     pub fn axis_index(&self, arm: Arm, joint: u8) -> Option<usize> {
-        self.nodes.iter().position(|n| n.setup.arm == arm && n.setup.joint == joint)
+        self.nodes[..self.axes].iter().position(|n| n.setup.arm == arm && n.setup.joint == joint)
     }
 
     /// True once every drive reached "operation enabled" at boot.

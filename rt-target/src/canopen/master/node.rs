@@ -5,19 +5,35 @@
 use super::boot::NodeBoot;
 use super::cyclic::NodePdos;
 use super::health::NodeMonitor;
-use crate::bus::description::{Arm, NodeConfig};
-use crate::canopen::configure::{self, Step};
-use crate::canopen::od::PdoObject;
+use crate::bus::description::{Arm, FtSensorConfig, NodeConfig};
+use crate::canopen::configure::{self, Plan, Step};
 use crate::canopen::pdo::{PdoLayout, MAX_PDOS};
+use crate::canopen::profile::ft_sensor::{self, FtSensorProfile};
 use crate::canopen::profile::{self, DriveProfile};
+
+/// What every node of one bus shares: its timing and frame size.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BusParams {
+    /// One SDO request → response, µs.
+    pub sdo_timeout_us: u64,
+    /// Bytes a PDO may carry (8 classic, 64 FD).
+    pub max_bytes: usize,
+    /// COB-ID of the SYNC.
+    pub sync_cob: u16,
+    /// SYNC period, µs.
+    pub cycle_us: u32,
+}
+
+/// The joint of the sensor's node: none (it drives nothing).
+pub(crate) const NO_JOINT: u8 = 0;
 
 /// What the description says about a node, fixed once the master is made.
 pub(crate) struct NodeSetup {
     /// Node id.
     pub id: u8,
-    /// The arm it drives.
+    /// The arm it drives (the slave for the wrist sensor).
     pub arm: Arm,
-    /// The joint, 1..=6.
+    /// The joint, 1..=6 ([`NO_JOINT`] for the sensor).
     pub joint: u8,
     /// Silent after this long without a heartbeat.
     pub heartbeat_timeout_us: u64,
@@ -56,31 +72,51 @@ pub(crate) struct Node {
 }
 
 impl Node {
-    /// The node of `n` on a bus whose PDOs carry up to `max_bytes`, configured for SYNC
-    /// COB-ID `sync_cob` every `cycle_us`.
-    pub fn new(n: &NodeConfig, sdo_timeout_us: u64, max_bytes: usize, sync_cob: u16, cycle_us: u32) -> Node {
-        let layouts = |pdos: &Vec<Vec<PdoObject>>| {
+    /// The drive of `n` on a bus of `bus`.
+    pub fn new(n: &NodeConfig, bus: &BusParams) -> Node {
+        Node::of(Plan::of_drive(n), n.arm, n.joint, n.heartbeat_timeout_ms, profile::build(n), bus)
+    }
+
+    /// The wrist sensor of `s` on a bus of `bus`.
+    pub fn sensor(s: &FtSensorConfig, bus: &BusParams) -> Node {
+        let plan = Plan {
+            node_id: s.node_id,
+            rpdo: Vec::new(),
+            tpdo: ft_sensor::TPDOS.to_vec(),
+            heartbeat_ms: s.heartbeat_ms,
+        };
+        Node::of(plan, Arm::Slave, NO_JOINT, s.heartbeat_timeout_ms, Box::new(FtSensorProfile::new(s)), bus)
+    }
+
+    fn of(
+        plan: Plan,
+        arm: Arm,
+        joint: u8,
+        heartbeat_timeout_ms: u16,
+        profile: Box<dyn DriveProfile>,
+        bus: &BusParams,
+    ) -> Node {
+        let layouts = |pdos: &[&[crate::canopen::od::PdoObject]]| {
             let mut l = [PdoLayout::EMPTY; MAX_PDOS];
             for (k, objs) in pdos.iter().enumerate() {
-                l[k] = PdoLayout::from_objects(objs, max_bytes).expect("validated PDO sizes");
+                l[k] = PdoLayout::from_objects(objs, bus.max_bytes).expect("validated PDO sizes");
             }
             l
         };
-        let profile = profile::build(n);
-        let script = configure::script(n, profile.configuration(n), sync_cob, cycle_us);
+        let script = configure::script(&plan, profile.configuration(), bus.sync_cob, bus.cycle_us);
         Node {
             setup: NodeSetup {
-                id: n.node_id,
-                arm: n.arm,
-                joint: n.joint,
-                heartbeat_timeout_us: u64::from(n.heartbeat_timeout_ms) * 1000,
-                rpdo: layouts(&n.rpdo),
-                tpdo: layouts(&n.tpdo),
-                n_rpdo: n.rpdo.len(),
-                n_tpdo: n.tpdo.len(),
+                id: plan.node_id,
+                arm,
+                joint,
+                heartbeat_timeout_us: u64::from(heartbeat_timeout_ms) * 1000,
+                rpdo: layouts(&plan.rpdo),
+                tpdo: layouts(&plan.tpdo),
+                n_rpdo: plan.rpdo.len(),
+                n_tpdo: plan.tpdo.len(),
                 script,
             },
-            boot: NodeBoot::new(n.node_id, sdo_timeout_us),
+            boot: NodeBoot::new(plan.node_id, bus.sdo_timeout_us),
             pdos: NodePdos::default(),
             monitor: NodeMonitor::default(),
             profile,
@@ -105,7 +141,8 @@ mod tests {
     fn the_setup_follows_the_description() {
         let desc = super::super::testing::desc();
         let n = &desc.buses[0].nodes[0];
-        let node = Node::new(n, 1000, 8, cob::SYNC, 1000);
+        let bus = BusParams { sdo_timeout_us: 1000, max_bytes: 8, sync_cob: cob::SYNC, cycle_us: 1000 };
+        let node = Node::new(n, &bus);
         assert_eq!((node.setup.id, node.setup.arm, node.setup.joint), (n.node_id, n.arm, n.joint));
         assert_eq!(node.setup.heartbeat_timeout_us, u64::from(n.heartbeat_timeout_ms) * 1000);
         assert_eq!(node.setup.rpdos().len(), n.rpdo.len());

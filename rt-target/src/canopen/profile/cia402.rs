@@ -32,6 +32,8 @@ pub struct Cia402Drive {
     finite_difference_velocity: f64,
     fault_reset: bool,
     last_cw: u16,
+    rated_mnm: u32,
+    quick_stop_option: i16,
 }
 
 impl Cia402Drive {
@@ -53,6 +55,8 @@ impl Cia402Drive {
             finite_difference_velocity: 0.0,
             fault_reset: false,
             last_cw: 0,
+            rated_mnm: (node.rated_torque * 1000.0).round() as u32,
+            quick_stop_option: node.quick_stop_option,
         }
     }
 
@@ -87,9 +91,9 @@ impl DriveProfile for Cia402Drive {
         (commands, &[PdoObject::Statusword, PdoObject::PositionActual])
     }
 
-    fn configuration(&self, node: &NodeConfig) -> ProfileSteps {
+    fn configuration(&self) -> ProfileSteps {
         let scaling = self.scaling;
-        let rated_mnm = (node.rated_torque * 1000.0).round() as u32;
+        let rated_mnm = self.rated_mnm;
         let max_pm =
             (self.limits.torque_max / scaling.torque_per_permille).round().clamp(1.0, f64::from(i16::MAX)) as u32;
         let mode = u32::from(self.mode.code() as u8);
@@ -116,7 +120,7 @@ impl DriveProfile for Cia402Drive {
                 w(od::MAX_TORQUE, 0, max_pm, 2),
                 w(od::SOFTWARE_POSITION_LIMIT, 1, scaling.position_to_counts(self.limits.position_min) as u32, 4),
                 w(od::SOFTWARE_POSITION_LIMIT, 2, scaling.position_to_counts(self.limits.position_max) as u32, 4),
-                w(od::QUICK_STOP_OPTION, 0, u32::from(node.quick_stop_option as u16), 2),
+                w(od::QUICK_STOP_OPTION, 0, u32::from(self.quick_stop_option as u16), 2),
             ],
             verification: vec![Step::Check {
                 index: od::MODES_DISPLAY,
@@ -406,7 +410,7 @@ mod tests {
         assert_eq!(cst.required_objects().0, [PdoObject::Controlword, PdoObject::TargetTorque]);
         assert_eq!(csp.required_objects().0, [PdoObject::Controlword, PdoObject::TargetPosition]);
         assert_eq!(cst.required_objects().1, [PdoObject::Statusword, PdoObject::PositionActual]);
-        let steps = csp.configuration(&csp_node());
+        let steps = csp.configuration();
         assert!(matches!(steps.identity[0], Step::Check { index: 0x1000, mask: 0xFFFF, expect: 402, .. }));
         // CSP is mode 8 (0x6060), read back from 0x6061.
         assert!(steps.parameters.contains(&Step::Write { index: 0x6060, sub: 0, value: 8, len: 1 }));

@@ -1,10 +1,13 @@
-//! Drive profiles: the application layer of one kind of drive, above the CiA 301 services.
+//! Device profiles: the application layer of one kind of drive (or sensor), above the CiA 301
+//! services.
 //!
 //! The master ([`super::master`]) does everything CiA 301 asks of any device: NMT, SYNC,
 //! heartbeat, EMCY, SDO transfers, the PDO mapping procedure, frame lengths, timeouts. What the
 //! objects in the PDOs mean (which ones a drive needs, what a command becomes, what a statusword
 //! says, how a drive is enabled) is its [`DriveProfile`]. CiA 402 ([`cia402`]) is the one
-//! profile today.
+//! profile of the drives; [`ft_sensor`] is that of the slave's wrist force/torque sensor, a
+//! node with TPDOs only, which reports "operation enabled" while it streams and its reading
+//! through [`DriveProfile::wrench`].
 //!
 //! A second profile (say a vendor's velocity-mode drive) is one new file here with a type
 //! implementing [`DriveProfile`], plus its variant in [`ProfileKind`] (the name a node's
@@ -31,6 +34,7 @@
 //! method runs in the cyclic path and must not allocate, lock or log.
 
 pub mod cia402;
+pub mod ft_sensor;
 
 use serde::Deserialize;
 
@@ -127,8 +131,14 @@ pub trait DriveProfile: Send {
     /// The objects that must be mapped exactly once: (in the RPDOs, in the TPDOs).
     fn required_objects(&self) -> (&'static [PdoObject], &'static [PdoObject]);
 
-    /// The profile's SDO configuration of `node` (allocates: called when the master is made).
-    fn configuration(&self, node: &NodeConfig) -> ProfileSteps;
+    /// The profile's SDO configuration of its node (allocates: called when the master is made).
+    fn configuration(&self) -> ProfileSteps;
+
+    /// The value of a [`Step::Read`] of the configuration; `false` when the profile cannot
+    /// use it (the boot then fails naming the object).
+    fn on_upload(&mut self, _index: u16, _sub: u8, _value: u32) -> bool {
+        false
+    }
 
     /// A new boot: the drive's state is unknown until its next TPDO.
     fn reset(&mut self);
@@ -149,6 +159,12 @@ pub trait DriveProfile: Send {
 
     /// Asks for a fault reset of the drive's present fault on the next cycles.
     fn request_fault_reset(&mut self);
+
+    /// The wrench as of the last TPDOs taken, for a profile that measures one (the wrist
+    /// sensor); `None` for a drive, or before the sensor's scale is known.
+    fn wrench(&self) -> Option<ft_sensor::WrenchReading> {
+        None
+    }
 }
 
 #[cfg(test)]
