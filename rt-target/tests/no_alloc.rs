@@ -93,3 +93,32 @@ fn boot_bad_frames_intents_and_fault_reset_do_not_allocate() {
     assert_eq!((n5.emcy_count, n5.last_emcy.map(|e| e.code)), (2, Some(0x0000)));
     assert!(rig.buses.iter().all(|b| b.master.health(rig.now_us).ok()), "all back");
 }
+
+/// The wrist sensor's path: its emulator sampling and sending on every SYNC, the master
+/// decoding both TPDOs, a load beyond its range, its silence.
+#[test]
+fn the_wrist_sensor_path_does_not_allocate() {
+    let desc = rt_target::bus::description::BusDescription::from_json(include_str!("../data/bus-ft.json")).unwrap();
+    let mut rig = common::SimRig::new(desc);
+    rig.boot().unwrap();
+    let (bus, _) = rig.desc.ft_sensor().unwrap();
+    let ((), n) = counted(|| {
+        for c in 0..300 {
+            rig.cycle(|_, fb, _| {
+                std::hint::black_box(fb.wrench);
+            });
+            let s = rig.buses[bus].rack.ft_sensor_mut().unwrap();
+            match c {
+                50 => s.set_load([1.0, 2.0, 3.0, 0.1, 0.2, 0.3]),
+                100 => s.set_external([0.0, 0.0, 500.0, 0.0, 0.0, 9.0]),
+                150 => s.set_silent(true),
+                200 => s.set_silent(false),
+                _ => {}
+            }
+            std::hint::black_box(rig.buses[bus].master.health(rig.now_us));
+        }
+    });
+    assert_counter_works();
+    assert_eq!(n, 0, "allocations in the sensor's path");
+    assert!(rig.buses[bus].feedback.wrench.unwrap().reading.unwrap().saturated);
+}

@@ -15,6 +15,10 @@ use crate::teleop::Injection;
 pub trait Peer {
     /// One cycle of the far side, at `now_us`.
     fn step(&mut self, now_us: u64);
+    /// The far side's emulated wrist sensor, if it has one (to load it or silence it).
+    fn ft_sensor_mut(&mut self) -> Option<&mut crate::emulator::FtSensorEmulator> {
+        None
+    }
 }
 
 struct Link<B> {
@@ -94,6 +98,11 @@ impl<B: CanBus> CanopenHardware<B> {
     pub fn with_peer(mut self, peer: Box<dyn Peer + Send>) -> CanopenHardware<B> {
         self.peer = Some(peer);
         self
+    }
+
+    /// The far side, when there is one in this process.
+    pub fn peer_mut(&mut self) -> Option<&mut (dyn Peer + Send + 'static)> {
+        self.peer.as_deref_mut()
     }
 
     /// The bus of index `i`, with its fault switches.

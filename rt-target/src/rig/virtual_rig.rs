@@ -93,4 +93,7 @@ impl<B: CanBus + Send> Peer for VirtualRig<B> {
     fn step(&mut self, now_us: u64) {
         self.poll(now_us);
     }
+    fn ft_sensor_mut(&mut self) -> Option<&mut FtSensorEmulator> {
+        VirtualRig::ft_sensor_mut(self)
+    }
 }
