@@ -52,7 +52,7 @@ pub struct NodeHealth {
     pub node_id: u8,
     /// Arm it drives.
     pub arm: Arm,
-    /// Joint, 1..=6.
+    /// Joint, 1..=6 (0 for the wrist sensor).
     pub joint: u8,
     /// No heartbeat within the consumer timeout.
     pub silent: bool,
@@ -142,7 +142,12 @@ impl core::fmt::Display for HealthReport {
             write!(f, "bus-off; ")?;
         }
         for n in self.nodes.iter().flatten().filter(|n| !n.ok()) {
-            write!(f, "node {} ({:?} joint {}):", n.node_id, n.arm, n.joint)?;
+            if n.joint == 0 {
+                // The wrist sensor's node drives no joint.
+                write!(f, "node {} (wrist sensor):", n.node_id)?;
+            } else {
+                write!(f, "node {} ({:?} joint {}):", n.node_id, n.arm, n.joint)?;
+            }
             if n.silent {
                 match n.heartbeat_age_us {
                     Some(a) => write!(f, " silent for {} ms", a / 1000)?,
