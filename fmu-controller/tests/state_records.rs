@@ -47,8 +47,8 @@ fn a_record_that_is_not_one_of_this_build_is_refused_naming_it() {
     let cases: Vec<(EditFn, &str)> = vec![
         (
             // The next layout's number (the version is a u16, little-endian).
-            Box::new(move |m| m[snap - 2] = 6),
-            "controller snapshot: the state holds record `controller snapshot` version 6, this build reads version 5",
+            Box::new(move |m| m[snap - 2] = 7),
+            "controller snapshot: the state holds record `controller snapshot` version 7, this build reads version 6",
         ),
         (
             Box::new(move |m| m[snap..snap + 4].copy_from_slice(&7i32.to_le_bytes())),

@@ -540,7 +540,7 @@ impl Controller {
         } else if was == Mode::Disabled || self.reanchor || (was == Mode::Clutched && mode == Mode::Enabled) {
             // Enabled from rest with a free tool: the sensor's bias now.
             if was == Mode::Disabled {
-                self.take_sensor_bias(inp, &slave_pose.r);
+                self.take_sensor_bias();
             }
             self.contact.restart();
             self.passivity.reset();

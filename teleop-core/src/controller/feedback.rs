@@ -5,7 +5,16 @@ use super::{Controller, Mode, TickInputs, TickOutputs};
 use crate::force::{contact_damping, EnvPort, FeedbackMode, PayloadModel};
 use crate::kinematics::dh::ChainFrames;
 use crate::kinematics::MasterState;
-use crate::math::{real, Rot3, Vec3};
+use crate::math::{real, Vec3};
+
+/// How long the bias is averaged over, s: many readings (the noise of one is a third of a
+/// count), short against an operator's pause at enable.
+pub const BIAS_WINDOW: f64 = 0.05;
+
+/// The tool is at rest for the bias below these speeds (m/s, rad/s): its payload's inertia
+/// then reads below 0.01 N.
+const REST_SPEED: f64 = 1e-3;
+const REST_RATE: f64 = 1e-2;
 
 impl Controller {
     /// The payload as the estimate assumes it: `slave_payload` at `force_feedback.payload_com`.
@@ -17,13 +26,13 @@ impl Controller {
         }
     }
 
-    /// At enable, with force feedback on and `bias_estimate`: the sensor's bias from this
-    /// reading (the tool free and at rest at orientation `r`).
-    pub(super) fn take_sensor_bias(&mut self, inp: &TickInputs, r: &Rot3) {
+    /// At enable, with force feedback on and `bias_estimate`: the sensor's bias is the mean
+    /// of its readings over the next [`BIAS_WINDOW`] with the tool at rest (free, as the
+    /// operator enables), nothing reflected meanwhile.
+    pub(super) fn take_sensor_bias(&mut self) {
         let ff = &self.params.force_feedback;
         if ff.mode != FeedbackMode::Off && ff.bias_estimate {
-            let payload = self.payload_model();
-            self.contact.take_bias(&inp.slave_ft, r, &payload);
+            self.contact.start_bias(((BIAS_WINDOW / self.params.ts).ceil() as u32).max(1));
         }
     }
 
@@ -46,9 +55,16 @@ impl Controller {
         let ts = self.params.ts;
         let qd_s = self.slave.five_bar().joint_rates(&inp.slave_thetad);
         let j = self.slave.chain().jacobian_from_frames(slave_frames);
-        let v_s = j.fixed_rows::<3>(0) * nalgebra::Vector6::from(qd_s);
-        let alpha = 1.0 - real::exp(-core::f64::consts::TAU * ff.cutoff * ts);
+        let qd = nalgebra::Vector6::from(qd_s);
+        let v_s = j.fixed_rows::<3>(0) * qd;
         let payload = self.payload_model();
+        if self.contact.bias_pending() {
+            let at_rest = v_s.norm() < REST_SPEED && (j.fixed_rows::<3>(3) * qd).norm() < REST_RATE;
+            self.contact.bias_sample(&inp.slave_ft, &slave_frames.tool.r, &payload, at_rest);
+            self.passivity.reset();
+            return Vec3::zeros();
+        }
+        let alpha = 1.0 - real::exp(-core::f64::consts::TAU * ff.cutoff * ts);
         let estimate = self.contact.update(&inp.slave_ft, &slave_frames.tool.r, &v_s, &payload, alpha, ts);
         out.force_estimate = [estimate.filtered.x, estimate.filtered.y, estimate.filtered.z];
         if mode != Mode::Enabled {

@@ -60,7 +60,7 @@ pub struct Snapshot {
 impl Snapshot {
     /// The layout of [`Snapshot::visit`]'s values: bumped whenever a field is added, removed
     /// or changes size, so a saved snapshot of another layout is refused (a test pins it).
-    pub const LAYOUT: u16 = 5;
+    pub const LAYOUT: u16 = 6;
 
     /// Walks every value, in a fixed order.
     pub fn visit(&mut self, v: &mut impl StateVisitor) {
@@ -92,6 +92,10 @@ impl Snapshot {
         v.flag("ft.started", &mut started);
         v.reals("ft.velocity", velocity.as_mut_slice());
         self.contact.velocity = started.then_some(velocity);
+        let mut bias = [f64::from(self.contact.bias_left), f64::from(self.contact.bias_count)];
+        v.reals("ft.bias_window", &mut bias);
+        // Counts (checked by `restore`); a stray fraction is cut.
+        (self.contact.bias_left, self.contact.bias_count) = (bias[0] as u32, bias[1] as u32);
         let mut energy = self.passivity.energy();
         v.reals("passivity.energy", core::slice::from_mut(&mut energy));
         self.passivity.set_energy(energy);
@@ -179,6 +183,11 @@ impl Controller {
         let sensor_bound = |v: &[f64]| v.iter().all(|x| x.abs() <= MAX_SENSOR_READING);
         if !sensor_bound(&snap.contact.bias) || !sensor_bound(snap.contact.force.as_slice()) {
             return bad("controller snapshot: the sensor's bias or the contact estimate is beyond any sensor's range");
+        }
+        // The bias window is a few hundred readings at any period the settings allow.
+        let window = (super::feedback::BIAS_WINDOW / self.params.ts).ceil() + 1.0;
+        if f64::from(snap.contact.bias_left) + f64::from(snap.contact.bias_count) > window {
+            return bad("controller snapshot: the sensor's bias window is longer than the settings' period allows");
         }
         if snap.wall_energy.force.norm() > self.wall_force_bound(&snap.mapping) {
             return bad("controller snapshot: the held wall force is beyond what the walls can give");
@@ -274,9 +283,10 @@ mod tests {
             ("ft.accel", 3),
             ("ft.started", 1),
             ("ft.velocity", 3),
+            ("ft.bias_window", 2),
             ("passivity.energy", 1),
         ];
-        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (5, &want[..]));
+        assert_eq!((Snapshot::LAYOUT, layout.0.as_slice()), (6, &want[..]));
     }
 
     #[test]

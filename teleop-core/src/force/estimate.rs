@@ -73,6 +73,10 @@ pub struct ContactEstimate {
     pub accel: Vec3,
     /// The tool point's velocity at the last update (`None`: no update since a reset).
     pub velocity: Option<Vec3>,
+    /// Readings still to average into the bias (0: the bias is taken).
+    pub bias_left: u32,
+    /// Readings averaged into the bias so far.
+    pub bias_count: u32,
 }
 
 impl ContactEstimate {
@@ -80,6 +84,35 @@ impl ContactEstimate {
     pub fn take_bias(&mut self, reading: &[f64; 6], r: &Rot3, payload: &PayloadModel) {
         let rest = payload.at_rest(r);
         self.bias = core::array::from_fn(|i| reading[i] - rest[i]);
+    }
+
+    /// Starts taking the bias as the mean of the next `readings` readings of a free tool at
+    /// rest ([`ContactEstimate::bias_sample`]).
+    pub fn start_bias(&mut self, readings: u32) {
+        (self.bias_left, self.bias_count) = (readings, 0);
+    }
+
+    /// Whether the bias is still being taken.
+    pub fn bias_pending(&self) -> bool {
+        self.bias_left > 0
+    }
+
+    /// One reading towards the bias, the tool at orientation `r`; `at_rest` false starts the
+    /// mean again (a moving tool reads its payload's inertia, not the bias).
+    pub fn bias_sample(&mut self, reading: &[f64; 6], r: &Rot3, payload: &PayloadModel, at_rest: bool) {
+        if !at_rest {
+            self.bias_left += self.bias_count;
+            self.bias_count = 0;
+            return;
+        }
+        let rest = payload.at_rest(r);
+        self.bias_count += 1;
+        let k = f64::from(self.bias_count);
+        for i in 0..6 {
+            let b = reading[i] - rest[i];
+            self.bias[i] = if self.bias_count == 1 { b } else { self.bias[i] + (b - self.bias[i]) / k };
+        }
+        self.bias_left -= 1;
     }
 
     /// Restarts the low-passes at the next update (the bias stays).
@@ -110,5 +143,31 @@ impl ContactEstimate {
         let raw = r * f_sensor - payload.gravity * payload.mass + self.accel * payload.mass;
         self.force = if first { raw } else { self.force + (raw - self.force) * alpha };
         ContactForce { raw, filtered: self.force }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bias_is_the_mean_of_readings_at_rest_and_motion_starts_it_again() {
+        let payload = PayloadModel { mass: 2.0, com: Vec3::new(0.0, 0.0, 0.05), gravity: Vec3::new(0.0, 0.0, -9.81) };
+        let level = Rot3::identity();
+        let weight = payload.at_rest(&level);
+        let reading = |fz: f64| core::array::from_fn(|i| weight[i] + if i == 2 { fz } else { 0.0 });
+        let mut est = ContactEstimate::default();
+        est.start_bias(3);
+        est.bias_sample(&reading(9.0), &level, &payload, true);
+        est.bias_sample(&reading(9.0), &level, &payload, true);
+        // Moving: the payload's inertia is in the reading; the mean starts again.
+        est.bias_sample(&reading(9.0), &level, &payload, false);
+        assert_eq!((est.bias_left, est.bias_count), (3, 0));
+        for fz in [0.1, 0.2, 0.6] {
+            assert!(est.bias_pending());
+            est.bias_sample(&reading(fz), &level, &payload, true);
+        }
+        assert!(!est.bias_pending());
+        assert!((est.bias[2] - 0.3).abs() < 1e-12 && est.bias[0].abs() < 1e-12, "{:?}", est.bias);
     }
 }
