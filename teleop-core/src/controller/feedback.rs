@@ -11,10 +11,10 @@ use crate::math::{real, Vec3};
 /// count), short against an operator's pause at enable.
 pub const BIAS_WINDOW: f64 = 0.05;
 
-/// The tool is at rest for the bias below these speeds (m/s, rad/s): its payload's inertia
-/// then reads below 0.01 N.
-const REST_SPEED: f64 = 1e-3;
-const REST_RATE: f64 = 1e-2;
+/// The tool is at rest for the bias below these speeds (m/s, rad/s): held, not sagging or
+/// moving off (a slave on its PIDs trembles at these speeds; that averages out over the window).
+const REST_SPEED: f64 = 1e-2;
+const REST_RATE: f64 = 1e-1;
 
 impl Controller {
     /// The payload as the estimate assumes it: `slave_payload` at `force_feedback.payload_com`.
