@@ -86,6 +86,11 @@ pub mod real {
     pub fn cbrt(x: f64) -> f64 {
         libm::cbrt(x)
     }
+    /// Smallest integer value not below `x`.
+    #[inline]
+    pub fn ceil(x: f64) -> f64 {
+        libm::ceil(x)
+    }
 }
 
 use real::{atan2, cos, sin, sqrt};

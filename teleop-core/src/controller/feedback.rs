@@ -32,7 +32,7 @@ impl Controller {
     pub(super) fn take_sensor_bias(&mut self) {
         let ff = &self.params.force_feedback;
         if ff.mode != FeedbackMode::Off && ff.bias_estimate {
-            self.contact.start_bias(((BIAS_WINDOW / self.params.ts).ceil() as u32).max(1));
+            self.contact.start_bias((real::ceil(BIAS_WINDOW / self.params.ts) as u32).max(1));
         }
     }
 

@@ -185,7 +185,7 @@ impl Controller {
             return bad("controller snapshot: the sensor's bias or the contact estimate is beyond any sensor's range");
         }
         // The bias window is a few hundred readings at any period the settings allow.
-        let window = (super::feedback::BIAS_WINDOW / self.params.ts).ceil() + 1.0;
+        let window = crate::math::real::ceil(super::feedback::BIAS_WINDOW / self.params.ts) + 1.0;
         if f64::from(snap.contact.bias_left) + f64::from(snap.contact.bias_count) > window {
             return bad("controller snapshot: the sensor's bias window is longer than the settings' period allows");
         }
