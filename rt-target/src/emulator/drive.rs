@@ -4,6 +4,7 @@
 
 use super::axis::Axis;
 use super::dictionary::Dictionary;
+use super::heartbeat::Heartbeat;
 use crate::bus::description::{BusConfig, NodeConfig, SimAxis};
 use crate::bus::{CanBus, Frame};
 use crate::canopen::cia402::{self, Command, DriveState, OperationMode};
@@ -28,8 +29,7 @@ pub struct DriveEmulator<A: Axis> {
     scaling: Scaling,
     brake_gain: f64,
     holding_brake: bool,
-    needs_boot_up: bool,
-    last_heartbeat_us: u64,
+    heartbeat: Heartbeat,
     previous_cw: u16,
     rpdo_pending: [Option<Frame>; MAX_PDOS],
     pending_fault: Option<(u16, [u8; 5])>,
@@ -59,8 +59,7 @@ impl<A: Axis> DriveEmulator<A> {
             scaling: Scaling::of(node),
             brake_gain: sim.velocity_gain,
             holding_brake: sim.holding_brake,
-            needs_boot_up: true,
-            last_heartbeat_us: 0,
+            heartbeat: Heartbeat::new(),
             previous_cw: 0,
             rpdo_pending: [None; MAX_PDOS],
             pending_fault: None,
@@ -118,17 +117,12 @@ impl<A: Axis> DriveEmulator<A> {
 
     /// Time-driven duties: boot-up message, heartbeat, pending faults.
     pub fn poll<B: CanBus + ?Sized>(&mut self, bus: &mut B, now_us: u64) {
-        if self.needs_boot_up {
-            self.needs_boot_up = false;
-            self.nmt = NmtState::PreOperational;
-            self.state = DriveState::SwitchOnDisabled;
-            self.last_heartbeat_us = now_us;
-            self.send(bus, &nmt::heartbeat_frame(self.node, NmtState::BootUp));
-        }
-        let period = u64::from(self.od.heartbeat_ms) * 1000;
-        if period > 0 && now_us.saturating_sub(self.last_heartbeat_us) >= period {
-            self.last_heartbeat_us = now_us;
-            self.send(bus, &nmt::heartbeat_frame(self.node, self.nmt));
+        let booting = self.heartbeat.booting();
+        if let Some(f) = self.heartbeat.poll(self.node, &mut self.nmt, self.od.heartbeat_ms, now_us) {
+            if booting {
+                self.state = DriveState::SwitchOnDisabled;
+            }
+            self.send(bus, &f);
         }
         if let Some((c, m)) = self.pending_fault.take() {
             if !matches!(self.state, DriveState::Fault | DriveState::FaultReactionActive) {
@@ -155,7 +149,7 @@ impl<A: Axis> DriveEmulator<A> {
                     self.on_nmt(c, now_us);
                 }
             }
-            Cob::SdoRx(n) if n == self.node && self.nmt != NmtState::Stopped && !self.needs_boot_up => {
+            Cob::SdoRx(n) if n == self.node && self.nmt != NmtState::Stopped && !self.heartbeat.booting() => {
                 let response = match SdoRequest::decode(frame) {
                     Ok(SdoRequest::Upload { index, sub }) => match self.od.read(index, sub) {
                         Ok((value, len)) => SdoResponse::Uploaded { index, sub, value, len },
@@ -202,12 +196,11 @@ impl<A: Axis> DriveEmulator<A> {
     }
 
     fn restart(&mut self, now_us: u64) {
-        self.needs_boot_up = true;
+        self.heartbeat.restart(now_us);
         self.nmt = NmtState::BootUp;
         self.state = DriveState::NotReadyToSwitchOn;
         self.rpdo_pending = [None; MAX_PDOS];
         self.previous_cw = 0;
-        self.last_heartbeat_us = now_us;
         if self.holding_brake {
             self.axis.apply_brake();
         } else {

@@ -14,6 +14,7 @@
 use plant_fmus::models::ft_sensor::{FtSensor, FtSensorData};
 
 use super::dictionary::Dictionary;
+use super::heartbeat::Heartbeat;
 use crate::bus::description::{BusConfig, FtSensorConfig};
 use crate::bus::{CanBus, Frame};
 use crate::canopen::cob::Cob;
@@ -34,8 +35,7 @@ pub struct FtSensorEmulator {
     od: Dictionary,
     defaults: Dictionary,
     nmt: NmtState,
-    needs_boot_up: bool,
-    last_heartbeat_us: u64,
+    heartbeat: Heartbeat,
     model: FtSensor,
     /// Counts per N and per N·m (0x2100:1, :2).
     counts_per_unit: [u32; 2],
@@ -67,8 +67,7 @@ impl FtSensorEmulator {
             defaults: od.clone(),
             od,
             nmt: NmtState::BootUp,
-            needs_boot_up: true,
-            last_heartbeat_us: 0,
+            heartbeat: Heartbeat::new(),
             model: FtSensor::new(data, u64::from(s.node_id)),
             counts_per_unit,
             range_counts,
@@ -138,16 +137,8 @@ impl FtSensorEmulator {
 
     /// Time-driven duties: boot-up message, heartbeat.
     pub fn poll<B: CanBus + ?Sized>(&mut self, bus: &mut B, now_us: u64) {
-        if self.needs_boot_up {
-            self.needs_boot_up = false;
-            self.nmt = NmtState::PreOperational;
-            self.last_heartbeat_us = now_us;
-            self.send(bus, &nmt::heartbeat_frame(self.node, NmtState::BootUp));
-        }
-        let period = u64::from(self.od.heartbeat_ms) * 1000;
-        if period > 0 && now_us.saturating_sub(self.last_heartbeat_us) >= period {
-            self.last_heartbeat_us = now_us;
-            self.send(bus, &nmt::heartbeat_frame(self.node, self.nmt));
+        if let Some(f) = self.heartbeat.poll(self.node, &mut self.nmt, self.od.heartbeat_ms, now_us) {
+            self.send(bus, &f);
         }
     }
 
@@ -171,12 +162,11 @@ impl FtSensorEmulator {
                     // Its application has nothing to keep: both resets restore the defaults.
                     self.od = self.defaults.clone();
                     self.nmt = NmtState::BootUp;
-                    self.needs_boot_up = true;
-                    self.last_heartbeat_us = now_us;
+                    self.heartbeat.restart(now_us);
                 }
                 _ => {}
             },
-            Cob::SdoRx(n) if n == self.node && self.nmt != NmtState::Stopped && !self.needs_boot_up => {
+            Cob::SdoRx(n) if n == self.node && self.nmt != NmtState::Stopped && !self.heartbeat.booting() => {
                 let response = match SdoRequest::decode(frame) {
                     Ok(SdoRequest::Upload { index, sub }) => match self.read(index, sub) {
                         Ok((value, len)) => SdoResponse::Uploaded { index, sub, value, len },

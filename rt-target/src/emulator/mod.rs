@@ -6,6 +6,7 @@ pub mod axis;
 pub mod dictionary;
 pub mod drive;
 pub mod ft_sensor;
+pub mod heartbeat;
 pub mod rack;
 
 pub use axis::{Axis, InertiaAxis};
