@@ -223,7 +223,14 @@ pub fn so3_left_jacobian_inverse(w: &Vec3) -> Mat3 {
 
 /// The rotation angle between two orientations, rad in `[0, pi]`.
 pub fn rotation_angle(a: &Rot3, b: &Rot3) -> f64 {
-    so3_log(&(a * b.inverse())).norm()
+    // The angle of `a b^T` as `so3_log` finds it, `atan2(|vee| / 2, (tr - 1) / 2)`, without
+    // the axis: the trace is the Frobenius product of `a` and `b`, `vee` three differences of
+    // row products.
+    let (a, b) = (a.matrix(), b.matrix());
+    let row = |i: usize, j: usize| a.row(i).dot(&b.row(j));
+    let vee = Vec3::new(row(2, 1) - row(1, 2), row(0, 2) - row(2, 0), row(1, 0) - row(0, 1));
+    let trace = a.dot(b);
+    atan2(0.5 * sqrt(vee.dot(&vee)), 0.5 * (trace - 1.0))
 }
 
 /// Z-Y-Z Euler angles `(alpha, beta, gamma)`, `R = RotZ(alpha) RotY(beta) RotZ(gamma)` (Craig).

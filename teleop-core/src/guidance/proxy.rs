@@ -78,21 +78,22 @@ pub(crate) fn allowed_normal(wall: &Wall, x: &Vec3) -> Vec3 {
     -wall.violation(x).grad
 }
 
-/// `x` if `wall` allows it, else its nearest surface point moved [`SKIN`] into the allowed
-/// region (a guide's nearest point itself: it has no inside to move into).
-fn onto_allowed(wall: &Wall, x: &Vec3) -> Vec3 {
+/// `None` if `wall` allows `x`, else the nearest surface point moved [`SKIN`] into the
+/// allowed region (a guide's nearest point itself: it has no inside to move into), unless
+/// that is `x` again (a projection below the last bit of `x`).
+fn onto_allowed(wall: &Wall, x: &Vec3) -> Option<Vec3> {
     let l = wall.violation(x);
     if l.phi <= 0.0 {
-        return *x;
+        return None;
     }
     // The nearest surface point, `x - phi grad` (exact for the SDFs); the shapes are convex,
     // so the normal there is the gradient at `x` (outside a solid, and inside it the nearest
     // face's): one evaluation of the level.
-    let s = x - l.grad * l.phi;
-    if wall.shape.is_guide() {
-        return s;
+    let mut s = x - l.grad * l.phi;
+    if !wall.shape.is_guide() {
+        s -= l.grad * SKIN;
     }
-    s - l.grad * SKIN
+    (s != *x).then_some(s)
 }
 
 /// Which walls go through the proxy, by kind, and the guides' speed limit: what the tick asks
@@ -143,15 +144,16 @@ pub(crate) fn clamp_length(d: Vec3, max: f64) -> Vec3 {
 /// nearest-point projections, cycling through them until every one allows the point (at most
 /// [`SETTLE_PASSES`] rounds).
 fn settle(walls: &[Option<Wall>], mask: u8, mut p: Vec3) -> Vec3 {
-    let n = (mask.count_ones() as usize).max(1);
-    // Projections in a row that found the point allowed (the one just projected onto counts:
-    // its projection is allowed by it).
+    let n = mask.count_ones().max(1);
+    // Walls in a row that found the point allowed (the one just projected onto counts: its
+    // projection is allowed by it).
     let mut allowed = 0;
     for _ in 0..SETTLE_PASSES {
         for (_, w) in in_mask(walls, mask) {
-            let next = onto_allowed(w, &p);
-            allowed = if next == p { allowed + 1 } else { 1 };
-            p = next;
+            match onto_allowed(w, &p) {
+                Some(next) => (p, allowed) = (next, 1),
+                None => allowed += 1,
+            }
             if allowed >= n {
                 return p;
             }

@@ -298,14 +298,19 @@ impl Chula3 {
     fn arm_solutions(&self, w: &Vec3, current: &[f64; 6], prune: bool) -> Result<ArmSolutions, IkError> {
         let p = &self.geometry;
         let (l2, l3) = (p.upper_arm, p.forearm);
-        let mut out = ArmSolutions { q: [[0.0; 3]; 4], count: 0, near: Singularities::default() };
+        let mut out =
+            ArmSolutions { q: [[0.0; 3]; 4], trig: [ArmTrig::default(); 4], count: 0, near: Singularities::default() };
 
         let rho = sqrt(w.x * w.x + w.y * w.y);
         if rho < p.singularity.shoulder_radius {
             out.near |= Singularities::SHOULDER;
         }
         // On the base axis any theta1 works: keep the current one.
-        let theta1_front = if rho < 1e-12 { current[0] } else { atan2(w.y, w.x) };
+        let (theta1_front, trig1_front) = if rho < 1e-12 {
+            (current[0], libm::sincos(current[0]))
+        } else {
+            (atan2(w.y, w.x), (w.y / rho, w.x / rho))
+        };
 
         let s = w.z - p.shoulder_height;
         let d2 = rho * rho + s * s;
@@ -319,21 +324,29 @@ impl Chula3 {
         let k = k.clamp(-1.0, 1.0);
         let theta3_a = asin(k);
         let elbows = if libm::fabs(k) >= 1.0 { 1 } else { 2 }; // stretched: the branches coincide
-        for theta1 in [theta1_front, wrap_angle(theta1_front + PI)] {
+                                                               // The back branch is the front turned by pi: its sine and cosine are the front's negated.
+        let back = (-trig1_front.0, -trig1_front.1);
+        for (theta1, (s1, c1)) in [(theta1_front, trig1_front), (wrap_angle(theta1_front + PI), back)] {
             if prune && self.nearest_within_limits::<1>(&[theta1], current, 0).is_none() {
                 continue; // this shoulder branch is beyond joint 1's limits whatever the rest
             }
-            let (s1, c1) = libm::sincos(theta1);
             let r = c1 * w.x + s1 * w.y;
-            for theta3 in [theta3_a, wrap_angle(PI - theta3_a)].into_iter().take(elbows) {
-                let (s3, c3) = libm::sincos(theta3);
+            // sin(theta3) = k on both elbows, cos(theta3) = +-sqrt(1 - k^2) (asin's branch has
+            // cos >= 0, its mirror pi - theta3 the opposite): no trigonometry per elbow.
+            let c3_a = sqrt((1.0 - k) * (1.0 + k));
+            for (theta3, c3) in [(theta3_a, c3_a), (wrap_angle(PI - theta3_a), -c3_a)].into_iter().take(elbows) {
+                let s3 = k;
                 if libm::fabs(c3) < p.singularity.elbow_cos {
                     out.near |= Singularities::ELBOW;
                 }
                 let a = l2 - l3 * s3;
                 let b = l3 * c3;
-                let theta2 = atan2(-(b * r + a * s), a * r - b * s);
+                let (y, x) = (-(b * r + a * s), a * r - b * s);
+                let theta2 = atan2(y, x);
+                // (x, y) = h (cos theta2, sin theta2) with h = |(a, b)| |(r, s)|.
+                let theta23_scaled = (y * c3 + x * s3, x * c3 - y * s3);
                 out.q[out.count] = [theta1, theta2, theta3];
+                out.trig[out.count] = ArmTrig { theta1: (s1, c1), theta23_scaled };
                 out.count += 1;
             }
         }
@@ -342,10 +355,10 @@ impl Chula3 {
 
     /// The (one or two) wrist solutions for given joints 1–3; at the wrist singularity joint 4
     /// keeps `current[3]` and joint 6 takes the rest.
-    fn wrist_solutions(&self, pose: &Pose, arm: &[f64; 3], current: &[f64; 6]) -> WristSolutions {
+    fn wrist_solutions(&self, pose: &Pose, arm: &[f64; 3], trig: &ArmTrig, current: &[f64; 6]) -> WristSolutions {
         // R03 = RotZ(θ1) RotX(-90°) RotZ(θ2 + θ3), from the first three rows of the table.
-        let (s1, c1) = libm::sincos(arm[0]);
-        let (s23, c23) = libm::sincos(arm[1] + arm[2]);
+        let (s1, c1) = trig.theta1;
+        let (s23, c23) = trig.theta23(arm[1] + arm[2]);
         let r03 = Mat3::new(c1 * c23, -c1 * s23, -s1, s1 * c23, -s1 * s23, c1, -s23, -c23, 0.0);
         // With this wrist, R36 = RotX(-90°) RotZ(θ4) RotY(-θ5) RotZ(θ6), so
         // RotX(90°) R03^T R06 is the Z-Y-Z rotation (θ4, -θ5, θ6).
@@ -378,8 +391,8 @@ impl Chula3 {
         let current = &self.geometric_angles(current);
         let arms = self.arm_solutions(&self.wrist_centre(pose), current, false)?;
         let mut out = IkSolutions { q: [[0.0; 6]; 8], count: 0, near: arms.near };
-        for arm in &arms.q[..arms.count] {
-            let wrist = self.wrist_solutions(pose, arm, current);
+        for (arm, trig) in arms.q[..arms.count].iter().zip(&arms.trig) {
+            let wrist = self.wrist_solutions(pose, arm, trig, current);
             if wrist.near {
                 out.near |= Singularities::WRIST;
             }
@@ -403,12 +416,12 @@ impl Chula3 {
         let current = &self.geometric_angles(current);
         let arms = self.arm_solutions(&self.wrist_centre(pose), current, true)?;
         let wts = &self.params.ik_weights;
-        let mut ranked: [(f64, [f64; 3]); 4] = [(f64::INFINITY, [0.0; 3]); 4];
+        let mut ranked: [(f64, [f64; 3], ArmTrig); 4] = [(f64::INFINITY, [0.0; 3], ArmTrig::default()); 4];
         let mut n = 0;
-        for arm in &arms.q[..arms.count] {
+        for (arm, trig) in arms.q[..arms.count].iter().zip(&arms.trig) {
             if let Some(a) = self.nearest_within_limits::<3>(arm, current, 0) {
                 let d = (0..3).map(|i| wts[i] * (a[i] - current[i]) * (a[i] - current[i])).sum();
-                ranked[n] = (d, a);
+                ranked[n] = (d, a, *trig);
                 n += 1;
             }
         }
@@ -416,11 +429,11 @@ impl Chula3 {
 
         let mut near = arms.near;
         let mut best: Option<([f64; 6], f64)> = None;
-        for (d_arm, arm) in &ranked[..n] {
+        for (d_arm, arm, trig) in &ranked[..n] {
             if best.is_some_and(|(_, d)| *d_arm >= d) {
                 break;
             }
-            let wrist = self.wrist_solutions(pose, arm, current);
+            let wrist = self.wrist_solutions(pose, arm, trig, current);
             for w in &wrist.q[..wrist.count] {
                 if let Some(w) = self.nearest_within_limits::<3>(w, current, 3) {
                     let d = d_arm
@@ -478,8 +491,33 @@ const ROT_X_90: Mat3 = Mat3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
 /// Joints 1–3 of up to four branches.
 struct ArmSolutions {
     q: [[f64; 3]; 4],
+    /// Each branch's `sin/cos` of joint 1 and of joints 2 + 3, as the wrist solve needs them.
+    trig: [ArmTrig; 4],
     count: usize,
     near: Singularities,
+}
+
+/// The trigonometry of an arm branch that the wrist solve needs, from the arm solve's own
+/// terms (whole turns do not change it): `(sin, cos)` of joint 1, and `h (sin, cos)` of joints
+/// 2 + 3 for some `h > 0` (normalised only for the branches the wrist solve visits).
+#[derive(Clone, Copy, Debug, Default)]
+struct ArmTrig {
+    theta1: (f64, f64),
+    theta23_scaled: (f64, f64),
+}
+
+impl ArmTrig {
+    /// `(sin, cos)` of joints 2 + 3 (`theta23`, their sum, where the scaled pair is too small
+    /// to normalise).
+    fn theta23(&self, theta23: f64) -> (f64, f64) {
+        let (y, x) = self.theta23_scaled;
+        let h = sqrt(x * x + y * y);
+        if h > 1e-12 {
+            (y / h, x / h)
+        } else {
+            libm::sincos(theta23)
+        }
+    }
 }
 
 /// Joints 4–6 of one or two wrist branches.
