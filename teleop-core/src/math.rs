@@ -100,6 +100,11 @@ pub const PI: f64 = core::f64::consts::PI;
 
 /// Wraps an angle into `(-pi, pi]`.
 pub fn wrap_angle(a: f64) -> f64 {
+    if a > -PI && a <= PI {
+        // Most angles are in range already (the IK's differences to the current joints): no
+        // floor, and no rounding of `a + pi` up to `2 pi` just below `pi`.
+        return a;
+    }
     let two_pi = 2.0 * PI;
     let mut w = a - two_pi * libm::floor((a + PI) / two_pi);
     // floor puts exactly -pi at -pi; the half-open interval wants +pi.
