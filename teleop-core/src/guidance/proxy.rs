@@ -106,6 +106,8 @@ pub(crate) struct ProxyWalls {
     pub areas: u8,
     /// The obstacles (kept out).
     pub obstacles: u8,
+    /// The guides among the working areas.
+    pub guides: u8,
     /// The smallest speed limit of the guides, m/s (`None`: no limit).
     pub speed_limit: Option<f64>,
 }
@@ -117,6 +119,7 @@ impl ProxyWalls {
             all: proxy_mask(walls, |_| true),
             areas: proxy_mask(walls, |w| w.side == Side::Inside),
             obstacles: proxy_mask(walls, |w| w.side == Side::Outside),
+            guides: proxy_mask(walls, |w| w.shape.is_guide()),
             speed_limit: speed_limit(walls),
         }
     }
@@ -143,13 +146,15 @@ pub(crate) fn clamp_length(d: Vec3, max: f64) -> Vec3 {
 /// Puts `p` on the allowed side of the proxy walls in `mask` (bit `i`: wall `i`) by
 /// nearest-point projections, cycling through them until every one allows the point (at most
 /// [`SETTLE_PASSES`] rounds).
-fn settle(walls: &[Option<Wall>], mask: u8, mut p: Vec3) -> Vec3 {
+fn settle(walls: &[Option<Wall>], kinds: &ProxyWalls, mask: u8, mut p: Vec3) -> Vec3 {
     let n = mask.count_ones().max(1);
     // Walls in a row that found the point allowed (the one just projected onto counts: its
     // projection is allowed by it).
     let mut allowed = 0;
     for _ in 0..SETTLE_PASSES {
-        for (_, w) in in_mask(walls, mask) {
+        // The guides first: a solid's projection then mostly keeps the point on them (a
+        // cylinder's radial one on a plane across its axis), one projection fewer.
+        for (_, w) in in_mask(walls, mask & kinds.guides).chain(in_mask(walls, mask & !kinds.guides)) {
             match onto_allowed(w, &p) {
                 Some(next) => (p, allowed) = (next, 1),
                 None => allowed += 1,
@@ -245,11 +250,11 @@ fn project_on_subset(goal: &Vec3, planes: &[Plane], mask: u8) -> Option<Vec3> {
     Some(y)
 }
 
-/// One sweep-and-slide round among the obstacles (kept-out proxy walls) from `p` toward
-/// `goal`.
-fn sweep(walls: &[Option<Wall>], mut p: Vec3, goal: &Vec3) -> Vec3 {
+/// One sweep-and-slide round among the obstacles `obstacles` (bit `i`: wall `i`, kept-out
+/// proxy walls) from `p` toward `goal`.
+fn sweep(walls: &[Option<Wall>], obstacles: u8, mut p: Vec3, goal: &Vec3) -> Vec3 {
     let mut planes = [Plane { n: Vec3::zeros(), q: Vec3::zeros() }; MAX_PLANES];
-    let mut touched = 0u32;
+    let mut touched = 0u8;
     // Each round that does not reach its target adds the plane of the obstacle it hit.
     for n_planes in 0..=MAX_PLANES {
         let target = nearest_on_planes(goal, &planes[..n_planes], &p);
@@ -258,8 +263,7 @@ fn sweep(walls: &[Option<Wall>], mut p: Vec3, goal: &Vec3) -> Vec3 {
             break;
         }
         let mut hit: Option<(f64, usize)> = None;
-        let obstacles = proxy_walls(walls).filter(|(i, w)| w.side == Side::Outside && touched & (1 << i) == 0);
-        for (i, w) in obstacles {
+        for (i, w) in in_mask(walls, obstacles & !touched) {
             if let Some(s) = first_entry(w, &p, &d) {
                 if hit.is_none_or(|(best, _)| s < best) {
                     hit = Some((s, i));
@@ -283,13 +287,13 @@ fn sweep(walls: &[Option<Wall>], mut p: Vec3, goal: &Vec3) -> Vec3 {
 /// limit times `dt` from the previous proxy.
 pub(crate) fn advance(walls: &[Option<Wall>], kinds: &ProxyWalls, prev: &ProxyState, goal: &Vec3, dt: f64) -> Vec3 {
     let areas = kinds.areas;
-    let mut goal = settle(walls, areas, *goal);
+    let mut goal = settle(walls, kinds, areas, *goal);
     if let (true, Some(v)) = (prev.valid, kinds.speed_limit) {
         let step = goal - prev.position;
         let limited = clamp_length(step, v * dt);
         if limited != step {
             // Along the guide: back onto it where a chord leaves it (a circular path).
-            goal = settle(walls, areas, prev.position + limited);
+            goal = settle(walls, kinds, areas, prev.position + limited);
         }
     }
     if kinds.obstacles == 0 {
@@ -298,14 +302,14 @@ pub(crate) fn advance(walls: &[Option<Wall>], kinds: &ProxyWalls, prev: &ProxySt
     }
     // A proxy kept from the last tick is allowed (a restored one was settled when it was set,
     // [`settled`]); a fresh one starts at the goal's nearest allowed point.
-    let mut p = if prev.valid { prev.position } else { settle(walls, kinds.all, goal) };
+    let mut p = if prev.valid { prev.position } else { settle(walls, kinds, kinds.all, goal) };
     for _ in 0..ROUNDS {
-        let swept = sweep(walls, p, &goal);
+        let swept = sweep(walls, kinds.obstacles, p, &goal);
         if swept == goal {
             // The way to the goal enters no obstacle: it is allowed, and the proxy.
             return goal;
         }
-        let next = settle(walls, kinds.all, swept);
+        let next = settle(walls, kinds, kinds.all, swept);
         let moved = (next - p).norm_squared();
         p = next;
         if moved == 0.0 {
@@ -319,7 +323,10 @@ pub(crate) fn advance(walls: &[Option<Wall>], kinds: &ProxyWalls, prev: &ProxySt
 /// outside: a snapshot, walls set again).
 pub(crate) fn settled(walls: &[Option<Wall>], state: ProxyState) -> ProxyState {
     match state.valid {
-        true => ProxyState::at(settle(walls, ProxyWalls::of(walls).all, state.position)),
+        true => {
+            let kinds = ProxyWalls::of(walls);
+            ProxyState::at(settle(walls, &kinds, kinds.all, state.position))
+        }
         false => state,
     }
 }
@@ -338,7 +345,7 @@ pub(crate) fn proxy_velocity(
     v: &Vec3,
     dt: f64,
 ) -> Vec3 {
-    let moved = (settle(walls, touched, x + v * dt) - p) / dt;
+    let moved = (settle(walls, kinds, touched, x + v * dt) - p) / dt;
     match kinds.speed_limit {
         Some(limit) => clamp_length(moved, limit),
         None => moved,

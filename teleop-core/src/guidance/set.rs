@@ -129,7 +129,7 @@ impl WallSet {
             own_proxy: 0,
             constrain: false,
             ts: DEFAULT_TS,
-            kinds: ProxyWalls { all: 0, areas: 0, obstacles: 0, speed_limit: None },
+            kinds: ProxyWalls { all: 0, areas: 0, obstacles: 0, guides: 0, speed_limit: None },
         }
     }
 
