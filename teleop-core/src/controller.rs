@@ -46,6 +46,7 @@ use serde::Deserialize;
 
 mod dynamics;
 mod feedback;
+use feedback::ReflectionGains;
 mod snapshot;
 pub use dynamics::{ArmModels, SlaveFeedForward};
 pub use snapshot::{Snapshot, StateVisitor};
@@ -232,6 +233,8 @@ pub struct Controller {
     contact: ContactEstimate,
     /// The force-feedback channel's passivity observer and controller.
     passivity: PassivityController,
+    /// What the reflection takes from the settings and the gain, kept while they stay.
+    reflection: ReflectionGains,
 }
 
 fn arr3(v: &Vec3) -> [f64; 3] {
@@ -329,6 +332,7 @@ impl Controller {
             approach: Approach::at(Vec3::zeros()),
             contact: ContactEstimate::default(),
             passivity: PassivityController::default(),
+            reflection: ReflectionGains::default(),
         };
         c.configure_walls();
         Ok(c)

@@ -5,7 +5,7 @@ use super::{Controller, Mode, TickInputs, TickOutputs};
 use crate::force::{contact_damping, EnvPort, FeedbackMode, PayloadModel};
 use crate::kinematics::dh::ChainFrames;
 use crate::kinematics::MasterState;
-use crate::math::{real, Vec3};
+use crate::math::{real, Mat3, Vec3};
 
 /// How long the bias is averaged over, s: many readings (the noise of one is a third of a
 /// count), short against an operator's pause at enable.
@@ -15,6 +15,34 @@ pub const BIAS_WINDOW: f64 = 0.05;
 /// moving off (a slave on its PIDs trembles at these speeds; that averages out over the window).
 const REST_SPEED: f64 = 1e-2;
 const REST_RATE: f64 = 1e-1;
+
+/// What the reflection takes from the settings and the position gain: the low-pass
+/// coefficient and the map of a contact force to the stick's. Kept with the values it came
+/// from and found again when any of them differs (a gain or settings change, a snapshot
+/// restored): the tick spares an `exp`, a `cbrt` and an inverse.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct ReflectionGains {
+    /// `(G_p, Kf, cutoff, ts)` these are for (`None`: nothing found yet).
+    from: Option<(Mat3, f64, f64, f64)>,
+    /// `1 - exp(-2 pi cutoff ts)`.
+    alpha: f64,
+    /// `Kf |det G_p|^(1/3) G_p^-1` and `G_p^-1` (`None`: a singular `G_p`).
+    to_master: Option<(Mat3, Mat3)>,
+}
+
+impl ReflectionGains {
+    /// These gains for `gp`, `kf`, `cutoff` and `ts`, found again only when one changed.
+    fn update(&mut self, gp: &Mat3, kf: f64, cutoff: f64, ts: f64) -> &ReflectionGains {
+        let from = (*gp, kf, cutoff, ts);
+        if self.from != Some(from) {
+            let alpha = 1.0 - real::exp(-core::f64::consts::TAU * cutoff * ts);
+            let scale = real::cbrt(real::abs(gp.determinant()));
+            let to_master = gp.try_inverse().map(|gp_inv| (gp_inv * (kf * scale), gp_inv));
+            *self = ReflectionGains { from: Some(from), alpha, to_master };
+        }
+        self
+    }
+}
 
 impl Controller {
     /// The payload as the estimate assumes it: `slave_payload` at `force_feedback.payload_com`.
@@ -64,7 +92,8 @@ impl Controller {
             self.passivity.reset();
             return Vec3::zeros();
         }
-        let alpha = 1.0 - real::exp(-core::f64::consts::TAU * ff.cutoff * ts);
+        let gains = *self.reflection.update(&self.mapping.gp().0, ff.kf, ff.cutoff, ts);
+        let alpha = gains.alpha;
         let estimate = self.contact.update(&inp.slave_ft, &slave_frames.tool.r, &v_s, &payload, alpha, ts);
         out.force_estimate = [estimate.filtered.x, estimate.filtered.y, estimate.filtered.z];
         if mode != Mode::Enabled {
@@ -72,10 +101,7 @@ impl Controller {
             out.passivity_energy = 0.0;
             return Vec3::zeros();
         }
-        let gp = self.mapping.gp().0;
-        let Some(gp_inv) = gp.try_inverse() else { return Vec3::zeros() };
-        let scale = real::cbrt(real::abs(gp.determinant()));
-        let to_master = gp_inv * (ff.kf * scale);
+        let Some((to_master, gp_inv)) = gains.to_master else { return Vec3::zeros() };
         let f_ref = to_master * estimate.filtered;
         let f_m = match ff.mode {
             // The environment's port sees the unfiltered force: the low-pass's delay is inside
