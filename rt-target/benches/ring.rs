@@ -11,7 +11,8 @@ use rt_target::rt::ring;
 use rt_target::telemetry::{json, Sample, TimingSample};
 
 fn sample() -> Sample {
-    Sample { cycle: 1234, t_ns: 1_234_000_000, master_q: [0.1, 1.5, 0.42, 0.0, 0.1, -0.1], ..Sample::default() }
+    let inputs = teleop_core::TickInputs { master_q: [0.1, 1.5, 0.42, 0.0, 0.1, -0.1], ..Default::default() };
+    Sample { cycle: 1234, t_ns: 1_234_000_000, inputs, ..Sample::default() }
 }
 
 fn pushes(c: &mut Criterion) {
@@ -37,7 +38,7 @@ fn pushes(c: &mut Criterion) {
     while full.push(x) {}
     c.bench_function("ring push Sample (full: dropped)", |b| b.iter(|| full.push(std::hint::black_box(x))));
 
-    c.bench_function("telemetry thread: JSON of one sample (8 keys)", |b| {
+    c.bench_function("telemetry thread: JSON of one sample (every sample key)", |b| {
         b.iter(|| {
             json::sample_payloads(std::hint::black_box(&x), &[0; rt_target::telemetry::SAMPLE_KEYS.len()])
                 .iter()

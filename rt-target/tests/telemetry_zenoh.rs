@@ -100,8 +100,8 @@ fn a_default_run_publishes_its_state_at_the_configured_rate_with_few_gaps() {
     assert!(t[0] < 1.0 && t[t.len() - 1] > DURATION_S - 1.0, "samples from {} s to {} s", t[0], t[t.len() - 1]);
     let silence = t.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
     assert!(silence < 1.0, "no state sample for {silence} s");
-    // Sequence continuity on every key.
-    for (k, msgs) in &by_key {
+    // Sequence continuity on every key (the schema key is the JSON Schema document itself).
+    for (k, msgs) in by_key.iter().filter(|(k, _)| !k.ends_with("/schema")) {
         let seqs: Vec<u64> = msgs.iter().map(|m| m["seq"].as_u64().unwrap()).collect();
         let gaps: u64 = seqs.windows(2).map(|w| w[1] - w[0] - 1).sum();
         assert!(seqs.windows(2).all(|w| w[1] > w[0]), "{k}: sequence not increasing");

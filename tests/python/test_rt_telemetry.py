@@ -5,7 +5,8 @@ free port (the kernel's pick for port 0; another port if teleop-rt cannot listen
 subscribes on loopback to `teleop/sim/**` and checks the rate of the `state` key against the
 configured one (every decimated cycle published; the wall-clock rate within what the shared
 VM's stalls explain; no silence), sequence continuity per key, and the payloads (fields
-present, finite numbers, the state reaching "enabled").
+present, finite numbers, the state reaching "enabled"); every payload received is valid
+against the shipped JSON Schema (docs/telemetry/), which the `schema` key publishes.
 
 The binary is `<target>/release/teleop-rt` (`<target>` is $CARGO_TARGET_DIR or `target/`), as
 `cargo test --workspace --release` leaves it; it is built when missing.
@@ -19,11 +20,13 @@ import socket
 import subprocess
 import time
 
+import jsonschema
 import zenoh
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DURATION_S = 5.0
 SETTINGS = json.loads((ROOT / "rt-target/data/teleop.json").read_text())
+SCHEMA = json.loads((ROOT / "docs/telemetry/teleop-telemetry.schema.json").read_text())
 
 
 def binary() -> pathlib.Path:
@@ -109,6 +112,8 @@ def test_default_run_publishes_state_at_the_configured_rate():
     assert max(b - a for a, b in zip(t, t[1:])) < 1.0
 
     for key, msgs in by_key.items():
+        if key == "teleop/sim/schema":
+            continue  # the JSON Schema document itself, no sequence number
         seqs = [m["seq"] for m in msgs]
         assert all(b > a for a, b in zip(seqs, seqs[1:])), key
         gaps = sum(b - a - 1 for a, b in zip(seqs, seqs[1:]))
@@ -132,3 +137,32 @@ def test_default_run_publishes_state_at_the_configured_rate():
     stats = by_key["teleop/sim/stats"][-1]
     assert stats["ring"]["samples_dropped"] == 0
     assert 500 < stats["rate_hz"] < 1500 or stats["window_s"] < 0.5, stats
+
+
+def test_every_payload_is_valid_against_the_shipped_schema():
+    for _ in range(3):
+        got = run_and_subscribe(f"tcp/127.0.0.1:{free_port()}")
+        if got is not None:
+            break
+    assert got is not None, "teleop-rt could not listen on any of three free ports"
+    _, by_key = got
+    jsonschema.Draft202012Validator.check_schema(SCHEMA)
+    # The schema key carries the document itself.
+    assert by_key["teleop/sim/schema"][0] == SCHEMA
+    checked = 0
+    for key, msgs in by_key.items():
+        suffix = key.split("/", 2)[2]
+        if suffix == "schema":
+            continue
+        assert suffix in SCHEMA["keys"], f"{key} is not in the schema"
+        v = jsonschema.Draft202012Validator({"$ref": SCHEMA["keys"][suffix], "$defs": SCHEMA["$defs"]})
+        for m in msgs:
+            v.validate(m)
+            checked += 1
+    assert {"teleop/sim/parameters", "teleop/sim/controller_inputs", "teleop/sim/stats"} <= set(by_key)
+    assert checked > 4000, checked
+    state = by_key["teleop/sim/state"]
+    # The wall clock beside the run's clock: now, and advancing with it.
+    assert abs(state[-1]["t_wall_ns"] / 1e9 - time.time()) < 60
+    dt_wall = (state[-1]["t_wall_ns"] - state[0]["t_wall_ns"]) / 1e9
+    assert abs(dt_wall - (state[-1]["t"] - state[0]["t"])) < 0.05

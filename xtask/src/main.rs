@@ -3,9 +3,9 @@
 //! under `[package.metadata.fmu-examples]`, into `target/test-fmus/`.
 //!
 //! `cargo xtask docs [--check]`: builds the same FMU libraries and writes the interface
-//! contract `docs/interface.md` from them (see [`interface`]) and a copy of the arms' URDF
-//! models in `docs/urdf/`; `--check` only compares and exits with 1 when a file is not what
-//! would be written.
+//! contract `docs/interface.md` from them (see [`interface`]), a copy of the arms' URDF
+//! models in `docs/urdf/` and the telemetry's JSON Schema in `docs/telemetry/`; `--check`
+//! only compares and exits with 1 when a file is not what would be written.
 //!
 //! `cargo xtask urdf`: writes the URDF models of both arms into `dist/urdf/` (see [`urdf`]);
 //! `dist` writes them too, beside the FMUs.
@@ -31,9 +31,9 @@ const USAGE: &str = concat!(
     "  dist        build every crate with [package.metadata.fmu] and write dist/<id>.fmu\n",
     "              (and the arms' URDF models, dist/urdf/*.urdf)\n",
     "  --examples  also package [package.metadata.fmu-examples] into target/test-fmus/<id>.fmu\n",
-    "  docs        build the same crates and write docs/interface.md from their tables, and\n",
-    "              docs/urdf/*.urdf\n",
-    "  --check     write nothing; exit 1 when docs/interface.md or docs/urdf/ is not current\n",
+    "  docs        build the same crates and write docs/interface.md from their tables,\n",
+    "              docs/urdf/*.urdf and docs/telemetry/teleop-telemetry.schema.json\n",
+    "  --check     write nothing; exit 1 when a file docs writes is not current\n",
     "  urdf        write the arms' URDF models, dist/urdf/*.urdf",
 );
 
@@ -114,6 +114,7 @@ fn docs(check: bool) -> Result<bool, String> {
     let mut files =
         vec![(interface::OUTPUT.to_owned(), interface::generate(&ws.root, &interface::load(&libs, &ws.target_dir)?)?)];
     files.extend(urdf::models().map(|(name, text)| (format!("{}/{name}", urdf::DOCS_DIR), text)));
+    files.push((teleop_telemetry::schema::DOCS_PATH.to_owned(), teleop_telemetry::schema::document_text()));
     let mut current = true;
     for (path, text) in &files {
         current &= if check { is_current(&ws, path, text)? } else { write(&ws.root, path, text).map(|()| true)? };

@@ -1,16 +1,19 @@
-//! The JSON payloads of the telemetry keys. Every payload carries `seq` (consecutive per key:
-//! a gap is a publication the subscriber lost), `cycle` (the loop cycle: a step larger than the
-//! decimation is a sample the ring dropped) and `t` (s since the start).
+//! The JSON payloads of the telemetry keys (their schema: `teleop_telemetry::schema`). Every
+//! payload carries `seq` (consecutive per key: a gap is a publication the subscriber lost),
+//! `cycle` (the loop cycle: a step larger than the decimation is a sample the ring dropped),
+//! `t` (s since the start) and `t_wall_ns` (the wall clock, ns since the Unix epoch).
 
-use serde_json::{json, Map, Value};
+use serde_json::{json, Value};
+use teleop_telemetry::payload::{self, core_payload, num, with_head, CoreSample, Head};
+use teleop_telemetry::Key;
+
+pub use teleop_telemetry::payload::controller_outputs;
 
 use super::sample::{Event, EventKind, Sample};
-use super::SAMPLE_KEYS;
+use super::{SAMPLE, SAMPLE_KEYS};
 use crate::bus::description::Arm;
 use crate::teleop::Fault;
 use teleop_core::controller::Status;
-use teleop_core::tick::{Field, OUTPUTS};
-use teleop_core::TickOutputs;
 
 /// Names of the core's status bits that are set.
 pub fn status_names(status: Status) -> Vec<&'static str> {
@@ -25,102 +28,67 @@ pub fn fault(f: &Fault) -> Value {
         "arm": f.arm.map(Arm::name),
         "joint": f.joint,
         "node": f.node,
-        "value": finite_or_null(f.value),
-        "limit": finite_or_null(f.limit),
+        "value": num(f.value),
+        "limit": num(f.limit),
         "code": f.code,
         "cycle": f.cycle,
     })
 }
 
-fn finite_or_null(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
-    }
+/// The head of sample `s` with sequence number `seq`.
+pub fn head(s: &Sample, seq: u64) -> Head {
+    Head { seq, cycle: s.cycle, t_s: s.t_ns as f64 * 1e-9, t_wall_ns: s.wall_ns }
 }
 
-/// `[f64]` as JSON numbers, NaN and infinities as `null` (JSON has no NaN).
-fn nums(xs: &[f64]) -> Value {
-    Value::Array(xs.iter().map(|&x| finite_or_null(x)).collect())
-}
-
-/// The payloads of one sample, in the order of [`super::SAMPLE_KEYS`]; `seq[k]` is the
-/// sequence number of key `k`.
-pub fn sample_payloads(s: &Sample, seq: &[u64; SAMPLE_KEYS.len()]) -> [Value; SAMPLE_KEYS.len()] {
+/// The `state` payload of `s`.
+fn state(s: &Sample, h: &Head) -> Value {
     let o = &s.out;
-    let t = s.t_ns as f64 * 1e-9;
-    let head = |k: usize| json!({ "seq": seq[k], "cycle": s.cycle, "t": t });
-    let with = |k: usize, body: Value| {
-        let mut v = head(k);
-        if let (Value::Object(m), Value::Object(b)) = (&mut v, body) {
-            m.extend(b);
-        }
-        v
-    };
-    [
-        with(0, json!({ "q": nums(&s.master_q), "qd": nums(&s.master_qd) })),
-        with(1, json!({ "x": nums(&o.x_m), "R": nums(&o.r_m) })),
-        with(2, json!({ "tau": nums(&s.master_tau) })),
-        with(
-            3,
-            json!({ "theta": nums(&s.slave_theta), "thetad": nums(&s.slave_thetad), "theta_des": nums(&o.slave_theta_des) }),
-        ),
-        with(
-            4,
-            json!({ "x": nums(&o.x_s), "R": nums(&o.r_s), "x_des": nums(&o.x_sd),
-                    "err_pos": finite_or_null(o.err_pos), "err_rot": finite_or_null(o.err_rot) }),
-        ),
-        with(5, json!({ "tau": nums(&s.slave_tau) })),
-        with(
-            6,
-            json!({ "F": nums(&o.wall_f), "contact": o.wall_contact, "penetration": finite_or_null(o.wall_penetration), "energy": finite_or_null(o.wall_energy), "proxy": nums(&o.wall_proxy) }),
-        ),
-        with(
-            7,
-            json!({
-                "state": s.state.name(),
-                "mode": o.mode.name(),
-                "enable": s.enable,
-                "deadman": s.deadman,
-                "clutch": s.clutch,
-                "status": o.status.bits(),
-                "status_names": status_names(o.status),
-                "fault": s.fault.as_ref().map(fault),
-                "latency_us": s.latency_ns as f64 * 1e-3,
-                "misses": s.misses,
-                "consecutive_misses": s.consecutive_misses,
-                "malformed_pdos": s.malformed_pdos,
-                "send_failures": s.send_failures,
-            }),
-        ),
-        with(8, controller_outputs(&s.out)),
-    ]
+    with_head(
+        h,
+        json!({
+            "state": s.state.name(),
+            "mode": o.mode.name(),
+            "enable": s.enable,
+            "deadman": s.deadman,
+            "clutch": s.clutch,
+            "status": o.status.bits(),
+            "status_names": status_names(o.status),
+            "fault": s.fault.as_ref().map(fault),
+            "latency_us": s.latency_ns as f64 * 1e-3,
+            "misses": s.misses,
+            "consecutive_misses": s.consecutive_misses,
+            "malformed_pdos": s.malformed_pdos,
+            "send_failures": s.send_failures,
+        }),
+    )
 }
 
-/// Every output of the controller core's table ([`OUTPUTS`]) under its contract name (the
-/// FMU's): arrays as arrays, a scalar as a number, the mode by name, the status as its bits.
-pub fn controller_outputs(out: &TickOutputs) -> Value {
-    let mut o = out.with_euler();
-    let mut m = Map::new();
-    for row in OUTPUTS {
-        let v = match row.field {
-            Field::Reals(get) => match get(&mut o) {
-                [x] => finite_or_null(*x),
-                xs => nums(xs),
-            },
-            Field::Boolean(get) => json!(*get(&mut o)),
-            Field::Mode(get) => json!(get(&mut o).name()),
-            Field::Status(get) => json!(get(&mut o).bits()),
-        };
-        m.insert(row.name.to_owned(), v);
+/// The payload of sample key `k` (one of [`SAMPLE`]) of `s`.
+pub fn sample_payload(k: Key, s: &Sample, seq: u64) -> Value {
+    let h = head(s, seq);
+    if k == Key::State {
+        return state(s, &h);
     }
-    Value::Object(m)
+    let core = CoreSample { inputs: &s.inputs, out: &s.out, master_tau: &s.master_tau, slave_tau: &s.slave_tau };
+    core_payload(k, &h, &core).unwrap_or(Value::Null)
+}
+
+/// The payloads of one sample, in the order of [`SAMPLE_KEYS`]; `seq[k]` is the sequence
+/// number of key `k`.
+pub fn sample_payloads(s: &Sample, seq: &[u64; SAMPLE_KEYS.len()]) -> [Value; SAMPLE_KEYS.len()] {
+    core::array::from_fn(|k| sample_payload(SAMPLE[k], s, seq[k]))
+}
+
+/// The `parameters` payload of a run of `ctl` at `rate_hz`, stamped now.
+pub fn parameters(ctl: &teleop_core::Controller, rate_hz: f64, seq: u64) -> Value {
+    let h = Head { seq, cycle: 0, t_s: 0.0, t_wall_ns: teleop_telemetry::wall_clock_ns() };
+    payload::parameters(&h, rate_hz, ctl)
 }
 
 /// An event as JSON (published on `fault` for faults, logged for all).
 pub fn event(e: &Event, seq: u64) -> Value {
-    let mut v = json!({ "seq": seq, "cycle": e.cycle, "t": e.t_ns as f64 * 1e-9 });
+    let h = Head { seq, cycle: e.cycle, t_s: e.t_ns as f64 * 1e-9, t_wall_ns: e.wall_ns };
+    let mut v = with_head(&h, Value::Null);
     let body = match e.kind {
         EventKind::State { from, to } => json!({ "event": "state", "from": from.name(), "to": to.name() }),
         EventKind::Fault(f) => {

@@ -3,31 +3,48 @@
 //! drains the rings, logs events and publishes ([`publisher`]), and the `watch` subscriber.
 //!
 //! Keys: `teleop/<rig>/{master,slave}/{joint_state,pose,torque}` and
-//! `teleop/<rig>/{wall,state,controller,stats,fault}`. The binary subscribes to nothing: it takes no
-//! parameters over the network.
+//! `teleop/<rig>/{wall,state,controller,controller_inputs,stats,fault,parameters,schema}`, each
+//! described by the JSON Schema of `teleop_telemetry::schema`. The binary subscribes to
+//! nothing: it takes no parameters over the network.
 
 pub mod json;
 pub mod publisher;
+#[cfg(feature = "telemetry")]
+pub mod recorder;
 pub mod sample;
 #[cfg(feature = "telemetry")]
 pub mod watch;
 
 pub use publisher::{spawn, PublisherReport, Rings, Sinks};
 pub use sample::{Event, EventKind, Sample, TimingSample};
+pub use teleop_telemetry::Key;
 
-/// The key suffixes published per sample, in the order [`json::sample_payloads`] returns them
-/// (`controller`: every output of the core by its contract name, as the FMU names it).
-pub const SAMPLE_KEYS: [&str; 9] = [
-    "master/joint_state",
-    "master/pose",
-    "master/torque",
-    "slave/joint_state",
-    "slave/pose",
-    "slave/torque",
-    "wall",
-    "state",
-    "controller",
+/// The keys published per sample, in the order [`json::sample_payloads`] returns them
+/// (`controller`: every output of the core by its contract name, as the FMU names it;
+/// `controller_inputs`: the core's inputs, exactly).
+pub const SAMPLE: [Key; 10] = [
+    Key::MasterJointState,
+    Key::MasterPose,
+    Key::MasterTorque,
+    Key::SlaveJointState,
+    Key::SlavePose,
+    Key::SlaveTorque,
+    Key::Wall,
+    Key::State,
+    Key::Controller,
+    Key::ControllerInputs,
 ];
+
+/// The suffixes of [`SAMPLE`].
+pub const SAMPLE_KEYS: [&str; SAMPLE.len()] = {
+    let mut k = [""; SAMPLE.len()];
+    let mut i = 0;
+    while i < k.len() {
+        k[i] = SAMPLE[i].suffix();
+        i += 1;
+    }
+    k
+};
 
 /// The full key of `suffix` for rig `rig`.
 pub fn key(rig: &str, suffix: &str) -> String {

@@ -1,18 +1,20 @@
-//! The telemetry thread: drains the loop's rings, logs events to stderr, aggregates timing, and
-//! publishes JSON on zenoh (when built with the `telemetry` feature and asked to). It never
-//! touches the loop: a slow network only fills the zenoh queues, which drop
-//! (`CongestionControl::Drop`), or the rings, which drop and count.
+//! The telemetry thread: drains the loop's rings, logs events to stderr, aggregates timing,
+//! publishes JSON on zenoh (when built with the `telemetry` feature and asked to) and records
+//! to MCAP (when asked to). It never touches the loop: a slow network or disk only fills the
+//! zenoh queues, which drop (`CongestionControl::Drop`), or the rings, which drop and count.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use serde_json::json;
+use serde_json::{json, Value};
+use teleop_telemetry::record::Recorder;
+use teleop_telemetry::{schema, Key};
 
 use super::json;
 use super::sample::{Event, EventKind, Sample, TimingSample};
-use super::SAMPLE_KEYS;
+use super::{SAMPLE, SAMPLE_KEYS};
 use crate::rt::{ring, Consumer, Histogram};
 use crate::teleop::{Command, Outlets};
 
@@ -63,6 +65,15 @@ pub struct Sinks {
     /// Publishing was asked for explicitly: when zenoh cannot start, the thread ends at once
     /// (with the reason in its report) instead of running on without it.
     pub required: bool,
+    /// Publish every this many cycles' sample on zenoh (the ring carries every cycle's when
+    /// recording).
+    pub zenoh_decimation: u64,
+    /// Record every sample the ring carries, the faults, the timing and the parameters to
+    /// this MCAP file (it cannot be created: the thread ends at once, as above).
+    pub record: Option<std::path::PathBuf>,
+    /// The `parameters` payload (its `seq` is the thread's): recorded first, and published
+    /// with the schema every stats period.
+    pub parameters: Value,
 }
 
 /// What the thread did, returned when it ends.
@@ -84,6 +95,10 @@ pub struct PublisherReport {
     pub events: Vec<Event>,
     /// Why zenoh could not be used, if it could not.
     pub zenoh_error: Option<String>,
+    /// Messages written to the recording.
+    pub recorded: u64,
+    /// Why the recording stopped or could not start, if it did.
+    pub record_error: Option<String>,
 }
 
 /// A place to put payloads: zenoh, or nowhere.
@@ -100,16 +115,52 @@ impl Sink for Nowhere {
     }
 }
 
+/// The keys in publisher order: the samples', then [`OTHER`].
+const OTHER: [Key; 4] = [Key::Stats, Key::Fault, Key::Parameters, Key::Schema];
 /// Sink key of the timing statistics (after the sample keys).
 const STATS: usize = SAMPLE_KEYS.len();
 /// Sink key of faults.
 const FAULT: usize = STATS + 1;
+/// Sink key of the parameters.
+const PARAMETERS: usize = STATS + 2;
+/// Sink key of the schema.
+const SCHEMA: usize = STATS + 3;
 
 /// The key suffixes in publisher order.
 fn suffixes() -> Vec<&'static str> {
-    let mut k = SAMPLE_KEYS.to_vec();
-    k.extend(["stats", "fault"]);
-    k
+    SAMPLE.iter().chain(&OTHER).map(|k| k.suffix()).collect()
+}
+
+/// The recording, while it lasts: a write that fails ends it (reason in the report), not the
+/// run.
+struct Recording {
+    rig: String,
+    file: Option<Recorder>,
+    seq: [u64; SAMPLE_KEYS.len() + OTHER.len()],
+}
+
+impl Recording {
+    fn write(&mut self, report: &mut PublisherReport, k: usize, key: Key, mut v: Value, wall_ns: u64) {
+        let Some(f) = &mut self.file else { return };
+        v["seq"] = json!(self.seq[k]);
+        self.seq[k] += 1;
+        match f.write_payload(&self.rig, key, &v, wall_ns) {
+            Ok(()) => report.recorded = f.messages(),
+            Err(e) => {
+                crate::errln!("teleop-rt: {e}: recording stopped");
+                report.record_error = Some(e);
+                self.file = None;
+            }
+        }
+    }
+
+    fn finish(&mut self, report: &mut PublisherReport) {
+        if let Some(f) = self.file.take() {
+            if let Err(e) = f.finish() {
+                report.record_error = Some(e);
+            }
+        }
+    }
 }
 
 #[cfg(feature = "telemetry")]
@@ -189,7 +240,7 @@ impl Window {
                     "max": h.max_ns() as f64 * 1e-3, "mean": h.mean_ns() * 1e-3 })
         };
         let v = json!({
-            "seq": seq, "cycle": last_cycle, "t": t, "window_s": window_s,
+            "seq": seq, "cycle": last_cycle, "t": t, "t_wall_ns": teleop_telemetry::wall_clock_ns(), "window_s": window_s,
             "cycles": self.work.count(),
             "rate_hz": self.work.count() as f64 / window_s,
             "latency_us": h(&self.latency), "period_us": h(&self.period), "work_us": h(&self.work),
@@ -197,6 +248,7 @@ impl Window {
             "ring": { "samples_dropped": report.samples_dropped, "timing_dropped": report.timing_dropped,
                       "events_dropped": report.events_dropped },
             "published": report.published,
+            "recorded": report.recorded,
         });
         self.latency.clear();
         self.period.clear();
@@ -207,8 +259,9 @@ impl Window {
 }
 
 /// Starts the telemetry thread; it runs until `stop` is set and the rings are empty. `ready`
-/// is set once zenoh is open (or has failed), so the loop can start after the session's start-up
-/// work is done; when zenoh fails and [`Sinks::required`], the thread ends without setting it.
+/// is set once zenoh is open (or has failed) and the recording created, so the loop can start
+/// after the start-up work is done; when zenoh fails and [`Sinks::required`], or the recording
+/// cannot be created, the thread ends without setting it.
 pub fn spawn(
     sinks: Sinks,
     mut rings: Rings,
@@ -236,8 +289,21 @@ pub fn spawn(
                 crate::errln!("teleop-rt: telemetry: {e}; running without it");
             }
         }
+        let mut recording = Recording { rig: sinks.rig.clone(), file: None, seq: [0; SAMPLE_KEYS.len() + OTHER.len()] };
+        if let Some(path) = &sinks.record {
+            let meta = [("rig", sinks.rig.clone()), ("source", "teleop-rt".to_owned())];
+            match Recorder::create(path, concat!("teleop-rt ", env!("CARGO_PKG_VERSION")), &meta) {
+                Ok(r) => recording.file = Some(r),
+                Err(e) => {
+                    report.record_error = Some(e);
+                    return report;
+                }
+            }
+        }
+        let stamp = |v: &Value| v["t_wall_ns"].as_u64().unwrap_or_else(teleop_telemetry::wall_clock_ns);
+        recording.write(&mut report, PARAMETERS, Key::Parameters, sinks.parameters.clone(), stamp(&sinks.parameters));
         ready.store(true, Ordering::Release);
-        let mut seq = [0u64; FAULT + 1];
+        let mut seq = [0u64; SCHEMA + 1];
         let mut window = Window {
             latency: Histogram::new(5000),
             period: Histogram::new(5000),
@@ -255,6 +321,18 @@ pub fn spawn(
                 report.publish_errors += 1;
             }
         };
+        // What a subscriber that joins later needs to read the rest: sent every stats period.
+        let schema_text = schema::document().to_string();
+        let announce = |sink: &mut Box<dyn Sink>, report: &mut PublisherReport, seq: &mut [u64; SCHEMA + 1]| {
+            let mut p = sinks.parameters.clone();
+            p["seq"] = json!(seq[PARAMETERS]);
+            seq[PARAMETERS] += 1;
+            put(sink, report, PARAMETERS, p.to_string());
+            put(sink, report, SCHEMA, schema_text.clone());
+            seq[SCHEMA] += 1;
+        };
+        announce(&mut sink, &mut report, &mut seq);
+        let decimation = sinks.zenoh_decimation.max(1);
         loop {
             let stopping = stop.load(Ordering::Acquire);
             while let Some(t) = rings.timing.pop() {
@@ -273,18 +351,27 @@ pub fn spawn(
                     crate::errln!("teleop-rt: {}", json::event_line(&e));
                 }
                 if matches!(e.kind, EventKind::Fault(_)) {
-                    put(&mut sink, &mut report, FAULT, json::event(&e, seq[FAULT]).to_string());
+                    let v = json::event(&e, seq[FAULT]);
+                    put(&mut sink, &mut report, FAULT, v.to_string());
                     seq[FAULT] += 1;
+                    recording.write(&mut report, FAULT, Key::Fault, v, e.wall_ns);
                 }
                 report.events.push(e);
             }
             while let Some(s) = rings.samples.pop() {
                 report.samples += 1;
                 (last_cycle, last_t) = (s.cycle, s.t_ns as f64 * 1e-9);
-                let payloads = json::sample_payloads(&s, seq[..STATS].try_into().expect("one per sample key"));
-                for (k, p) in payloads.iter().enumerate() {
-                    put(&mut sink, &mut report, k, p.to_string());
-                    seq[k] += 1;
+                let published = s.cycle.is_multiple_of(decimation);
+                for (k, &key) in SAMPLE.iter().enumerate() {
+                    if !published && recording.file.is_none() {
+                        break;
+                    }
+                    let v = json::sample_payload(key, &s, seq[k]);
+                    if published {
+                        put(&mut sink, &mut report, k, v.to_string());
+                        seq[k] += 1;
+                    }
+                    recording.write(&mut report, k, key, v, s.wall_ns);
                 }
             }
             report.samples_dropped = rings.samples.dropped();
@@ -295,6 +382,9 @@ pub fn spawn(
                 let v = window.json(seq[STATS], last_t, window_s, &report, last_cycle);
                 put(&mut sink, &mut report, STATS, v.to_string());
                 seq[STATS] += 1;
+                let wall = stamp(&v);
+                recording.write(&mut report, STATS, Key::Stats, v, wall);
+                announce(&mut sink, &mut report, &mut seq);
                 last_stats = std::time::Instant::now();
             }
             if stopping {
@@ -302,6 +392,7 @@ pub fn spawn(
             }
             std::thread::sleep(Duration::from_millis(2));
         }
+        recording.finish(&mut report);
         report
     })
 }

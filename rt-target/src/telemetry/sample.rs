@@ -2,7 +2,7 @@
 //! events (state changes, faults, injections). All `Copy`, no heap.
 
 use crate::teleop::{Fault, Injection, TeleopState};
-use teleop_core::TickOutputs;
+use teleop_core::{TickInputs, TickOutputs};
 
 /// The rig's state in one cycle.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -11,6 +11,8 @@ pub struct Sample {
     pub cycle: u64,
     /// Time since the start, ns.
     pub t_ns: u64,
+    /// Wall clock, ns since the Unix epoch.
+    pub wall_ns: u64,
     /// Teleoperation state.
     pub state: TeleopState,
     /// Operator switches.
@@ -21,14 +23,9 @@ pub struct Sample {
     pub clutch: bool,
     /// The latched fault.
     pub fault: Option<Fault>,
-    /// Master joints.
-    pub master_q: [f64; 6],
-    /// Master joint rates (filtered).
-    pub master_qd: [f64; 6],
-    /// Slave actuators.
-    pub slave_theta: [f64; 6],
-    /// Slave actuator rates (filtered).
-    pub slave_thetad: [f64; 6],
+    /// The controller core's inputs this cycle: the joints read, their filtered rates, the
+    /// enable and clutch the state gave it, the wrist sensor.
+    pub inputs: TickInputs,
     /// Slave torques commanded (the core's, through the safety layer).
     pub slave_tau: [f64; 6],
     /// Master torques commanded (likewise).
@@ -109,6 +106,8 @@ pub struct Event {
     pub cycle: u64,
     /// Time since the start, ns.
     pub t_ns: u64,
+    /// Wall clock, ns since the Unix epoch.
+    pub wall_ns: u64,
     /// What.
     pub kind: EventKind,
 }

@@ -38,14 +38,19 @@ pub struct WatchSummary {
     pub last_state: Option<Value>,
 }
 
-/// Runs until `stop` or the duration.
-pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, String> {
+/// A zenoh peer session connected to `connect` (no scouting: only the endpoints given).
+pub fn session(connect: &[String]) -> Result<zenoh::Session, String> {
     let mut c = zenoh::Config::default();
-    let eps = serde_json::to_string(&opts.connect).expect("strings serialise");
+    let eps = serde_json::to_string(connect).expect("strings serialise");
     for (k, v) in [("mode", "\"peer\""), ("connect/endpoints", eps.as_str()), ("scouting/multicast/enabled", "false")] {
         c.insert_json5(k, v).map_err(|e| format!("zenoh {k}: {e}"))?;
     }
-    let session = zenoh::open(c).wait().map_err(|e| format!("zenoh session: {e}"))?;
+    zenoh::open(c).wait().map_err(|e| format!("zenoh session: {e}"))
+}
+
+/// Runs until `stop` or the duration.
+pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, String> {
+    let session = session(&opts.connect)?;
     let sub = session
         .declare_subscriber(format!("teleop/{}/**", opts.rig))
         .wait()

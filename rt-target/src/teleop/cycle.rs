@@ -122,6 +122,8 @@ pub struct Teleop<H> {
     fb: HwFeedback,
     cmd: HwCommands,
     qd: PerArm<[f64; 6]>,
+    /// The core's inputs this cycle.
+    tick: TickInputs,
     out: TickOutputs,
     inputs: OperatorInputs,
     overrides: Overrides,
@@ -210,6 +212,7 @@ impl<H: Hardware> Teleop<H> {
             fb: HwFeedback::default(),
             cmd: HwCommands::default(),
             qd: PerArm::default(),
+            tick: TickInputs::default(),
             out: idle,
             inputs: OperatorInputs::default(),
             overrides: Overrides::default(),
@@ -375,7 +378,7 @@ impl<H: Hardware> Teleop<H> {
     }
 
     fn event(&mut self, kind: EventKind) {
-        let e = Event { cycle: self.cycle, t_ns: self.t_ns, kind };
+        let e = Event { cycle: self.cycle, t_ns: self.t_ns, wall_ns: teleop_telemetry::wall_clock_ns(), kind };
         if let Some(p) = &mut self.outlets.events {
             p.push(e);
         }
@@ -440,15 +443,13 @@ impl<H: Hardware> Teleop<H> {
         p.push(Sample {
             cycle: t.cycle,
             t_ns: self.t_ns,
+            wall_ns: teleop_telemetry::wall_clock_ns(),
             state: self.sm.state(),
             enable: self.inputs.enable,
             deadman: self.inputs.deadman,
             clutch: self.inputs.clutch,
             fault: self.sm.fault(),
-            master_q: fb.master.q,
-            master_qd: self.qd.master,
-            slave_theta: fb.slave.q,
-            slave_thetad: self.qd.slave,
+            inputs: self.tick,
             slave_tau: cmd.slave_tau,
             master_tau: cmd.master_tau,
             out: *out,
@@ -497,7 +498,7 @@ impl<H: Hardware> CycleTask for Teleop<H> {
             TeleopState::Enabled => (true, self.inputs.clutch),
             _ => (false, false),
         };
-        let tick = TickInputs {
+        self.tick = TickInputs {
             master_q: self.fb.master.q,
             master_qd: self.qd.master,
             slave_theta: self.fb.slave.q,
@@ -510,7 +511,7 @@ impl<H: Hardware> CycleTask for Teleop<H> {
             // reflected beyond that.
             slave_ft: self.fb.ft.wrench,
         };
-        self.out = self.controller.step(&tick);
+        self.out = self.controller.step(&self.tick);
         self.cmd = HwCommands {
             master_tau: self.out.master_tau,
             slave_tau: self.out.slave_tau,

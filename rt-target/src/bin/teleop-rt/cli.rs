@@ -30,6 +30,12 @@ const EMULATE_EXIT: &str =
 
 const WATCH_EXIT: &str = "exit status: 0 messages received, 1 none, 2 refused (arguments, telemetry)";
 
+const RECORD_EXIT: &str = "\
+The file is MCAP: one JSON-schema channel per key, Foxglove frames and poses, zstd chunks
+  flushed every 0.5 s (a killed recorder leaves the file readable up to there), the summary
+  and index written at the end (SIGINT, SIGTERM, --duration).
+exit status: 0 messages recorded, 1 none, 2 refused (arguments, telemetry, the file)";
+
 const SOAK_EXIT: &str = "\
 exit status: 0 every fault stopped within its bound and RSS flat, 1 else, 2 refused (arguments,
   settings, description)";
@@ -56,6 +62,9 @@ enum Verb {
     /// Print a rig's live telemetry
     #[command(after_help = WATCH_EXIT)]
     Watch(WatchCmd),
+    /// Record a rig's telemetry from the network to an MCAP file
+    #[command(after_help = RECORD_EXIT)]
+    Record(RecordCmd),
     /// The default run for S s, then its loop timing
     #[command(after_help = STDIN_SIGNALS_EXIT)]
     Bench(BenchCmd),
@@ -116,6 +125,10 @@ struct Rig {
     /// Missed deadlines in a row that stop the rig (default: the settings')
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = within::<u32>(OVERRUN_LIMIT))]
     overrun_limit: Option<u32>,
+    /// Record every cycle's telemetry, the faults, the timing and the controller's parameters
+    /// to this MCAP file (written by the telemetry thread, never the loop)
+    #[arg(long, value_name = "FILE.mcap")]
+    record: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -193,6 +206,22 @@ struct WatchCmd {
     duration_s: Option<f64>,
 }
 
+#[derive(Args, Debug)]
+struct RecordCmd {
+    /// Zenoh endpoint to connect to (repeatable; the default is where the shipped settings listen)
+    #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
+    connect: Vec<String>,
+    /// <rig> of the keys teleop/<rig>/... to record
+    #[arg(long, value_name = "NAME", default_value = "*")]
+    rig: String,
+    /// End after S seconds (default: until Ctrl-C)
+    #[arg(long = "duration", value_name = "S", allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
+    duration_s: Option<f64>,
+    /// The MCAP file to write (replaced)
+    #[arg(value_name = "FILE.mcap")]
+    file: String,
+}
+
 /// A number of type `T` inside `range`; the message names the option, its value and the range.
 #[derive(Clone, Copy)]
 struct Within<T> {
@@ -251,6 +280,7 @@ pub struct RunArgs {
     pub quiet: bool,
     pub ready: Option<String>,
     pub overrun_limit: Option<u32>,
+    pub record: Option<String>,
 }
 
 /// What to do.
@@ -265,6 +295,12 @@ pub enum Mode {
         connect: Vec<String>,
         rig: String,
         duration_s: Option<f64>,
+    },
+    Record {
+        connect: Vec<String>,
+        rig: String,
+        duration_s: Option<f64>,
+        file: String,
     },
 }
 
@@ -285,6 +321,7 @@ impl Rig {
             walls: self.walls,
             quiet: self.quiet,
             overrun_limit: self.overrun_limit,
+            record: self.record,
             ..RunArgs::default()
         }
     }
@@ -319,5 +356,6 @@ pub fn parse<I: IntoIterator<Item = T>, T: Into<OsString> + Clone>(args: I) -> R
             ..RunArgs::default()
         }),
         Verb::Watch(w) => Mode::Watch { connect: w.connect, rig: w.rig, duration_s: w.duration_s },
+        Verb::Record(r) => Mode::Record { connect: r.connect, rig: r.rig, duration_s: r.duration_s, file: r.file },
     })
 }

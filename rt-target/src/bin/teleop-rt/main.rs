@@ -51,6 +51,7 @@ fn main() {
         Ok(cli::Mode::Soak(a, seed)) => soak::soak(&a, seed),
         Ok(cli::Mode::Emulate(a)) => emulate::emulate(&a),
         Ok(cli::Mode::Watch { connect, rig, duration_s }) => watch(connect, rig, duration_s),
+        Ok(cli::Mode::Record { connect, rig, duration_s, file }) => record(connect, rig, duration_s, file),
         Err(e) => {
             // `--help` and `--version` go to stdout (status 0), refusals to stderr; a closed
             // stream loses the text, not the status.
@@ -74,6 +75,24 @@ fn watch(connect: Vec<String>, rig: String, duration_s: Option<f64>) -> Result<i
     let s = rt_target::telemetry::watch::watch(&opts, &stop_flag())?;
     outln!("watched: {} messages, {} missing by sequence number", s.messages, s.gaps);
     Ok(if s.messages > 0 { 0 } else { 1 })
+}
+
+#[cfg(feature = "telemetry")]
+fn record(connect: Vec<String>, rig: String, duration_s: Option<f64>, file: String) -> Result<i32, String> {
+    let opts = rt_target::telemetry::recorder::RecordOptions { connect, rig, duration_s, file: file.clone().into() };
+    let s = rt_target::telemetry::recorder::record(&opts, &stop_flag())?;
+    outln!(
+        "recorded: {} messages on {} channels to {file}, {} missing by sequence number",
+        s.messages,
+        s.channels,
+        s.gaps
+    );
+    Ok(if s.messages > 0 { 0 } else { 1 })
+}
+
+#[cfg(not(feature = "telemetry"))]
+fn record(_: Vec<String>, _: String, _: Option<f64>, _: String) -> Result<i32, String> {
+    Err("built without the `telemetry` feature: no zenoh, nothing to record".into())
 }
 
 #[cfg(not(feature = "telemetry"))]

@@ -19,6 +19,10 @@ use teleop_core::controller::Controller;
 
 use crate::cli::RunArgs;
 
+/// The sample ring's least capacity when recording, cycles: seconds of them at 1 kHz, against
+/// the disk's and the compressor's stalls.
+const RECORD_RING_CYCLES: usize = 4096;
+
 /// The settings and description of a run, with the command line applied.
 pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String> {
     let mut cfg = match &a.config {
@@ -176,15 +180,23 @@ fn drive<B: CanBus + Send + 'static>(
 ) -> Result<i32, String> {
     let stop = crate::stop_flag();
     let publish = cfg.telemetry.enabled && !a.no_telemetry;
-    let (mut outlets, rings, commands) = telemetry::publisher::rings(cfg.telemetry.ring_capacity);
-    if a.no_telemetry {
+    // A recording takes every cycle's sample: the loop pushes each one, the telemetry thread
+    // publishes every `decimation`-th on zenoh and records them all; the ring holds a few
+    // seconds of them against the disk's stalls.
+    let mut loop_cfg = cfg.clone();
+    if a.record.is_some() {
+        loop_cfg.telemetry.decimation = 1;
+        loop_cfg.telemetry.ring_capacity = loop_cfg.telemetry.ring_capacity.max(RECORD_RING_CYCLES);
+    }
+    let (mut outlets, rings, commands) = telemetry::publisher::rings(loop_cfg.telemetry.ring_capacity);
+    if a.no_telemetry && a.record.is_none() {
         // Without telemetry the loop pushes nothing per cycle (events are rare and still logged).
         outlets.samples = None;
         outlets.timing = None;
     }
     let options =
         RunOptions { rate_hz: rate, duration_s: a.duration_s, injections: a.injections.clone(), script: !a.no_script };
-    let teleop = Teleop::new(hw, controller, cfg, desc, &options, outlets, Arc::clone(&stop))?;
+    let teleop = Teleop::new(hw, controller, &loop_cfg, desc, &options, outlets, Arc::clone(&stop))?;
     let sinks = Sinks {
         rig: cfg.rig.clone(),
         publish,
@@ -195,6 +207,9 @@ fn drive<B: CanBus + Send + 'static>(
         stats_period_s: cfg.telemetry.stats_period_s,
         log_events: !a.quiet,
         required: telemetry_explicit(a, cfg),
+        zenoh_decimation: u64::from(cfg.telemetry.decimation),
+        record: a.record.clone().map(Into::into),
+        parameters: telemetry::json::parameters(teleop.controller(), rate, 0),
     };
     if publish {
         match &sinks.zenoh_config {
@@ -220,6 +235,9 @@ fn drive<B: CanBus + Send + 'static>(
         // Telemetry asked for explicitly and zenoh could not start: a refusal, before any drive
         // is enabled.
         let report = telemetry.join().map_err(|_| "the telemetry thread panicked".to_string())?;
+        if let Some(e) = report.record_error {
+            return Err(format!("refused: --record: {e}"));
+        }
         let why = report.zenoh_error.unwrap_or_else(|| "the telemetry thread ended".into());
         return Err(format!(
             "refused: telemetry asked for (--listen, --connect or a zenoh config) and unavailable: {why}"
@@ -267,7 +285,7 @@ fn drive<B: CanBus + Send + 'static>(
     let result = looped.join().map_err(|_| "the loop thread panicked".to_string())?;
     done.store(true, Ordering::Release);
     let report = telemetry.join().map_err(|_| "the telemetry thread panicked".to_string())?;
-    Ok(exit_report(&result, &report, cfg, rate, bench, publish))
+    Ok(exit_report(&result, &report, cfg, rate, bench, publish, a))
 }
 
 fn exit_report(
@@ -277,6 +295,7 @@ fn exit_report(
     rate: f64,
     bench: bool,
     publish: bool,
+    a: &RunArgs,
 ) -> i32 {
     let rec = &r.record;
     let cycles = r.stats.cycles;
@@ -298,6 +317,13 @@ fn exit_report(
         t.events_dropped,
         t.zenoh_error.as_ref().map_or(String::new(), |e| format!("; {e}"))
     );
+    if let Some(path) = &a.record {
+        outln!(
+            "teleop-rt: recorded {} messages to {path}{}",
+            t.recorded,
+            t.record_error.as_ref().map_or(String::new(), |e| format!(" (stopped: {e})"))
+        );
+    }
     let bound = rt_target::teleop::Injection::reaction_bound_cycles(&cfg.safety);
     for r in rec.injections.iter().flatten() {
         let reaction = match (r.reaction_cycles, r.supervised && r.owed) {
@@ -338,8 +364,9 @@ fn exit_report(
     };
     if bench {
         outln!(
-            "BENCH telemetry={} rate_hz={rate} cycles={cycles} latency_us {} period_us {} work_us {} misses={} max_consecutive={}",
+            "BENCH telemetry={} record={} rate_hz={rate} cycles={cycles} latency_us {} period_us {} work_us {} misses={} max_consecutive={}",
             if publish { "on" } else { "off" },
+            if a.record.is_some() { "on" } else { "off" },
             h(&r.stats.latency),
             h(&r.stats.period),
             h(&r.stats.work),
