@@ -45,6 +45,20 @@ pub enum Command {
     /// Calibrate the plants' kinematics from measured poses; write the controller's parameter set
     #[command(after_help = EXIT_STATUS)]
     Calibrate(CalibrateCmd),
+    /// A rig's recording (`teleop-rt --record`) through the controller FMU: every output compared
+    #[command(after_help = REPLAY_EXIT)]
+    Replay(ReplayCmd),
+}
+
+const REPLAY_EXIT: &str = "\
+exit status: 0 every output of every cycle the same bits as recorded, 1 a difference (the
+first by cycle and signal on stdout) or an error, 2 bad arguments.";
+
+#[derive(Args, Debug)]
+pub struct ReplayCmd {
+    /// The MCAP file `teleop-rt --record` wrote
+    #[arg(value_name = "FILE.mcap")]
+    pub file: PathBuf,
 }
 
 /// `--init`: how connected inputs start.
@@ -88,6 +102,10 @@ pub struct RunCmd {
     /// Override the scenario's communication step, s
     #[arg(long, value_name = "H", allow_negative_numbers = true)]
     pub step: Option<f64>,
+    /// Also write the run as MCAP next to the CSV (same name, .mcap): the rig's channels and
+    /// Foxglove frames, for Foxglove, PlotJuggler, rosbag2
+    #[arg(long)]
+    pub mcap: bool,
 }
 
 #[derive(Args, Debug)]

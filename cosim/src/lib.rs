@@ -1,7 +1,8 @@
 //! Closed-loop co-simulation of the teleoperation FMUs (`docs/interface.md`): a fixed-step Jacobi
 //! master over FMI 2.0 co-simulation FMUs imported with the `fmi` crate, wired by
 //! `cosim/data/system.json` or an SSP's `SystemStructure.ssd`; the paper's scenarios as data
-//! files, their metrics, SVG plots, parameter sweeps and a benchmark.
+//! files, their metrics, SVG plots, parameter sweeps and a benchmark; runs written as MCAP, and
+//! a rig's recorded run replayed through the controller FMU.
 #![deny(missing_docs)]
 
 pub mod calibrate;
@@ -13,6 +14,8 @@ pub mod metrics;
 pub mod paper;
 pub mod plots;
 pub mod progress;
+pub mod recording;
+pub mod replay;
 pub mod runner;
 pub mod scenario;
 pub mod svg;

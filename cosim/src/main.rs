@@ -37,7 +37,7 @@ macro_rules! err {
 mod cli;
 
 use clap::Parser as _;
-use cli::{BenchCmd, CalibrateCmd, Cli, Command as Cmd, ContactCmd, PaperCmd, RunCmd, SweepCmd};
+use cli::{BenchCmd, CalibrateCmd, Cli, Command as Cmd, ContactCmd, PaperCmd, ReplayCmd, RunCmd, SweepCmd};
 
 fn main() -> ExitCode {
     let args = match Cli::try_parse() {
@@ -56,6 +56,7 @@ fn main() -> ExitCode {
         Cmd::Sweep(c) => cmd_sweep(c, &args.fmu_dir),
         Cmd::Bench(c) => cmd_bench(c, &args.fmu_dir),
         Cmd::Calibrate(c) => cmd_calibrate(c, &args.fmu_dir),
+        Cmd::Replay(c) => cmd_replay(c, &args.fmu_dir),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
@@ -89,6 +90,32 @@ fn cmd_calibrate(args: &CalibrateCmd, fmu_dir: &Path) -> Result<bool> {
     Ok(true)
 }
 
+/// `replay`: a rig's recording through the controller FMU. Returns whether every output matched.
+fn cmd_replay(args: &ReplayCmd, fmu_dir: &Path) -> Result<bool> {
+    let fmu = fmu_dir.join("teleop_controller.fmu");
+    let r = cosim::replay::replay(&args.file, &fmu)?;
+    for w in &r.warnings {
+        errln!("teleop-cosim: replay: warning: {w}");
+    }
+    outln!(
+        "replay of rig `{}` through {}: {} cycles, {} outputs compared, {} differ ({} cycles)",
+        r.rig,
+        fmu.display(),
+        r.cycles,
+        r.compared,
+        r.differing,
+        r.differing_cycles
+    );
+    if let Some(d) = &r.first {
+        outln!("first divergence: cycle {}, {}: recorded {}, FMU {}", d.cycle, d.signal, d.recorded, d.replayed);
+        for (signal, n) in r.by_signal.iter().take(12) {
+            outln!("  {signal}: {n} cycles differ");
+        }
+    }
+    outln!("REPLAY cycles={} compared={} differing={}", r.cycles, r.compared, r.differing);
+    Ok(r.differing == 0 && r.cycles > 0)
+}
+
 /// `run`: one scenario. Returns whether its metrics pass.
 fn cmd_run(args: &RunCmd, fmu_dir: &Path) -> Result<bool> {
     let mut s = Scenario::load(&args.scenario)?;
@@ -114,6 +141,11 @@ fn cmd_run(args: &RunCmd, fmu_dir: &Path) -> Result<bool> {
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}.csv", s.name)));
     trace.write_csv(&out)?;
     outln!("wrote {} ({} rows, {} signals)", out.display(), trace.len(), trace.names().len() - 1);
+    if args.mcap {
+        let file = out.with_extension("mcap");
+        let r = cosim::recording::write_mcap(&trace, &file, &s.name)?;
+        outln!("wrote {} ({} messages on {} channels)", file.display(), r.messages, r.channels);
+    }
     if record != Record::AllOutputs {
         return Ok(true);
     }

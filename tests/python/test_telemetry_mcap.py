@@ -9,12 +9,16 @@ One 60 s run of the virtual rig (`teleop-rt --duration 60 --record`), with a net
   missing), channel schemas valid JSON Schemas equal to the shipped document's, payloads valid
   against them, Foxglove channels present, and no sample dropped by the ring;
 - the killed recorder's file: no summary, yet readable from the start up to its last flushed
-  chunk.
+  chunk;
+- the rig's recording replayed through dist/teleop_controller.fmu (`teleop-cosim replay`):
+  every output of every cycle the same bits; and a copy with one output changed by one ulp
+  at one cycle: the replay names that cycle and signal.
 
 The binary is `<target>/release/teleop-rt` (built when missing), as in test_rt_telemetry.py.
 """
 
 import json
+import math
 import os
 import pathlib
 import signal
@@ -25,6 +29,7 @@ import time
 import jsonschema
 import pytest
 from mcap.reader import NonSeekingReader, make_reader
+from mcap.writer import Writer
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 TARGET = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
@@ -35,6 +40,17 @@ SAMPLE_KEYS = ["master/joint_state", "master/pose", "master/torque", "slave/join
                "slave/torque", "wall", "state", "controller", "controller_inputs"]
 FOXGLOVE = {"master/tf": "foxglove.FrameTransforms", "slave/tf": "foxglove.FrameTransforms",
             "master/pose_in_frame": "foxglove.PoseInFrame", "slave/pose_in_frame": "foxglove.PoseInFrame"}
+
+
+def cosim(*args):
+    """`teleop-cosim` (release, built when missing) with `args`."""
+    exe = TARGET / "release" / "teleop-cosim"
+    if not exe.exists():
+        subprocess.run(["cargo", "build", "--release", "-p", "cosim", "--bin", "teleop-cosim"], cwd=ROOT, check=True)
+    if not (ROOT / "dist/teleop_controller.fmu").exists():
+        pytest.fail("no dist/teleop_controller.fmu: build it with `cargo xtask dist`")
+    return subprocess.run([str(exe), "--fmu-dir", str(ROOT / "dist"), *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=600)
 
 
 def binary() -> pathlib.Path:
@@ -174,3 +190,55 @@ def test_a_recorder_killed_mid_run_leaves_a_file_readable_to_its_last_chunk(reco
         validator("state").validate(m)
     topics = {ch.topic for _, ch, _ in got}
     assert "teleop/sim/master/tf" in topics and "teleop/sim/stats" in topics, topics
+
+
+def test_the_replay_through_the_fmu_reproduces_every_output_bit_for_bit(recorded):
+    rig_file, _, _ = recorded
+    r = cosim("replay", str(rig_file))
+    assert r.returncode == 0, r.stdout + r.stderr
+    line = next(x for x in r.stdout.splitlines() if x.startswith("REPLAY "))
+    fields = dict(kv.split("=") for kv in line.split()[1:])
+    assert int(fields["cycles"]) >= 0.99 * DURATION_S * 1000, line
+    assert int(fields["differing"]) == 0, r.stdout
+    assert int(fields["compared"]) >= 90 * int(fields["cycles"]), "every output of the contract"
+
+
+def test_the_replay_names_the_first_divergence(recorded, tmp_path):
+    rig_file, _, _ = recorded
+    changed = tmp_path / "changed.mcap"
+    cycle, signal = 1234, ("slave.tau", 2)
+    with open(rig_file, "rb") as f, open(changed, "wb") as out:
+        w = Writer(out)
+        w.start()
+        channels = {}
+        for sch, ch, m in make_reader(f).iter_messages(topics=[
+                "teleop/sim/parameters", "teleop/sim/controller", "teleop/sim/controller_inputs"], log_time_order=False):
+            if ch.topic not in channels:
+                sid = w.register_schema(sch.name, sch.encoding, sch.data)
+                channels[ch.topic] = w.register_channel(ch.topic, ch.message_encoding, sid)
+            data = m.data
+            if ch.topic == "teleop/sim/controller" and json.loads(data)["cycle"] == cycle:
+                v = json.loads(data)
+                x = v[signal[0]][signal[1]]
+                v[signal[0]][signal[1]] = math.nextafter(x, math.inf)
+                data = json.dumps(v).encode()
+            w.add_message(channels[ch.topic], m.log_time, data, m.publish_time, m.sequence)
+        w.finish()
+    r = cosim("replay", str(changed))
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert f"first divergence: cycle {cycle}, slave.tau[3]:" in r.stdout, r.stdout
+    assert "REPLAY" in r.stdout and "differing=1\n" in r.stdout + "\n", r.stdout
+
+
+def test_a_co_simulation_writes_the_same_channels_next_to_its_csv(tmp_path):
+    r = cosim("run", "cosim/data/scenarios/general_gp1.json", "--stop", "1", "--mcap", "--out", str(tmp_path / "g.csv"))
+    assert r.returncode == 0, r.stdout + r.stderr
+    rows = len((tmp_path / "g.csv").read_text().splitlines()) - 1
+    summary, messages = read_all(tmp_path / "g.mcap")
+    counts = {summary.channels[i].topic: n for i, n in summary.statistics.channel_message_counts.items()}
+    for k in ["master/joint_state", "slave/pose", "wall", "controller"] + list(FOXGLOVE):
+        assert counts[f"teleop/cosim/{k}"] == rows, k
+    for topic, _, _, v in messages[::23]:
+        suffix = topic.split("/", 2)[2]
+        if suffix in SCHEMA["keys"]:
+            validator(suffix).validate(v)
