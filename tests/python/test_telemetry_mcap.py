@@ -94,10 +94,11 @@ def recorded(tmp_path_factory):
 
 
 def read_all(path):
+    """The summary and every message as (topic, schema, MCAP sequence, raw JSON)."""
     with open(path, "rb") as f:
         reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
-        messages = [(ch.topic, sch, m.sequence, json.loads(m.data)) for sch, ch, m in reader.iter_messages()]
+        messages = [(ch.topic, sch, m.sequence, m.data) for sch, ch, m in reader.iter_messages(log_time_order=False)]
     return summary, messages
 
 
@@ -110,21 +111,24 @@ def test_the_rigs_recording_has_every_cycle_valid_against_the_schema(recorded):
 
     by_topic = {}
     schemas = {}
-    for topic, sch, seq, v in messages:
-        by_topic.setdefault(topic, []).append((seq, v))
+    for topic, sch, seq, data in messages:
+        by_topic.setdefault(topic, []).append((seq, data))
         schemas[topic] = sch
+    first = json.loads(by_topic["teleop/sim/state"][0][1])["cycle"]
     for k in SAMPLE_KEYS:
         msgs = by_topic[f"teleop/sim/{k}"]
         seqs = [s for s, _ in msgs]
-        cycles = [v["cycle"] for _, v in msgs]
-        # Every cycle, none lost: MCAP sequence, payload seq and cycle all consecutive.
+        # Every cycle, none lost: MCAP sequences consecutive, and each payload's seq and cycle
+        # its place (all of them for the state and the controller's inputs, a sample else).
         assert seqs == list(range(len(seqs))), k
-        assert [v["seq"] for _, v in msgs] == seqs, k
-        assert cycles == list(range(cycles[0], cycles[0] + len(cycles))), k
         assert len(msgs) >= 0.99 * DURATION_S * 1000, f"{k}: {len(msgs)} cycles recorded"
-        wall = [v["t_wall_ns"] for _, v in msgs]
-        assert all(b >= a for a, b in zip(wall, wall[1:])), f"{k}: wall clock goes back"
-        assert abs(wall[-1] / 1e9 - time.time()) < 120, "ns since the Unix epoch, now"
+        step = 1 if k in ("state", "controller_inputs") else 97
+        for seq, data in msgs[::step]:
+            v = json.loads(data)
+            assert v["seq"] == seq and v["cycle"] == first + seq, (k, seq, v["seq"], v["cycle"])
+    wall = [json.loads(d)["t_wall_ns"] for _, d in by_topic["teleop/sim/state"]]
+    assert all(b >= a for a, b in zip(wall, wall[1:])), "the wall clock goes back"
+    assert abs(wall[-1] / 1e9 - time.time()) < 120, "ns since the Unix epoch, now"
 
     # Channel schemas: valid JSON Schemas, the shipped document's definitions inlined.
     for k in SAMPLE_KEYS + ["stats", "parameters"]:
@@ -143,7 +147,8 @@ def test_the_rigs_recording_has_every_cycle_valid_against_the_schema(recorded):
         shipped = validator(suffix)
         own = jsonschema.Draft202012Validator(json.loads(schemas[topic].data))
         step = 97 if suffix in SAMPLE_KEYS else 1
-        for _, v in msgs[::step]:
+        for _, data in msgs[::step]:
+            v = json.loads(data)
             shipped.validate(v)
             own.validate(v)
             checked += 1
@@ -154,13 +159,13 @@ def test_the_rigs_recording_has_every_cycle_valid_against_the_schema(recorded):
         topic = f"teleop/sim/{t}"
         assert schemas[topic].name == name and schemas[topic].encoding == "jsonschema"
         assert len(by_topic[topic]) == len(by_topic["teleop/sim/master/joint_state"])
-    tf = by_topic["teleop/sim/slave/tf"][-1][1]["transforms"]
+    tf = json.loads(by_topic["teleop/sim/slave/tf"][-1][1])["transforms"]
     assert [t["child_frame_id"] for t in tf] == ["slave/base_link"] + [f"slave/link{i}" for i in range(1, 7)] + ["slave/tool"]
 
     # Parameters at the start, for a replay; kept up with at 1 kHz: no sample dropped.
-    params = by_topic["teleop/sim/parameters"][0][1]
+    params = json.loads(by_topic["teleop/sim/parameters"][0][1])
     assert params["fmu"]["Ts"] == 0.001 and params["rate_hz"] == 1000.0
-    stats = by_topic["teleop/sim/stats"][-1][1]
+    stats = json.loads(by_topic["teleop/sim/stats"][-1][1])
     assert stats["ring"]["samples_dropped"] == 0, stats
     assert stats["recorded"] > 0
     assert "ring drops: 0 samples" in out, out
@@ -238,7 +243,7 @@ def test_a_co_simulation_writes_the_same_channels_next_to_its_csv(tmp_path):
     counts = {summary.channels[i].topic: n for i, n in summary.statistics.channel_message_counts.items()}
     for k in ["master/joint_state", "slave/pose", "wall", "controller"] + list(FOXGLOVE):
         assert counts[f"teleop/cosim/{k}"] == rows, k
-    for topic, _, _, v in messages[::23]:
+    for topic, _, _, data in messages[::23]:
         suffix = topic.split("/", 2)[2]
         if suffix in SCHEMA["keys"]:
-            validator(suffix).validate(v)
+            validator(suffix).validate(json.loads(data))

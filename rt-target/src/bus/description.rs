@@ -277,6 +277,16 @@ impl BusDescription {
         BusDescription::from_json(&text).map_err(|e| DescriptionError(format!("{}: {}", path.display(), e.0)))
     }
 
+    /// The drives' torque limits of `arm`'s joints, N·m (the master's joint 3: N); NaN for a
+    /// joint without a drive.
+    pub fn torque_limits(&self, arm: Arm) -> [f64; 6] {
+        let mut l = [f64::NAN; 6];
+        for n in self.buses.iter().flat_map(|b| &b.nodes).filter(|n| n.arm == arm) {
+            l[usize::from(n.joint - 1)] = n.limits.torque_max;
+        }
+        l
+    }
+
     /// The wrist sensor and the index of its bus, if the rig has one.
     pub fn ft_sensor(&self) -> Option<(usize, &FtSensorConfig)> {
         self.buses.iter().enumerate().find_map(|(i, b)| b.ft_sensor.as_ref().map(|s| (i, s)))

@@ -11,7 +11,7 @@ pub use teleop_telemetry::payload::controller_outputs;
 
 use super::sample::{Event, EventKind, Sample};
 use super::{SAMPLE, SAMPLE_KEYS};
-use crate::bus::description::Arm;
+use crate::bus::description::{Arm, BusDescription};
 use crate::teleop::Fault;
 use teleop_core::controller::Status;
 
@@ -79,10 +79,13 @@ pub fn sample_payloads(s: &Sample, seq: &[u64; SAMPLE_KEYS.len()]) -> [Value; SA
     core::array::from_fn(|k| sample_payload(SAMPLE[k], s, seq[k]))
 }
 
-/// The `parameters` payload of a run of `ctl` at `rate_hz`, stamped now.
-pub fn parameters(ctl: &teleop_core::Controller, rate_hz: f64, seq: u64) -> Value {
-    let h = Head { seq, cycle: 0, t_s: 0.0, t_wall_ns: teleop_telemetry::wall_clock_ns() };
-    payload::parameters(&h, rate_hz, ctl)
+/// The `parameters` payload of a run of `ctl` at `rate_hz` on the rig `desc` describes,
+/// stamped now.
+pub fn parameters(ctl: &teleop_core::Controller, rate_hz: f64, desc: &BusDescription) -> Value {
+    let h = Head { seq: 0, cycle: 0, t_s: 0.0, t_wall_ns: teleop_telemetry::wall_clock_ns() };
+    let mut p = payload::parameters(&h, rate_hz, ctl);
+    p["slave_tau_limit"] = payload::nums(&desc.torque_limits(Arm::Slave));
+    p
 }
 
 /// An event as JSON (published on `fault` for faults, logged for all).

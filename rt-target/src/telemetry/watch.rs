@@ -1,7 +1,12 @@
-//! `teleop-rt watch`: subscribes to a rig's telemetry and prints, once a second, its state, its
-//! fault, the rate of every key, the sequence gaps (lost publications) and the loop's timing.
+//! `teleop-rt watch`: subscribes to a rig's telemetry and shows, once a second, the numbers an
+//! operator looks at: the state and fault, the tracking errors `err.pos` and `err.rot`, the
+//! wall's force and penetration, the slave's torques in % of their limits, the loop's latency
+//! and rate, and the health of the stream (rates per key, sequence gaps). On a terminal one
+//! screen refreshed in place; otherwise (a pipe, a log) one line per second. When nothing
+//! arrives it says so, and where it is listening.
 
 use std::collections::BTreeMap;
+use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -21,9 +26,7 @@ pub struct WatchOptions {
 
 #[derive(Default)]
 struct KeyStats {
-    count: u64,
     window: u64,
-    gaps: u64,
     last_seq: Option<u64>,
 }
 
@@ -36,6 +39,19 @@ pub struct WatchSummary {
     pub gaps: u64,
     /// The last `state` payload.
     pub last_state: Option<Value>,
+}
+
+/// The last payload of each key the view shows, by suffix.
+#[derive(Default)]
+struct Latest {
+    by_suffix: BTreeMap<String, Value>,
+    rig: Option<String>,
+}
+
+impl Latest {
+    fn get(&self, suffix: &str) -> &Value {
+        self.by_suffix.get(suffix).unwrap_or(&Value::Null)
+    }
 }
 
 /// A zenoh peer session connected to `connect` (no scouting: only the endpoints given).
@@ -55,11 +71,14 @@ pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, Str
         .declare_subscriber(format!("teleop/{}/**", opts.rig))
         .wait()
         .map_err(|e| format!("zenoh subscriber: {e}"))?;
+    let screen = std::io::stdout().is_terminal();
     let start = Instant::now();
     let mut last_print = start;
+    let mut last_message: Option<Instant> = None;
     let mut keys: BTreeMap<String, KeyStats> = BTreeMap::new();
+    let mut latest = Latest::default();
     let mut summary = WatchSummary::default();
-    let mut last_stats: Option<Value> = None;
+    let mut faults: Vec<String> = Vec::new();
     crate::outln!("watching teleop/{}/** on {}", opts.rig, opts.connect.join(", "));
     while !stop.load(Ordering::Relaxed) && opts.duration_s.is_none_or(|d| start.elapsed().as_secs_f64() < d) {
         if let Ok(Some(sample)) = sub.recv_timeout(Duration::from_millis(100)) {
@@ -67,63 +86,157 @@ pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, Str
             let text = sample.payload().try_to_string().map(|s| s.into_owned()).unwrap_or_default();
             let v: Value = serde_json::from_str(&text).unwrap_or(Value::Null);
             summary.messages += 1;
+            last_message = Some(Instant::now());
             let k = keys.entry(key.clone()).or_default();
-            k.count += 1;
             k.window += 1;
             if let Some(seq) = v["seq"].as_u64() {
                 if let Some(last) = k.last_seq {
-                    let gap = seq.saturating_sub(last + 1);
-                    k.gaps += gap;
-                    summary.gaps += gap;
+                    summary.gaps += seq.saturating_sub(last + 1);
                 }
                 k.last_seq = Some(seq);
             }
-            if key.ends_with("/state") {
-                summary.last_state = Some(v);
-            } else if key.ends_with("/stats") {
-                last_stats = Some(v);
-            } else if key.ends_with("/fault") {
-                crate::outln!("FAULT {}", v["detail"].as_str().unwrap_or("?"));
+            let mut parts = key.splitn(3, '/');
+            let (rig, suffix) = (parts.nth(1).unwrap_or("?"), parts.next().unwrap_or(""));
+            latest.rig = Some(rig.to_owned());
+            if suffix == "fault" {
+                let line = format!("FAULT {}", v["detail"].as_str().unwrap_or("?"));
+                if !screen {
+                    crate::outln!("{line}");
+                }
+                faults.push(line);
             }
+            if suffix == "state" {
+                summary.last_state = Some(v.clone());
+            }
+            latest.by_suffix.insert(suffix.to_owned(), v);
         }
         let dt = last_print.elapsed().as_secs_f64();
         if dt >= 1.0 {
-            print_status(&summary, last_stats.as_ref(), &mut keys, dt);
+            let silent = last_message.map_or(start.elapsed(), |t| t.elapsed());
+            // Nothing yet, or nothing for a while: say so, rather than a line of dashes.
+            let text = if last_message.is_none() || silent >= Duration::from_secs(2) {
+                unreachable(opts, last_message.is_some(), silent)
+            } else if screen {
+                view(&latest, &summary, &mut keys, dt, &faults).join("\n")
+            } else {
+                line(&latest, &summary, &mut keys, dt)
+            };
+            if screen {
+                // Home, clear, the screen: one view refreshed in place.
+                crate::outln!("\x1b[H\x1b[2J{text}");
+            } else {
+                crate::outln!("{text}");
+            }
             last_print = Instant::now();
         }
     }
     Ok(summary)
 }
 
-fn print_status(summary: &WatchSummary, stats: Option<&Value>, keys: &mut BTreeMap<String, KeyStats>, dt: f64) {
-    let s = summary.last_state.as_ref();
-    let field = |k: &str| s.and_then(|v| v[k].as_str()).unwrap_or("-").to_string();
-    let fault = s.and_then(|v| v["fault"]["detail"].as_str()).unwrap_or("none");
-    let errors = s.map(|v| v["status_names"].to_string()).unwrap_or_default();
-    let rates: Vec<String> = keys
-        .iter_mut()
+fn unreachable(opts: &WatchOptions, heard: bool, silent: Duration) -> String {
+    let what = if heard { "nothing more" } else { "no telemetry" };
+    format!(
+        "{what} from teleop/{}/** for {:.0} s on {}: is the rig running, publishing (not --no-telemetry) and listening there?",
+        opts.rig,
+        silent.as_secs_f64(),
+        opts.connect.join(", ")
+    )
+}
+
+/// `x` in units of `scale` with `digits` decimals, `-` when not a number.
+fn fixed(x: &Value, scale: f64, digits: usize) -> String {
+    x.as_f64().map_or_else(|| "-".into(), |v| format!("{:.digits$}", v * scale))
+}
+
+/// The figures of the view, each `(label, value)`.
+fn figures(l: &Latest) -> Vec<(&'static str, String)> {
+    let (state, pose, wall, stats) = (l.get("state"), l.get("slave/pose"), l.get("wall"), l.get("stats"));
+    let name = |v: &Value| v.as_str().unwrap_or("-").to_owned();
+    let force = wall["F"].as_array().map_or("-".to_owned(), |f| {
+        let n: f64 = f.iter().filter_map(Value::as_f64).map(|x| x * x).sum::<f64>().sqrt();
+        format!("{n:.2} N")
+    });
+    let limits = &l.get("parameters")["slave_tau_limit"];
+    let tau = l.get("slave/torque")["tau"].as_array().map_or("-".to_owned(), |t| {
+        let pct = t.iter().enumerate().map(|(j, x)| match (x.as_f64(), limits[j].as_f64()) {
+            (Some(x), Some(m)) if m > 0.0 => format!("{:.0}", 100.0 * x.abs() / m),
+            (Some(x), _) => format!("{x:.2} N.m"),
+            _ => "-".into(),
+        });
+        let unit = if limits.is_array() { " % of limit" } else { "" };
+        format!("[{}]{unit}", pct.collect::<Vec<_>>().join(" "))
+    });
+    let fault = state["fault"]["detail"].as_str().unwrap_or("none").to_owned();
+    vec![
+        ("state", format!("{} (mode {})", name(&state["state"]), name(&state["mode"]))),
+        ("fault", fault),
+        ("err.pos", format!("{} mm", fixed(&pose["err_pos"], 1e3, 2))),
+        ("err.rot", format!("{} deg", fixed(&pose["err_rot"], 180.0 / std::f64::consts::PI, 2))),
+        (
+            "wall",
+            format!(
+                "{force}, penetration {} mm{}",
+                fixed(&wall["penetration"], 1e3, 2),
+                if wall["contact"] == true { ", contact" } else { "" }
+            ),
+        ),
+        ("slave tau", tau),
+        (
+            "latency",
+            format!(
+                "{} µs now, p99 {} max {} µs",
+                fixed(&state["latency_us"], 1.0, 0),
+                fixed(&stats["latency_us"]["p99"], 1.0, 0),
+                fixed(&stats["latency_us"]["max"], 1.0, 0)
+            ),
+        ),
+        (
+            "loop",
+            format!(
+                "{} Hz, misses {}, ring drops {}",
+                fixed(&stats["rate_hz"], 1.0, 0),
+                stats["misses_total"].as_u64().map_or("-".into(), |n| n.to_string()),
+                stats["ring"]["samples_dropped"].as_u64().map_or("-".into(), |n| n.to_string())
+            ),
+        ),
+    ]
+}
+
+/// The rates of the keys over the last `dt` s (and the window restarted).
+fn rates(keys: &mut BTreeMap<String, KeyStats>, dt: f64) -> String {
+    keys.iter_mut()
         .map(|(k, st)| {
             let short = k.splitn(3, '/').nth(2).unwrap_or(k);
             let r = format!("{short} {:.0} Hz", st.window as f64 / dt);
             st.window = 0;
             r
         })
-        .collect();
-    let timing = stats.map_or("-".to_string(), |v| {
-        format!(
-            "loop {:.0} Hz, latency p99 {} max {} µs, misses {}, ring drops {}",
-            v["rate_hz"].as_f64().unwrap_or(0.0),
-            v["latency_us"]["p99"],
-            v["latency_us"]["max"],
-            v["misses_total"],
-            v["ring"]["samples_dropped"]
-        )
-    });
-    crate::outln!(
-        "state {} mode {} | fault {fault} | status {errors} | {timing} | gaps {} | {}",
-        field("state"),
-        field("mode"),
-        summary.gaps,
-        rates.join(", ")
-    );
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// One line: every figure, then the stream's gaps.
+fn line(l: &Latest, summary: &WatchSummary, keys: &mut BTreeMap<String, KeyStats>, dt: f64) -> String {
+    let body: Vec<String> = figures(l).into_iter().map(|(k, v)| format!("{k} {v}")).collect();
+    let messages: u64 = keys.values().map(|k| k.window).sum();
+    rates(keys, dt);
+    format!("{} | {:.0} msg/s, gaps {}", body.join(" | "), messages as f64 / dt, summary.gaps)
+}
+
+/// The screen: a title, one figure a line, the stream, the faults seen.
+fn view(
+    l: &Latest,
+    summary: &WatchSummary,
+    keys: &mut BTreeMap<String, KeyStats>,
+    dt: f64,
+    faults: &[String],
+) -> Vec<String> {
+    let mut v = vec![format!("teleop-rt watch: rig `{}`", l.rig.as_deref().unwrap_or("?")), String::new()];
+    v.extend(figures(l).into_iter().map(|(k, x)| format!("{k:>10}  {x}")));
+    v.push(String::new());
+    v.push(format!("{:>10}  {} (gaps {})", "keys", rates(keys, dt), summary.gaps));
+    for f in faults.iter().rev().take(5) {
+        v.push(format!("{:>10}  {f}", ""));
+    }
+    v
 }

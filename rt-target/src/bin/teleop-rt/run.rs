@@ -209,7 +209,7 @@ fn drive<B: CanBus + Send + 'static>(
         required: telemetry_explicit(a, cfg),
         zenoh_decimation: u64::from(cfg.telemetry.decimation),
         record: a.record.clone().map(Into::into),
-        parameters: telemetry::json::parameters(teleop.controller(), rate, 0),
+        parameters: telemetry::json::parameters(teleop.controller(), rate, desc),
     };
     if publish {
         match &sinks.zenoh_config {
