@@ -50,7 +50,7 @@ pub struct ReplayReport {
     pub first: Option<Divergence>,
     /// Differences per signal.
     pub by_signal: BTreeMap<String, u64>,
-    /// A note on the parameters (the recorded controller's settings not the FMU's defaults).
+    /// Warnings on the parameters (the recorded controller's settings not the FMU's defaults).
     pub warnings: Vec<String>,
 }
 
@@ -147,7 +147,7 @@ fn inputs(v: &Value) -> std::result::Result<CycleInputs, String> {
     Ok((reals, [flag("enable")?, flag("clutch")?]))
 }
 
-/// The recorded run's parameters set on the FMU; a note when the recorded controller is not
+/// The recorded run's parameters set on the FMU; a warning when the recorded controller is not
 /// the one the FMU's defaults and these parameters make.
 fn set_parameters(fmu: &mut Component, p: &Value, report: &mut ReplayReport) -> Result<f64> {
     let f = &p["fmu"];

@@ -1,7 +1,8 @@
 //! Telemetry's cost on the loop thread: one push of a `Sample` (what a cycle hands out every
 //! `decimation` cycles) and of a `TimingSample` (every cycle) into the SPSC ring, with a
 //! consumer draining on another thread as the telemetry thread does; and the push into a full
-//! ring (the drop path). For comparison, the telemetry thread's JSON for one sample.
+//! ring (the drop path); the wall-clock read that stamps each pushed sample. For comparison, the
+//! telemetry thread's work per sample: its JSON, and a recorded cycle (JSON and MCAP).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -46,6 +47,21 @@ fn pushes(c: &mut Criterion) {
                 .sum::<usize>()
         })
     });
+
+    c.bench_function("wall clock read (stamps each pushed sample)", |b| b.iter(teleop_telemetry::wall_clock_ns));
+
+    let path = std::env::temp_dir().join(format!("ring-bench-{}.mcap", std::process::id()));
+    let mut rec = teleop_telemetry::record::Recorder::create(&path, "bench", &[]).unwrap();
+    c.bench_function("telemetry thread: one cycle recorded (every sample key, Foxglove, MCAP)", |b| {
+        b.iter(|| {
+            for k in rt_target::telemetry::SAMPLE {
+                let v = json::sample_payload(k, std::hint::black_box(&x), 0);
+                rec.write_payload("sim", k, &v, 1).unwrap();
+            }
+        })
+    });
+    rec.finish().unwrap();
+    let _ = std::fs::remove_file(&path);
 }
 
 criterion_group!(benches, pushes);
