@@ -314,7 +314,12 @@ pub fn spawn(
         let started = std::time::Instant::now();
         let mut last_stats = started;
         let (mut last_cycle, mut last_t) = (0u64, 0.0f64);
-        let put = |sink: &mut Box<dyn Sink>, report: &mut PublisherReport, key: usize, payload: String| {
+        // Without zenoh nothing is published (a recording alone still drains every sample).
+        let publishing = sinks.publish && report.zenoh_error.is_none();
+        let put = move |sink: &mut Box<dyn Sink>, report: &mut PublisherReport, key: usize, payload: String| {
+            if !publishing {
+                return;
+            }
             if sink.put(key, payload) {
                 report.published += 1;
             } else {
