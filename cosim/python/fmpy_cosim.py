@@ -26,13 +26,16 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+# The controller's nominal numbers (gains, mapping frames), for the mapping of the true poses.
+CONTROLLER_JSON = ROOT / "teleop-core" / "data" / "controller.json"
 KINDS = ("Real", "Integer", "Boolean")
 CTYPE = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
 
 
-def load_system(path, fmu_dir):
-    """(components [(name, fmu path)], connections [((comp, var), (comp, var))]) of system.json."""
-    s = json.loads(pathlib.Path(path).read_text())
+def load_system(system, fmu_dir):
+    """(components [(name, fmu path)], connections [((comp, var), (comp, var))]) of a system:
+    the path of a system.json or its parsed contents."""
+    s = system if isinstance(system, dict) else json.loads(pathlib.Path(system).read_text())
     comps = [(c["name"], pathlib.Path(fmu_dir) / c["fmu"]) for c in s["components"]]
     links = []
     for c in s["connections"]:
@@ -52,7 +55,9 @@ def settings_of(component, variable, value):
 
 
 class Scenario:
-    """A scenario file (cosim/data/scenarios/*.json)."""
+    """A scenario file (cosim/data/scenarios/*.json), with every file it names read: the
+    system's wiring (`system_spec`) and the controller's numbers (`controller`), so that a
+    scenario pickled to a machine without this checkout runs there."""
 
     def __init__(self, path):
         path = pathlib.Path(path)
@@ -60,6 +65,8 @@ class Scenario:
         self.path = path
         self.name = d["name"]
         self.system = (path.parent / d["system"]).resolve()
+        self.system_spec = json.loads(self.system.read_text())
+        self.controller = json.loads(CONTROLLER_JSON.read_text())
         self.start, self.stop, self.step = d["start_time"], d["stop_time"], d["step"]
         self.init = d.get("init", "propagate")
         self.settings = []
@@ -162,8 +169,8 @@ class _Component:
 class Cosim:
     """The loaded, wired system; run() as often as needed (instances reset in between)."""
 
-    def __init__(self, system_file, fmu_dir=ROOT / "dist", signals=None):
-        comps, links = load_system(system_file, fmu_dir)
+    def __init__(self, system, fmu_dir=ROOT / "dist", signals=None):
+        comps, links = load_system(system, fmu_dir)
         self._tmp = tempfile.mkdtemp(prefix="fmpy_cosim_")
         self.components = [_Component(n, p, self._tmp) for n, p in comps]
         by = {c.name: c for c in self.components}
@@ -279,7 +286,7 @@ class Cosim:
 def run_scenario(scenario, fmu_dir=ROOT / "dist", signals=None, cosim=None, stop=None):
     """Runs a Scenario; returns (names, rows)."""
     own = cosim is None
-    cosim = cosim or Cosim(scenario.system, fmu_dir, signals)
+    cosim = cosim or Cosim(scenario.system_spec, fmu_dir, signals)
     try:
         return cosim.run(scenario.start, scenario.stop if stop is None else stop, scenario.step, scenario.settings, scenario.init)
     finally:
@@ -293,8 +300,6 @@ def column(names, rows, name):
 
 # --- the mapping of the master's true pose, written here again from the paper's formulas (for
 # tracking errors from the plants' true poses, as cosim/src/truth.rs computes them) ---
-
-CONTROLLER_JSON = ROOT / "teleop-core" / "data" / "controller.json"
 
 
 def _skew(w):
@@ -310,11 +315,15 @@ def _exp(w):
 
 
 def _log(r):
-    """Rotation vector of r, angle in [0, pi]: axis from the eigenvector of eigenvalue 1."""
-    c = min(1.0, max(-1.0, 0.5 * (np.trace(r) - 1.0)))
-    t = math.acos(c)
+    """Rotation vector of r, angle in [0, pi]: from the skew part where the angle's sine is
+    not small, else (within 1e-3 rad of pi) the eigenvector of eigenvalue 1."""
+    v = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    s = float(np.linalg.norm(v))
+    t = math.atan2(s, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0))
     if t < 1e-9:
-        return 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+        return v
+    if t < math.pi - 1e-3:
+        return v * (t / s)
     vals, vecs = np.linalg.eig(r)
     axis = np.real(vecs[:, np.argmin(np.abs(vals - 1.0))])
     axis /= np.linalg.norm(axis)
@@ -325,7 +334,11 @@ def _log(r):
 
 
 def _angle(a, b):
-    return float(np.linalg.norm(_log(a @ b.T)))
+    """The angle of a b^T from both its cosine (the trace) and its sine (the skew part): exact
+    at every angle, and no eigenvectors (the sweeps' metrics call it on every row)."""
+    r = a @ b.T
+    s = 0.5 * math.sqrt((r[2, 1] - r[1, 2]) ** 2 + (r[0, 2] - r[2, 0]) ** 2 + (r[1, 0] - r[0, 1]) ** 2)
+    return math.atan2(s, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0))
 
 
 def _rz(a):
@@ -358,7 +371,7 @@ class TrueMapping:
     differences (mode 1) in the mapping frames F_m, F_s (angles of R F, target R(e) F_s^T)."""
 
     def __init__(self, scenario):
-        c = json.loads(CONTROLLER_JSON.read_text())
+        c = scenario.controller
         v = lambda name, default: default if scenario.value("controller", name) is None else scenario.value("controller", name)
         self.gp = float(v("Gp", c["gp"]))
         follows = v("Gr_follows_Gp", c["gr"] is None)

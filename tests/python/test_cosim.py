@@ -169,20 +169,86 @@ def test_simulate_ssp_runs_and_the_runner_reproduces_it_with_zero_init(tmp_path)
     assert np.all(pr[1:, pn.index("controller.mode")] == 1)
 
 
-def test_dask_sweep_matches_the_rust_sweep(tmp_path):
-    tiny = tmp_path / "tiny.json"
+@pytest.fixture(scope="module")
+def tiny_sweep(tmp_path_factory):
+    """A sweep of four short boundary runs and the Rust runner's table of it."""
+    tmp = tmp_path_factory.mktemp("sweep")
+    tiny = tmp / "tiny.json"
     tiny.write_text(json.dumps({
         "name": "tiny", "base": str(SCENARIOS / "boundary_cylinder.json"), "stop_time": 0.8,
         "vary": [{"name": "controller.Gp", "values": [0.5, 1.0]}, {"name": "controller.wall.K1", "values": [500.0, 2000.0]}],
     }))
+    out = tmp / "rust.csv"
+    teleop_cosim("sweep", tiny, "--out", out)
+    return tiny, [line.split(",") for line in out.read_text().splitlines()]
+
+
+def test_dask_sweep_matches_the_rust_sweep(tiny_sweep):
+    tiny, rust = tiny_sweep
     header, rows, raw = sweep_dask.sweep(tiny, scheduler="processes", fmu_dir=DIST)
     assert len(rows) == 4
     assert all("error" not in m for m in raw), raw
     # A stiffer wall brings the stick in sooner (same G_p).
     reached = {(r[0], r[1]): float(r[header.index("reached_s")]) for r in rows}
     assert reached[("0.5", "2000.0")] < reached[("0.5", "500.0")]
-    out = tmp_path / "rust.csv"
-    teleop_cosim("sweep", tiny, "--out", out)
-    rust = [line.split(",") for line in out.read_text().splitlines()]
     assert rust[0] == header
     assert rust[1:] == rows, "fmpy + dask and the Rust runner's threads give the same table"
+
+
+# A dask.distributed LocalCluster of two worker processes, started in a process of its own with
+# nothing of this checkout on its path (as a cluster on other machines has it): it prints its
+# scheduler's and dashboard's addresses and lives until its stdin closes.
+CLUSTER = """
+import sys
+from dask.distributed import LocalCluster
+with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
+                  host="127.0.0.1") as c:
+    print(c.scheduler_address, c.dashboard_link, flush=True)
+    sys.stdin.read()
+"""
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    pytest.importorskip("distributed", reason="dask.distributed is pinned in tests/requirements.txt")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    p = subprocess.Popen([sys.executable, "-c", CLUSTER], cwd=tmp_path_factory.mktemp("cluster"), env=env,
+                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        line = p.stdout.readline().split()
+        assert len(line) == 2, f"the cluster did not start (exit {p.poll()})"
+        yield line[0], line[1]
+    finally:
+        p.stdin.close()
+        try:
+            p.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def test_dask_sweep_on_a_distributed_cluster_matches_the_rust_sweep(cluster, tiny_sweep, capsys):
+    import importlib.util
+    import urllib.request
+
+    from dask.distributed import Client
+
+    address, dashboard = cluster
+    tiny, rust = tiny_sweep
+    with Client(address) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
+        # The workers cannot import the modules until the sweep uploads them (what failed before).
+        assert not any(client.run(lambda: importlib.util.find_spec("fmpy_cosim") is not None).values())
+    header, rows, raw = sweep_dask.sweep(tiny, scheduler=address, fmu_dir=DIST)
+    assert all("error" not in m for m in raw), raw
+    assert rust[0] == header
+    assert rust[1:] == rows, "fmpy on the cluster's workers and the Rust runner's threads give the same table"
+    log = capsys.readouterr().err
+    assert f"dask: {address}, 2 workers, 2 threads; dashboard http://127.0.0.1:" in log, log
+    assert "sweep: 4/4 runs" in log, log
+    # Both workers ran jobs, and the dashboard the log names answers.
+    with Client(address) as client:
+        ran = client.run(lambda: sum(1 for _ in __import__("sweep_worker")._systems))
+    assert sorted(ran.values()) == [1, 1], ran
+    with urllib.request.urlopen(dashboard.replace("/status", "/health"), timeout=10) as r:
+        assert r.status == 200
