@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-apt_packages=(libclang-dev clang pkg-config)
+# fonts-dejavu-core: the font the plot tests lay the plots' texts out with (cosim/tests/plots.rs).
+apt_packages=(libclang-dev clang pkg-config fonts-dejavu-core)
 missing=()
 for p in "${apt_packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

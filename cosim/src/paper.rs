@@ -69,7 +69,8 @@ pub fn run(s: &Scenario, fmu_dir: &Path, show: bool) -> Result<(Trace, Outcome)>
     Ok((trace, outcome))
 }
 
-/// Writes the scenario's plots into `dir`; returns the files.
+/// Writes the scenario's plots into `dir`, and its errors against its bounds (`<name>_errors.svg`)
+/// when it checks tracking or a boundary; returns the files.
 pub fn write_plots(s: &Scenario, trace: &Trace, dir: &Path) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::file(dir, e))?;
     let title = match &s.figure {
@@ -84,6 +85,11 @@ pub fn write_plots(s: &Scenario, trace: &Trace, dir: &Path) -> Result<Vec<PathBu
         };
         let path = dir.join(file);
         std::fs::write(&path, svg).map_err(|e| Error::file(&path, e))?;
+        out.push(path);
+    }
+    if s.metrics.tracking.is_some() || s.metrics.boundary.is_some() {
+        let path = dir.join(format!("{}_errors.svg", s.name));
+        std::fs::write(&path, plots::errors(trace, s, &title)?).map_err(|e| Error::file(&path, e))?;
         out.push(path);
     }
     Ok(out)

@@ -19,6 +19,11 @@ fn ticks_are_round_numbers_covering_the_range() {
     assert_eq!(tick_label(0.2, 0.2), "0.2");
     assert_eq!(tick_label(355.0, 5.0), "355");
     assert_eq!(tick_label(0.0004, 0.0002), "0.0004");
+    // Automatic precision: 0.01 steps two decimals, 10 mm steps none, no "-0".
+    assert_eq!(tick_label(0.3, 0.01), "0.30");
+    assert_eq!(tick_label(0.1 + 0.2, 0.1), "0.3");
+    assert_eq!(tick_label(350.0, 10.0), "350");
+    assert_eq!(tick_label(-0.0, 0.01), "0.00");
 }
 
 #[test]
@@ -40,6 +45,7 @@ fn the_document_is_well_formed_with_every_series_and_label() {
         points: (0..3000).map(|i| (i as f64 * 1e-3, k * (i as f64 * 1e-3).cos())).collect(),
         color: "#123456".into(),
         style,
+        path: false,
     };
     let panels = vec![
         Panel {
