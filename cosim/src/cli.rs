@@ -104,6 +104,10 @@ pub struct PaperCmd {
     /// Where the table, CSVs and plots go
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
+    /// Also write every output of each run as <name>.npz (NumPy's zip of one array per
+    /// signal); the CSVs hold the selected signals
+    #[arg(long)]
+    pub full: bool,
 }
 
 #[derive(Args, Debug)]
@@ -117,6 +121,10 @@ pub struct ContactCmd {
     /// Where the table and CSVs go
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
+    /// Also write every output of each run as <name>.npz (NumPy's zip of one array per
+    /// signal); the CSVs hold the selected signals
+    #[arg(long)]
+    pub full: bool,
 }
 
 #[derive(Args, Debug)]

@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod paper;
 pub mod plots;
 pub mod progress;
+pub mod results;
 pub mod runner;
 pub mod scenario;
 pub mod svg;

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
-use cosim::{metrics, paper, sweep, table, Error, Record, Result, Scenario, Simulation, System};
+use cosim::{metrics, paper, sweep, table, Error, Record, Result, Scenario, Simulation, System, Trace};
 
 // `println!` and friends panic when stdout or stderr is closed (`teleop-cosim --help | head -1`):
 // these lose the text instead, and the command goes on to its own exit status.
@@ -153,6 +153,27 @@ fn list_scenarios(list: &Path, build: bool, fmu_dir: &Path) -> Result<Vec<Scenar
     Ok(scenarios)
 }
 
+/// Writes a run's CSV of the selected signals into `out`, and with `full` every output as npz.
+fn keep(s: &Scenario, trace: &Trace, out: &Path, full: bool) -> Result<()> {
+    let started = Instant::now();
+    let csv = out.join(format!("{}.csv", s.name));
+    let kept = cosim::results::default_csv(trace, s);
+    kept.write_csv(&csv)?;
+    let bytes = std::fs::metadata(&csv).map_or(0, |m| m.len());
+    errln!(
+        "{:<24} wrote {} ({} signals, {:.1} MB) in {:.2} s",
+        s.name,
+        csv.display(),
+        kept.names().len() - 1,
+        bytes as f64 / 1e6,
+        started.elapsed().as_secs_f64()
+    );
+    if full {
+        cosim::results::write_npz(trace, &out.join(format!("{}.npz", s.name)), &format!("{} (npz)", s.name))?;
+    }
+    Ok(())
+}
+
 /// `contact`: the contact experiments' table. Returns whether every run passes.
 fn cmd_contact(args: &ContactCmd, fmu_dir: &Path) -> Result<bool> {
     let scenarios = list_scenarios(&args.list, args.build, fmu_dir)?;
@@ -160,7 +181,7 @@ fn cmd_contact(args: &ContactCmd, fmu_dir: &Path) -> Result<bool> {
     let (mut rows, mut all) = (Vec::new(), true);
     for s in &scenarios {
         let (trace, outcome) = paper::run(s, fmu_dir, true)?;
-        trace.write_csv(&out.join(format!("{}.csv", s.name)))?;
+        keep(s, &trace, out, args.full)?;
         paper::write_plots(s, &trace, out)?;
         let Some(c) = outcome.contact else {
             return Err(Error::Spec(format!(
@@ -192,7 +213,7 @@ fn cmd_paper(args: &PaperCmd, fmu_dir: &Path) -> Result<bool> {
     let mut all = true;
     for s in &scenarios {
         let (trace, outcome) = paper::run(s, fmu_dir, true)?;
-        trace.write_csv(&out.join(format!("{}.csv", s.name)))?;
+        keep(s, &trace, out, args.full)?;
         let plots = paper::write_plots(s, &trace, out)?;
         if let Some(d) = docs {
             std::fs::create_dir_all(d).map_err(|e| Error::file(d, e))?;

@@ -60,16 +60,27 @@ impl Trace {
         &self.data[k * n..(k + 1) * n]
     }
 
-    /// The CSV text: a header line, then rows; numbers in Rust's shortest exact form.
+    /// The CSV text: a header line, then rows; numbers in Rust's shortest exact form, plain or
+    /// with an exponent, whichever is shorter (`1e-10`, not `0.0000000001`).
     pub fn to_csv(&self) -> String {
         let mut s = self.names.join(",");
         s.push('\n');
+        let mut sci = String::new();
         for row in self.data.chunks_exact(self.names.len()) {
             for (i, v) in row.iter().enumerate() {
                 if i > 0 {
                     s.push(',');
                 }
+                let start = s.len();
                 let _ = write!(s, "{v}");
+                if s.len() - start > 8 {
+                    sci.clear();
+                    let _ = write!(sci, "{v:e}");
+                    if sci.len() < s.len() - start {
+                        s.truncate(start);
+                        s.push_str(&sci);
+                    }
+                }
             }
             s.push('\n');
         }
