@@ -28,6 +28,10 @@ exit status: 0 no fault, 3 after a fault, 2 refused (arguments, settings, descri
 const EMULATE_EXIT: &str =
     "exit status: 0 stopped (its duration or a signal), 2 refused (arguments, settings, description, sockets)";
 
+const CHECK_EXIT: &str = "\
+exit status: 0 everything checked is ok, 1 something to fix (each FIX line says what), 2 refused
+  (arguments, settings, description). docs/rig.md walks through each step";
+
 const WATCH_EXIT: &str = "exit status: 0 messages received, 1 none, 2 refused (arguments, telemetry)";
 
 const SOAK_EXIT: &str = "\
@@ -63,6 +67,10 @@ enum Verb {
     /// bounds, RSS
     #[command(after_help = SOAK_EXIT)]
     Soak(SoakCmd),
+    /// What this machine gives the rig: CAN interfaces up at the description's bit rates,
+    /// rtprio and memlock limits, the kernel's preemption, CPU isolation; what to fix
+    #[command(after_help = CHECK_EXIT)]
+    Check(CheckCmd),
 }
 
 /// Where the rig's settings and timing come from.
@@ -181,6 +189,16 @@ struct EmulateCmd {
 }
 
 #[derive(Args, Debug)]
+struct CheckCmd {
+    /// Bus description of the rig (default: the shipped data/bus.json, in-process only)
+    #[arg(long, value_name = "FILE")]
+    bus: Option<String>,
+    /// Settings (default: the shipped data/teleop.json): its `rt` section is checked
+    #[arg(long, value_name = "FILE")]
+    config: Option<String>,
+}
+
+#[derive(Args, Debug)]
 struct WatchCmd {
     /// Zenoh endpoint to connect to (repeatable; the default is where the shipped settings listen)
     #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
@@ -261,6 +279,7 @@ pub enum Mode {
     /// The run and the seed.
     Soak(RunArgs, u64),
     Emulate(RunArgs),
+    Check(RunArgs),
     Watch {
         connect: Vec<String>,
         rig: String,
@@ -318,6 +337,7 @@ pub fn parse<I: IntoIterator<Item = T>, T: Into<OsString> + Clone>(args: I) -> R
             ready: e.ready,
             ..RunArgs::default()
         }),
+        Verb::Check(c) => Mode::Check(RunArgs { bus: c.bus, config: c.config, ..RunArgs::default() }),
         Verb::Watch(w) => Mode::Watch { connect: w.connect, rig: w.rig, duration_s: w.duration_s },
     })
 }

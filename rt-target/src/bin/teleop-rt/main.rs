@@ -2,6 +2,7 @@
 //! `rt-target/README.md`.
 
 use rt_target::{errln, outln};
+mod check;
 mod cli;
 mod emulate;
 mod run;
@@ -50,6 +51,7 @@ fn main() {
         Ok(cli::Mode::Bench(a)) => run::run(&a, true),
         Ok(cli::Mode::Soak(a, seed)) => soak::soak(&a, seed),
         Ok(cli::Mode::Emulate(a)) => emulate::emulate(&a),
+        Ok(cli::Mode::Check(a)) => check::check(&a),
         Ok(cli::Mode::Watch { connect, rig, duration_s }) => watch(connect, rig, duration_s),
         Err(e) => {
             // `--help` and `--version` go to stdout (status 0), refusals to stderr; a closed

@@ -19,9 +19,10 @@ use teleop_core::controller::Controller;
 
 use crate::cli::RunArgs;
 
-/// The settings and description of a run, with the command line applied.
-pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String> {
-    let mut cfg = match &a.config {
+/// The settings and the bus description as given (the shipped ones by default), checked, with
+/// the loop's rate; nothing of the command line's run options applied.
+pub fn described(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String> {
+    let cfg = match &a.config {
         Some(p) => TeleopConfig::load(std::path::Path::new(p))?,
         None => TeleopConfig::defaults(),
     };
@@ -34,6 +35,13 @@ pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String>
     desc.cycle_hz = rate;
     desc.validate().map_err(|e| e.to_string())?;
     rt_target::bus::load::check_load(&desc).map_err(|e| format!("refused: {e}"))?;
+    cfg.validate()?;
+    Ok((cfg, desc, rate))
+}
+
+/// The settings and description of a run, with the command line applied.
+pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String> {
+    let (mut cfg, desc, rate) = described(a)?;
     if let Some(r) = &a.rig {
         cfg.rig = r.clone();
     }
