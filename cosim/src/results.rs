@@ -102,7 +102,8 @@ pub fn write_npz(trace: &Trace, path: &Path, label: &str) -> Result<()> {
     let file = std::fs::File::create(path).map_err(|e| Error::file(path, e))?;
     let mut zip = ZipWriter::new(std::io::BufWriter::new(file));
     // Deflate at its fastest level: constant columns (parameters, flags) shrink to nothing.
-    let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated).compression_level(Some(1));
+    let options =
+        SimpleFileOptions::default().compression_method(CompressionMethod::Deflated).compression_level(Some(1));
     let zerr = |e: zip::result::ZipError| Error::file(path, e);
     let mut bar = Progress::new(label);
     let n = trace.names().len();
