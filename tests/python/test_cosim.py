@@ -252,3 +252,24 @@ def test_dask_sweep_on_a_distributed_cluster_matches_the_rust_sweep(cluster, tin
     assert sorted(ran.values()) == [1, 1], ran
     with urllib.request.urlopen(dashboard.replace("/status", "/health"), timeout=10) as r:
         assert r.status == 200
+
+
+def test_paper_writes_the_selected_signals_as_csv_and_every_output_as_npz(tmp_path):
+    # One short scenario through `teleop-cosim paper --full`: the CSV holds the selected
+    # signals and the true-pose errors, the .npz every output, both the same numbers.
+    scenario = SCENARIOS / "boundary_circle_disc.json"
+    listing = tmp_path / "list.json"
+    listing.write_text(json.dumps({"scenarios": [str(scenario)]}))
+    out = tmp_path / "out"
+    r = teleop_cosim("paper", "--list", listing, "--out", out, "--full")
+    name = json.loads(scenario.read_text())["name"]
+    assert f"{name}" in r.stderr and "wrote" in r.stderr, r.stderr
+    names, rows = fmpy_cosim.read_csv(out / f"{name}.csv")
+    assert names[0] == "time" and "controller.x_sd[1]" in names and "controller.x_m[3]" in names
+    assert "true.err.pos" in names and "master_arm.q[1]" not in names, names
+    z = np.load(out / f"{name}.npz")
+    assert "master_arm.q[1]" in z.files and len(z.files) > 3 * len(names), len(z.files)
+    for i, n in enumerate(names):
+        if n in z.files:
+            assert np.array_equal(z[n], rows[:, i]), n
+    assert len(z["time"]) == rows.shape[0]
