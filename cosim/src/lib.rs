@@ -16,6 +16,7 @@ pub mod plots;
 pub mod progress;
 pub mod recording;
 pub mod replay;
+pub mod results;
 pub mod runner;
 pub mod scenario;
 pub mod svg;

@@ -23,9 +23,10 @@ use crate::cli::RunArgs;
 /// the disk's and the compressor's stalls.
 const RECORD_RING_CYCLES: usize = 4096;
 
-/// The settings and description of a run, with the command line applied.
-pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String> {
-    let mut cfg = match &a.config {
+/// The settings and the bus description as given (the shipped ones by default), checked, with
+/// the loop's rate; nothing of the command line's run options applied.
+pub fn described(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String> {
+    let cfg = match &a.config {
         Some(p) => TeleopConfig::load(std::path::Path::new(p))?,
         None => TeleopConfig::defaults(),
     };
@@ -38,6 +39,13 @@ pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String>
     desc.cycle_hz = rate;
     desc.validate().map_err(|e| e.to_string())?;
     rt_target::bus::load::check_load(&desc).map_err(|e| format!("refused: {e}"))?;
+    cfg.validate()?;
+    Ok((cfg, desc, rate))
+}
+
+/// The settings and description of a run, with the command line applied.
+pub fn setup(a: &RunArgs) -> Result<(TeleopConfig, BusDescription, f64), String> {
+    let (mut cfg, desc, rate) = described(a)?;
     if let Some(r) = &a.rig {
         cfg.rig = r.clone();
     }
