@@ -8,6 +8,7 @@
 //! - [`teleop`]: the teleoperation state machine, the safety monitor and the cycle itself.
 //! - [`rig`]: the virtual rig (arm plants behind emulated drives, the operator's hand).
 //! - [`telemetry`]: samples and events out of the loop, JSON, zenoh.
+//! - [`remote`]: tuning over the network, guarded (zenoh access control, validation, audit).
 //!
 //! The cyclic path — [`canopen::CanopenMaster::read`], [`canopen::CanopenMaster::write`],
 //! [`bus::CanBus`] `send`/`recv`, [`emulator::DriveRack::poll`], the teleop cycle — neither
@@ -19,6 +20,7 @@ pub mod canopen;
 pub mod console;
 pub mod emulator;
 pub mod hw;
+pub mod remote;
 pub mod rig;
 pub mod rt;
 pub mod telemetry;

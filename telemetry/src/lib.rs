@@ -42,11 +42,13 @@ pub enum Key {
     Parameters,
     /// The schema document itself.
     Schema,
+    /// Every command from the network, accepted or refused (`teleop-rt`).
+    Audit,
 }
 
 impl Key {
     /// Every key, in the order publishers declare them.
-    pub const ALL: [Key; 14] = [
+    pub const ALL: [Key; 15] = [
         Key::MasterJointState,
         Key::MasterPose,
         Key::MasterTorque,
@@ -61,6 +63,7 @@ impl Key {
         Key::Fault,
         Key::Parameters,
         Key::Schema,
+        Key::Audit,
     ];
 
     /// The key's suffix after `teleop/<rig>/`.
@@ -80,6 +83,7 @@ impl Key {
             Key::Fault => "fault",
             Key::Parameters => "parameters",
             Key::Schema => "schema",
+            Key::Audit => "audit",
         }
     }
 

@@ -51,6 +51,24 @@ pub struct FieldRange {
     pub max: f64,
 }
 
+impl FieldRange {
+    /// Whether `x` is finite and within the range.
+    pub fn contains(&self, x: f64) -> bool {
+        x.is_finite() && self.min <= x && x <= self.max
+    }
+
+    /// `Err` naming `what` (a field's path, a parameter), the value and the range when `x` is
+    /// outside it: the one message of a data file's check and a tuning command's.
+    #[cfg(feature = "std")]
+    pub fn check(&self, what: &str, x: f64) -> Result<(), String> {
+        if self.contains(x) {
+            Ok(())
+        } else {
+            Err(format!("{what} = {x} is outside its range [{}, {}]", self.min, self.max))
+        }
+    }
+}
+
 /// Shorthand for a [`FieldRange`] in the tables of the data files.
 pub const fn range(field: &'static str, min: f64, max: f64) -> FieldRange {
     FieldRange { field, min, max }
@@ -112,11 +130,7 @@ pub fn check_ranges(what: &str, value: &serde_json::Value, ranges: &[FieldRange]
                 let Some(r) = ranges.iter().find(|r| r.field == key) else {
                     return Err(format!("{what}: field `{path}` = {x}: no range is declared for `{key}`"));
                 };
-                if x.is_finite() && r.min <= x && x <= r.max {
-                    Ok(())
-                } else {
-                    Err(format!("{what}: field `{path}` = {x} is outside its range [{}, {}]", r.min, r.max))
-                }
+                r.check(&format!("{what}: field `{path}`"), x)
             }
             Value::Null | Value::Bool(_) | Value::String(_) => Ok(()),
         }

@@ -37,7 +37,7 @@ pub fn rings(sample_capacity: usize) -> (Outlets, Rings, crate::rt::Producer<Com
     let (tp, tc) = ring(8192);
     let (cp, cc) = ring(64);
     (
-        Outlets { samples: Some(sp), events: Some(ep), timing: Some(tp), commands: Some(cc) },
+        Outlets { samples: Some(sp), events: Some(ep), timing: Some(tp), commands: Some(cc), ..Outlets::default() },
         Rings { samples: sc, events: ec, timing: tc },
         cp,
     )
@@ -74,6 +74,22 @@ pub struct Sinks {
     /// The `parameters` payload (its `seq` is the thread's): recorded first, and published
     /// with the schema every stats period.
     pub parameters: Value,
+    /// Where to hand a clone of the zenoh session once it is open (the network commands'
+    /// queryable lives on it: one session, one listener, one access control).
+    pub share_session: Option<SessionShare>,
+}
+
+/// The sending end that takes the zenoh session.
+#[cfg(feature = "telemetry")]
+pub type SessionShare = std::sync::mpsc::Sender<zenoh::Session>;
+/// Without zenoh there is no session to share.
+#[cfg(not(feature = "telemetry"))]
+pub type SessionShare = std::sync::mpsc::Sender<()>;
+
+/// The zenoh configuration the telemetry thread opens its session with.
+#[cfg(feature = "telemetry")]
+pub fn zenoh_config(s: &Sinks) -> Result<zenoh::Config, String> {
+    zenoh_sink::config(s)
 }
 
 /// What the thread did, returned when it ends.
@@ -195,6 +211,10 @@ mod zenoh_sink {
     impl Zenoh {
         pub fn open(s: &Sinks, suffixes: &[&str]) -> Result<Zenoh, String> {
             let session = zenoh::open(config(s)?).wait().map_err(|e| format!("zenoh session: {e}"))?;
+            if let Some(share) = &s.share_session {
+                // The receiver gone (no network commands) loses nothing.
+                let _ = share.send(session.clone());
+            }
             let mut publishers = Vec::new();
             for k in suffixes {
                 let key = crate::telemetry::key(&s.rig, k);

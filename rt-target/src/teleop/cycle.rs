@@ -33,6 +33,10 @@ pub struct Outlets {
     pub timing: Option<Producer<TimingSample>>,
     /// Commands in (from stdin).
     pub commands: Option<Consumer<Command>>,
+    /// Commands from the network, each acknowledged on `acks`.
+    pub requests: Option<Consumer<crate::remote::Request>>,
+    /// Acknowledgements of `requests` out.
+    pub acks: Option<Producer<crate::remote::Ack>>,
 }
 
 /// How a run is set up, besides the settings file.
@@ -273,6 +277,41 @@ impl<H: Hardware> Teleop<H> {
 
     /// Applies a command now (as one from the command ring would be).
     pub fn command(&mut self, c: Command) {
+        // A refusal is an event already.
+        let _ = self.apply(c);
+    }
+
+    /// Applies a command from the network now and acknowledges it. Only what may stop the rig
+    /// or retune it passes: the network never enables the rig, and a fault reset over it needs
+    /// the local enable switch off (a reset with it on would start the rig again).
+    pub fn request(&mut self, r: crate::remote::Request) {
+        let refused = match r.command {
+            Command::Enable(false) | Command::Gain(_) | Command::Walls(_) => None,
+            Command::Reset if self.inputs.enable => {
+                Some("a fault reset over the network needs the local enable switch off")
+            }
+            Command::Reset => None,
+            Command::Enable(true) => Some("the network cannot enable the rig: that is the local enable switch's"),
+            _ => Some("not a network command"),
+        };
+        let refused = match refused {
+            Some(why) => self.refuse(why).err(),
+            None => self.apply(r.command).err(),
+        };
+        let ack = crate::remote::Ack {
+            id: r.id,
+            cycle: self.cycle,
+            refused,
+            gp: self.controller.mapping().gp().0[(0, 0)],
+            walls: self.controller.walls().len(),
+        };
+        if let Some(p) = &mut self.outlets.acks {
+            p.push(ack);
+        }
+    }
+
+    /// Applies `c`; `Err` says why it was refused (an event says so too).
+    fn apply(&mut self, c: Command) -> Result<(), &'static str> {
         match c {
             Command::Enable(on) => self.overrides.enable = Some(on),
             Command::Deadman(on) => self.overrides.deadman = Some(on),
@@ -283,9 +322,10 @@ impl<H: Hardware> Teleop<H> {
             }
             Command::Gain(g) => {
                 let gr = self.controller.params().gr.unwrap_or(g);
+                // `set_gains` re-anchors at the next tick: the slave's target does not jump.
                 match self.controller.set_gains(PositionGain::scalar(g), gr) {
                     Ok(()) => self.event(EventKind::Gain(g)),
-                    Err(_) => self.event(EventKind::Refused("gain refused by the controller")),
+                    Err(_) => return self.refuse("gain refused by the controller"),
                 }
             }
             Command::Inject(i) => {
@@ -293,16 +333,22 @@ impl<H: Hardware> Teleop<H> {
                     self.note_injection(i);
                     self.event(EventKind::Injected(i));
                 } else {
-                    self.event(EventKind::Refused("this hardware cannot inject that fault"));
+                    return self.refuse("this hardware cannot inject that fault");
                 }
             }
             // The controller re-targets the slave from where it is: no jump (its approach).
             Command::Walls(list) => match self.controller.set_walls(list.as_slice()) {
                 Ok(()) => self.event(EventKind::Walls(list.len())),
-                Err(_) => self.event(EventKind::Refused("fixtures refused by the controller")),
+                Err(_) => return self.refuse("fixtures refused by the controller"),
             },
             Command::Quit => self.stop.store(true, Ordering::Relaxed),
         }
+        Ok(())
+    }
+
+    fn refuse(&mut self, why: &'static str) -> Result<(), &'static str> {
+        self.event(EventKind::Refused(why));
+        Err(why)
     }
 
     /// Records injection `i`, made this cycle; one that cuts feedback while the rig runs owes a
@@ -469,6 +515,9 @@ impl<H: Hardware> CycleTask for Teleop<H> {
         let now_us = t.since_start_us();
         while let Some(c) = self.outlets.commands.as_mut().and_then(Consumer::pop) {
             self.command(c);
+        }
+        while let Some(r) = self.outlets.requests.as_mut().and_then(Consumer::pop) {
+            self.request(r);
         }
         while let Some(&(_, i)) = self.schedule.get(self.next_injection).filter(|s| s.0 <= t.cycle) {
             self.next_injection += 1;

@@ -8,6 +8,7 @@ use std::marker::PhantomData;
 use clap::builder::TypedValueParser;
 use clap::error::ErrorKind;
 use clap::{Args, Parser, Subcommand};
+use rt_target::remote::verbs as remote;
 use rt_target::teleop::ranges::{Range, Value, OVERRUN_LIMIT, RATE_HZ, RUN_TIME_S};
 use rt_target::teleop::{Injection, TeleopConfig};
 
@@ -40,6 +41,11 @@ The file is MCAP: one JSON-schema channel per key, Foxglove frames and poses, zs
   and index written at the end (SIGINT, SIGTERM, --duration).
 exit status: 0 messages recorded, 1 none, 2 refused (arguments, telemetry, the file)";
 
+const COMMAND_EXIT: &str = "\
+The reply is printed as JSON: accepted, the value in force and the cycle it took effect in, or
+  why it was refused. Credentials: a zenoh config with transport.auth.usrpwd.user and password.
+exit status: 0 accepted, 1 refused, 2 no reply (not reachable, not allowed) or bad arguments";
+
 const SOAK_EXIT: &str = "\
 exit status: 0 every fault stopped within its bound and RSS flat, 1 else, 2 refused (arguments,
   settings, description)";
@@ -69,6 +75,18 @@ enum Verb {
     /// Record a rig's telemetry from the network to an MCAP file
     #[command(after_help = RECORD_EXIT)]
     Record(RecordCmd),
+    /// Set a parameter of a running rig over zenoh (guarded: see rt-target/README.md)
+    #[command(after_help = COMMAND_EXIT)]
+    Set(SetCmd),
+    /// Replace a running rig's virtual fixtures with a wall-set file's, over zenoh
+    #[command(after_help = COMMAND_EXIT)]
+    Fixtures(FixturesCmd),
+    /// Fault reset of a running rig over zenoh (with its local enable switch off)
+    #[command(after_help = COMMAND_EXIT)]
+    Reset(CommandTarget),
+    /// Disable a running rig over zenoh (only its local enable switch enables it again)
+    #[command(after_help = COMMAND_EXIT)]
+    Disable(CommandTarget),
     /// The default run for S s, then its loop timing
     #[command(after_help = STDIN_SIGNALS_EXIT)]
     Bench(BenchCmd),
@@ -240,6 +258,42 @@ struct RecordCmd {
     file: String,
 }
 
+/// Which rig to command, and as whom.
+#[derive(Args, Debug)]
+struct CommandTarget {
+    /// Zenoh endpoint of the rig (repeatable; the default is where the shipped settings listen)
+    #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
+    connect: Vec<String>,
+    /// A zenoh JSON5 configuration: the credentials (transport.auth.usrpwd), a router
+    #[arg(long, value_name = "FILE")]
+    zenoh_config: Option<String>,
+    /// <rig> of the keys teleop/<rig>/cmd/...
+    #[arg(long, value_name = "NAME", default_value_t = TeleopConfig::defaults().rig)]
+    rig: String,
+    /// Seconds to wait for the rig, then for its reply
+    #[arg(long, value_name = "S", default_value_t = 5.0, value_parser = within::<f64>(RUN_TIME_S))]
+    timeout: f64,
+}
+
+#[derive(Args, Debug)]
+struct SetCmd {
+    /// The parameter, by its FMU name (Gp)
+    name: String,
+    /// Its new value
+    #[arg(allow_negative_numbers = true)]
+    value: String,
+    #[command(flatten)]
+    target: CommandTarget,
+}
+
+#[derive(Args, Debug)]
+struct FixturesCmd {
+    /// A wall-set file (teleop-core/data/walls/*.json)
+    file: String,
+    #[command(flatten)]
+    target: CommandTarget,
+}
+
 /// A number of type `T` inside `range`; the message names the option, its value and the range.
 #[derive(Clone, Copy)]
 struct Within<T> {
@@ -321,6 +375,36 @@ pub enum Mode {
         duration_s: Option<f64>,
         file: String,
     },
+    /// A network command: the verb, what its payload is made of, where.
+    Command(CommandArgs),
+}
+
+/// A network command as the client sends it.
+#[derive(Clone, Debug)]
+pub struct CommandArgs {
+    pub verb: rt_target::remote::verbs::Verb,
+    /// `set`: the name and the value as typed.
+    pub set: Option<(String, String)>,
+    /// `fixtures`: the file.
+    pub file: Option<String>,
+    pub connect: Vec<String>,
+    pub zenoh_config: Option<String>,
+    pub rig: String,
+    pub timeout_s: f64,
+}
+
+impl CommandTarget {
+    fn into_args(self, verb: rt_target::remote::verbs::Verb) -> CommandArgs {
+        CommandArgs {
+            verb,
+            set: None,
+            file: None,
+            connect: self.connect,
+            zenoh_config: self.zenoh_config,
+            rig: self.rig,
+            timeout_s: self.timeout,
+        }
+    }
 }
 
 impl Rig {
@@ -377,5 +461,13 @@ pub fn parse<I: IntoIterator<Item = T>, T: Into<OsString> + Clone>(args: I) -> R
         Verb::Check(c) => Mode::Check(RunArgs { bus: c.bus, config: c.config, ..RunArgs::default() }),
         Verb::Watch(w) => Mode::Watch { connect: w.connect, rig: w.rig, duration_s: w.duration_s },
         Verb::Record(r) => Mode::Record { connect: r.connect, rig: r.rig, duration_s: r.duration_s, file: r.file },
+        Verb::Set(c) => {
+            Mode::Command(CommandArgs { set: Some((c.name, c.value)), ..c.target.into_args(remote::Verb::Set) })
+        }
+        Verb::Fixtures(c) => {
+            Mode::Command(CommandArgs { file: Some(c.file), ..c.target.into_args(remote::Verb::Fixtures) })
+        }
+        Verb::Reset(t) => Mode::Command(t.into_args(remote::Verb::Reset)),
+        Verb::Disable(t) => Mode::Command(t.into_args(remote::Verb::Disable)),
     })
 }

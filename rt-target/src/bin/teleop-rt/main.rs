@@ -5,6 +5,8 @@ use rt_target::{errln, outln};
 mod check;
 mod cli;
 mod emulate;
+#[cfg(feature = "telemetry")]
+mod remote;
 mod run;
 mod soak;
 
@@ -54,6 +56,7 @@ fn main() {
         Ok(cli::Mode::Check(a)) => check::check(&a),
         Ok(cli::Mode::Watch { connect, rig, duration_s }) => watch(connect, rig, duration_s),
         Ok(cli::Mode::Record { connect, rig, duration_s, file }) => record(connect, rig, duration_s, file),
+        Ok(cli::Mode::Command(c)) => command(&c),
         Err(e) => {
             // `--help` and `--version` go to stdout (status 0), refusals to stderr; a closed
             // stream loses the text, not the status.
@@ -90,6 +93,38 @@ fn record(connect: Vec<String>, rig: String, duration_s: Option<f64>, file: Stri
         s.gaps
     );
     Ok(if s.messages > 0 { 0 } else { 1 })
+}
+
+/// A network command and its reply (printed as JSON): 0 accepted, 1 refused.
+#[cfg(feature = "telemetry")]
+fn command(c: &cli::CommandArgs) -> Result<i32, String> {
+    use rt_target::remote::client::{send, ClientOptions};
+    let payload = match (&c.set, &c.file) {
+        (Some((name, value)), _) => {
+            // A value that is no JSON number goes as text: the rig refuses it with its reason.
+            let v = serde_json::from_str::<serde_json::Value>(value)
+                .ok()
+                .filter(serde_json::Value::is_number)
+                .unwrap_or_else(|| serde_json::Value::String(value.clone()));
+            serde_json::json!({ "name": name, "value": v }).to_string().into_bytes()
+        }
+        (None, Some(f)) => std::fs::read(f).map_err(|e| format!("fixtures `{f}`: {e}"))?,
+        (None, None) => vec![],
+    };
+    let o = ClientOptions {
+        connect: c.connect.clone(),
+        zenoh_config: c.zenoh_config.clone(),
+        rig: c.rig.clone(),
+        timeout: std::time::Duration::from_secs_f64(c.timeout_s),
+    };
+    let reply = send(&o, c.verb, payload)?;
+    outln!("{reply}");
+    Ok(if reply["accepted"] == serde_json::Value::Bool(true) { 0 } else { 1 })
+}
+
+#[cfg(not(feature = "telemetry"))]
+fn command(_: &cli::CommandArgs) -> Result<i32, String> {
+    Err("built without the `telemetry` feature: no zenoh, no network commands".into())
 }
 
 #[cfg(not(feature = "telemetry"))]

@@ -202,10 +202,13 @@ fn drive<B: CanBus + Send + 'static>(
         outlets.samples = None;
         outlets.timing = None;
     }
+    let (loop_ends, remote_ends) = rt_target::remote::rings();
+    (outlets.requests, outlets.acks) = (Some(loop_ends.0), Some(loop_ends.1));
     let options =
         RunOptions { rate_hz: rate, duration_s: a.duration_s, injections: a.injections.clone(), script: !a.no_script };
     let teleop = Teleop::new(hw, controller, &loop_cfg, desc, &options, outlets, Arc::clone(&stop))?;
-    let sinks = Sinks {
+    #[cfg_attr(not(feature = "telemetry"), allow(unused_mut))]
+    let mut sinks = Sinks {
         rig: cfg.rig.clone(),
         publish,
         listen: cfg.telemetry.listen.clone(),
@@ -218,7 +221,26 @@ fn drive<B: CanBus + Send + 'static>(
         zenoh_decimation: u64::from(cfg.telemetry.decimation),
         record: a.record.clone().map(Into::into),
         parameters: telemetry::json::parameters(teleop.controller(), rate, desc),
+        share_session: None,
     };
+    let (done, ready) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
+    // Slow motion stretches the wall-clock period only: the cycles (controller, SYNC, plants)
+    // keep the rate's period.
+    let time_scale = cfg.cycle.time_scale.unwrap_or(1.0);
+    #[cfg(feature = "telemetry")]
+    let remote = match publish {
+        true => Some(crate::remote::start(
+            &mut sinks,
+            teleop.controller(),
+            remote_ends,
+            time_scale / rate,
+            Arc::clone(&done),
+            !a.quiet,
+        )?),
+        false => None,
+    };
+    #[cfg(not(feature = "telemetry"))]
+    drop(remote_ends);
     if publish {
         match &sinks.zenoh_config {
             Some(f) => outln!("teleop-rt: telemetry on zenoh, configured by {f}, keys teleop/{}/...", sinks.rig),
@@ -229,7 +251,6 @@ fn drive<B: CanBus + Send + 'static>(
             ),
         }
     }
-    let (done, ready) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
     let telemetry = telemetry::spawn(sinks, rings, Arc::clone(&done), Arc::clone(&ready))
         .map_err(|e| format!("telemetry thread: {e}"))?;
     spawn_stdin(commands, desc.clone());
@@ -256,9 +277,6 @@ fn drive<B: CanBus + Send + 'static>(
     lock_memory(&cfg.rt, &mut process);
     let settings = cfg.rt.clone();
     let hist = cfg.cycle.histogram_max_us;
-    // Slow motion stretches the wall-clock period only: the cycles (controller, SYNC, plants)
-    // keep the rate's period.
-    let time_scale = cfg.cycle.time_scale.unwrap_or(1.0);
     if time_scale != 1.0 {
         outln!(
             "teleop-rt: slow motion: each {:.3} ms cycle takes {:.3} ms of wall time",
@@ -293,6 +311,10 @@ fn drive<B: CanBus + Send + 'static>(
     let result = looped.join().map_err(|_| "the loop thread panicked".to_string())?;
     done.store(true, Ordering::Release);
     let report = telemetry.join().map_err(|_| "the telemetry thread panicked".to_string())?;
+    #[cfg(feature = "telemetry")]
+    if let Some(r) = remote.map(|h| h.join().unwrap_or_default()) {
+        outln!("teleop-rt: network commands: {} accepted, {} refused", r.accepted, r.refused);
+    }
     Ok(exit_report(&result, &report, cfg, rate, bench, publish, a))
 }
 
