@@ -261,8 +261,9 @@ struct RecordCmd {
 /// Which rig to command, and as whom.
 #[derive(Args, Debug)]
 struct CommandTarget {
-    /// Zenoh endpoint of the rig (repeatable; the default is where the shipped settings listen)
-    #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
+    /// Zenoh endpoint of the rig (repeatable; default: the zenoh config's, else where the
+    /// shipped settings listen)
+    #[arg(long, value_name = "EP")]
     connect: Vec<String>,
     /// A zenoh JSON5 configuration: the credentials (transport.auth.usrpwd), a router
     #[arg(long, value_name = "FILE")]
@@ -399,7 +400,10 @@ impl CommandTarget {
             verb,
             set: None,
             file: None,
-            connect: self.connect,
+            connect: match (self.connect.is_empty(), &self.zenoh_config) {
+                (true, None) => TeleopConfig::defaults().telemetry.listen,
+                _ => self.connect,
+            },
             zenoh_config: self.zenoh_config,
             rig: self.rig,
             timeout_s: self.timeout,
@@ -416,7 +420,10 @@ impl Rig {
             rate_hz: self.setup.rate_hz,
             injections: self.injections,
             listen: self.listen,
-            connect: self.connect,
+            connect: match (self.connect.is_empty(), &self.zenoh_config) {
+                (true, None) => TeleopConfig::defaults().telemetry.listen,
+                _ => self.connect,
+            },
             zenoh_config: self.zenoh_config,
             rig: self.rig,
             no_telemetry: self.no_telemetry,
