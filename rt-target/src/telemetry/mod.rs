@@ -5,7 +5,7 @@
 //! Keys: `teleop/<rig>/{master,slave}/{joint_state,pose,torque}` and
 //! `teleop/<rig>/{wall,state,controller,controller_inputs,stats,fault,parameters,schema}`, each
 //! described by the JSON Schema of `teleop_telemetry::schema`. The binary subscribes to
-//! nothing: it takes no parameters over the network.
+//! nothing; its network commands are queryables of [`crate::remote`], on the same session.
 
 pub mod json;
 pub mod publisher;
