@@ -255,3 +255,15 @@ fn only_the_operator_reaches_the_commands_and_a_gain_takes_effect_without_a_jump
     assert!(stderr.contains("audit: user=operator set Gp 1.0 -> 2.0: accepted, in force from cycle"), "{stderr}");
     assert!(stderr.contains("REFUSED: Gp = 1000 is outside its range"), "{stderr}");
 }
+
+#[test]
+fn without_access_control_a_listener_beyond_loopback_is_refused() {
+    let out = Command::new(BIN)
+        .args(["--duration", "1", "--listen", &format!("tcp/0.0.0.0:{}", free_port())])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(stderr.contains("beyond loopback") && stderr.contains("no access control configured"), "{stderr}");
+}
