@@ -11,7 +11,6 @@ use std::time::{Duration, Instant};
 use serde_json::Value;
 use teleop_telemetry::record::Recorder;
 use teleop_telemetry::Key;
-use zenoh::Wait;
 
 /// What to record.
 #[derive(Clone, Debug)]
@@ -39,11 +38,7 @@ pub struct RecordSummary {
 
 /// Records until `stop` or the duration; the file is finished (summary, index) either way.
 pub fn record(opts: &RecordOptions, stop: &AtomicBool) -> Result<RecordSummary, String> {
-    let session = super::watch::session(&opts.connect)?;
-    let sub = session
-        .declare_subscriber(format!("teleop/{}/**", opts.rig))
-        .wait()
-        .map_err(|e| format!("zenoh subscriber: {e}"))?;
+    let feed = super::watch::Feed::open(&opts.connect, &opts.rig)?;
     let meta = [("source", "teleop-rt record".to_owned()), ("connect", opts.connect.join(","))];
     let mut rec = Recorder::create(&opts.file, concat!("teleop-rt ", env!("CARGO_PKG_VERSION")), &meta)?;
     crate::outln!("recording teleop/{}/** from {} to {}", opts.rig, opts.connect.join(", "), opts.file.display());
@@ -51,9 +46,7 @@ pub fn record(opts: &RecordOptions, stop: &AtomicBool) -> Result<RecordSummary, 
     let mut last_seq: BTreeMap<String, u64> = BTreeMap::new();
     let mut gaps = 0;
     while !stop.load(Ordering::Relaxed) && opts.duration_s.is_none_or(|d| start.elapsed().as_secs_f64() < d) {
-        let Ok(Some(sample)) = sub.recv_timeout(Duration::from_millis(100)) else { continue };
-        let key = sample.key_expr().as_str().to_owned();
-        let bytes = sample.payload().to_bytes();
+        let Some((key, bytes)) = feed.next(Duration::from_millis(100)) else { continue };
         let v: Value = serde_json::from_slice(&bytes).unwrap_or(Value::Null);
         let wall = v["t_wall_ns"].as_u64().unwrap_or_else(teleop_telemetry::wall_clock_ns);
         if let Some(seq) = v["seq"].as_u64() {

@@ -64,13 +64,35 @@ pub fn session(connect: &[String]) -> Result<zenoh::Session, String> {
     zenoh::open(c).wait().map_err(|e| format!("zenoh session: {e}"))
 }
 
+/// The telemetry of `teleop/<rig>/**` from a peer session connected to `connect`: what `watch`,
+/// `record` and `dashboard` read.
+pub struct Feed {
+    // The subscription lives as long as its session.
+    _session: zenoh::Session,
+    sub: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+}
+
+impl Feed {
+    /// Subscribes to `teleop/<rig>/**` (`rig` may be `*`).
+    pub fn open(connect: &[String], rig: &str) -> Result<Feed, String> {
+        let session = session(connect)?;
+        let sub = session
+            .declare_subscriber(format!("teleop/{rig}/**"))
+            .wait()
+            .map_err(|e| format!("zenoh subscriber: {e}"))?;
+        Ok(Feed { _session: session, sub })
+    }
+
+    /// The next message within `timeout`: its key and payload.
+    pub fn next(&self, timeout: Duration) -> Option<(String, Vec<u8>)> {
+        let sample = self.sub.recv_timeout(timeout).ok()??;
+        Some((sample.key_expr().as_str().to_owned(), sample.payload().to_bytes().into_owned()))
+    }
+}
+
 /// Runs until `stop` or the duration.
 pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, String> {
-    let session = session(&opts.connect)?;
-    let sub = session
-        .declare_subscriber(format!("teleop/{}/**", opts.rig))
-        .wait()
-        .map_err(|e| format!("zenoh subscriber: {e}"))?;
+    let feed = Feed::open(&opts.connect, &opts.rig)?;
     let screen = std::io::stdout().is_terminal();
     let start = Instant::now();
     let mut last_print = start;
@@ -81,10 +103,8 @@ pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, Str
     let mut faults: Vec<String> = Vec::new();
     crate::outln!("watching teleop/{}/** on {}", opts.rig, opts.connect.join(", "));
     while !stop.load(Ordering::Relaxed) && opts.duration_s.is_none_or(|d| start.elapsed().as_secs_f64() < d) {
-        if let Ok(Some(sample)) = sub.recv_timeout(Duration::from_millis(100)) {
-            let key = sample.key_expr().as_str().to_string();
-            let text = sample.payload().try_to_string().map(|s| s.into_owned()).unwrap_or_default();
-            let v: Value = serde_json::from_str(&text).unwrap_or(Value::Null);
+        if let Some((key, bytes)) = feed.next(Duration::from_millis(100)) {
+            let v: Value = serde_json::from_slice(&bytes).unwrap_or(Value::Null);
             summary.messages += 1;
             last_message = Some(Instant::now());
             let k = keys.entry(key.clone()).or_default();
@@ -112,10 +132,8 @@ pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, Str
         }
         let dt = last_print.elapsed().as_secs_f64();
         if dt >= 1.0 {
-            let silent = last_message.map_or(start.elapsed(), |t| t.elapsed());
-            // Nothing yet, or nothing for a while: say so, rather than a line of dashes.
-            let text = if last_message.is_none() || silent >= Duration::from_secs(2) {
-                unreachable(opts, last_message.is_some(), silent)
+            let text = if let Some(silent) = silence(&opts.rig, &opts.connect, start, last_message) {
+                silent
             } else if screen {
                 view(&latest, &summary, &mut keys, dt, &faults).join("\n")
             } else {
@@ -133,14 +151,22 @@ pub fn watch(opts: &WatchOptions, stop: &AtomicBool) -> Result<WatchSummary, Str
     Ok(summary)
 }
 
-fn unreachable(opts: &WatchOptions, heard: bool, silent: Duration) -> String {
-    let what = if heard { "nothing more" } else { "no telemetry" };
-    format!(
-        "{what} from teleop/{}/** for {:.0} s on {}: is the rig running, publishing (not --no-telemetry) and listening there?",
-        opts.rig,
+/// How long without a message before the views say that nothing arrives.
+pub const SILENCE: Duration = Duration::from_secs(2);
+
+/// Nothing yet since `start`, or nothing for [`SILENCE`] since `last`: what to say, rather than
+/// show stale values or dashes; `None` while the rig is heard.
+pub fn silence(rig: &str, connect: &[String], start: Instant, last: Option<Instant>) -> Option<String> {
+    let silent = last.map_or(start.elapsed(), |t| t.elapsed());
+    if last.is_some() && silent < SILENCE {
+        return None;
+    }
+    let what = if last.is_some() { "nothing more" } else { "no telemetry" };
+    Some(format!(
+        "{what} from teleop/{rig}/** for {:.0} s on {}: is the rig running, publishing (not --no-telemetry) and listening there?",
         silent.as_secs_f64(),
-        opts.connect.join(", ")
-    )
+        connect.join(", ")
+    ))
 }
 
 /// `x` in units of `scale` with `digits` decimals, `-` when not a number.
