@@ -66,6 +66,7 @@ fn bad_numbers_are_refused_naming_the_option_and_its_range() {
     refused(&["bench", "--seconds", "1e8"], &["--seconds = 100000000.0", &shown(RUN_TIME_S)]);
     refused(&["soak", "--minutes", "1e6"], &["--minutes (as seconds) = 60000000.0", &shown(RUN_TIME_S)]);
     refused(&["watch", "--duration", "x"], &["--duration", "`x` is not a number"]);
+    refused(&["dashboard", "--http", "localhost"], &["--http"]);
     refused(&["--rate"], &["--rate"]);
 }
 
@@ -102,7 +103,7 @@ fn every_subcommand_has_help_naming_its_options() {
         "--quiet",
         "--overrun-limit",
     ];
-    let cases: [(&[&str], &[&str]); 7] = [
+    let cases: [(&[&str], &[&str]); 8] = [
         (&["--help"], &run_options),
         (&["run", "--help"], &run_options),
         (&["help", "run"], &run_options),
@@ -110,6 +111,7 @@ fn every_subcommand_has_help_naming_its_options() {
         (&["soak", "--help"], &["--minutes", "--seconds", "--seed", "--bus", "--config", "--quiet"]),
         (&["emulate", "--help"], &["--bus", "--config", "--duration", "--inject", "--ready"]),
         (&["watch", "--help"], &["--connect", "--rig", "--duration"]),
+        (&["dashboard", "--help"], &["--connect", "--rig", "--http", "--duration", "[default: 127.0.0.1:8080]"]),
     ];
     for (args, options) in cases {
         let o = teleop_rt(args);

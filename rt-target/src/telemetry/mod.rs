@@ -1,12 +1,15 @@
 //! Telemetry: what the loop hands out ([`sample`]: plain `Copy` values pushed into lock-free
 //! rings), how it reads as JSON on the zenoh keys ([`json`]), the non-real-time thread that
-//! drains the rings, logs events and publishes ([`publisher`]), and the `watch` subscriber.
+//! drains the rings, logs events and publishes ([`publisher`]), and the subscribers `watch`,
+//! `record` and `dashboard`.
 //!
 //! Keys: `teleop/<rig>/{master,slave}/{joint_state,pose,torque}` and
 //! `teleop/<rig>/{wall,state,controller,controller_inputs,stats,fault,parameters,schema}`, each
 //! described by the JSON Schema of `teleop_telemetry::schema`. The binary subscribes to
 //! nothing: it takes no parameters over the network.
 
+#[cfg(feature = "telemetry")]
+pub mod dashboard;
 pub mod json;
 pub mod publisher;
 #[cfg(feature = "telemetry")]

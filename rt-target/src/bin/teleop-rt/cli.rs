@@ -40,6 +40,12 @@ The file is MCAP: one JSON-schema channel per key, Foxglove frames and poses, zs
   and index written at the end (SIGINT, SIGTERM, --duration).
 exit status: 0 messages recorded, 1 none, 2 refused (arguments, telemetry, the file)";
 
+const DASHBOARD_EXIT: &str = "\
+The page (everything embedded, nothing fetched from elsewhere) plots the slave tool's position,
+  err.pos and err.rot, the wall's force and the slave's torques, shows the state and the faults,
+  and draws both arms from above and from the side from their URDF models and joint angles.
+exit status: 0 messages received, 1 none, 2 refused (arguments, telemetry, the HTTP address)";
+
 const SOAK_EXIT: &str = "\
 exit status: 0 every fault stopped within its bound and RSS flat, 1 else, 2 refused (arguments,
   settings, description)";
@@ -69,6 +75,9 @@ enum Verb {
     /// Record a rig's telemetry from the network to an MCAP file
     #[command(after_help = RECORD_EXIT)]
     Record(RecordCmd),
+    /// Serve a web page of a rig's live telemetry: plots, state, faults, both arms drawn
+    #[command(after_help = DASHBOARD_EXIT)]
+    Dashboard(DashboardCmd),
     /// The default run for S s, then its loop timing
     #[command(after_help = STDIN_SIGNALS_EXIT)]
     Bench(BenchCmd),
@@ -240,6 +249,22 @@ struct RecordCmd {
     file: String,
 }
 
+#[derive(Args, Debug)]
+struct DashboardCmd {
+    /// Zenoh endpoint to connect to (repeatable; the default is where the shipped settings listen)
+    #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
+    connect: Vec<String>,
+    /// <rig> of the keys teleop/<rig>/... to show
+    #[arg(long, value_name = "NAME", default_value = "*")]
+    rig: String,
+    /// Where to serve the page (port 0: a free one, printed)
+    #[arg(long, value_name = "ADDR:PORT", default_value = "127.0.0.1:8080")]
+    http: std::net::SocketAddr,
+    /// End after S seconds (default: until Ctrl-C)
+    #[arg(long = "duration", value_name = "S", allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
+    duration_s: Option<f64>,
+}
+
 /// A number of type `T` inside `range`; the message names the option, its value and the range.
 #[derive(Clone, Copy)]
 struct Within<T> {
@@ -321,6 +346,12 @@ pub enum Mode {
         duration_s: Option<f64>,
         file: String,
     },
+    Dashboard {
+        connect: Vec<String>,
+        rig: String,
+        http: std::net::SocketAddr,
+        duration_s: Option<f64>,
+    },
 }
 
 impl Rig {
@@ -377,5 +408,8 @@ pub fn parse<I: IntoIterator<Item = T>, T: Into<OsString> + Clone>(args: I) -> R
         Verb::Check(c) => Mode::Check(RunArgs { bus: c.bus, config: c.config, ..RunArgs::default() }),
         Verb::Watch(w) => Mode::Watch { connect: w.connect, rig: w.rig, duration_s: w.duration_s },
         Verb::Record(r) => Mode::Record { connect: r.connect, rig: r.rig, duration_s: r.duration_s, file: r.file },
+        Verb::Dashboard(d) => {
+            Mode::Dashboard { connect: d.connect, rig: d.rig, http: d.http, duration_s: d.duration_s }
+        }
     })
 }

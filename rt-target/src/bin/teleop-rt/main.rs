@@ -8,6 +8,7 @@ mod emulate;
 mod run;
 mod soak;
 
+use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
@@ -54,6 +55,7 @@ fn main() {
         Ok(cli::Mode::Check(a)) => check::check(&a),
         Ok(cli::Mode::Watch { connect, rig, duration_s }) => watch(connect, rig, duration_s),
         Ok(cli::Mode::Record { connect, rig, duration_s, file }) => record(connect, rig, duration_s, file),
+        Ok(cli::Mode::Dashboard { connect, rig, http, duration_s }) => dashboard(connect, rig, http, duration_s),
         Err(e) => {
             // `--help` and `--version` go to stdout (status 0), refusals to stderr; a closed
             // stream loses the text, not the status.
@@ -90,6 +92,19 @@ fn record(connect: Vec<String>, rig: String, duration_s: Option<f64>, file: Stri
         s.gaps
     );
     Ok(if s.messages > 0 { 0 } else { 1 })
+}
+
+#[cfg(feature = "telemetry")]
+fn dashboard(connect: Vec<String>, rig: String, http: SocketAddr, duration_s: Option<f64>) -> Result<i32, String> {
+    let opts = rt_target::telemetry::dashboard::DashboardOptions { connect, rig, http, duration_s };
+    let s = rt_target::telemetry::dashboard::dashboard(&opts, &stop_flag())?;
+    outln!("dashboard: {} messages, {} browsers served", s.messages, s.clients);
+    Ok(if s.messages > 0 { 0 } else { 1 })
+}
+
+#[cfg(not(feature = "telemetry"))]
+fn dashboard(_: Vec<String>, _: String, _: SocketAddr, _: Option<f64>) -> Result<i32, String> {
+    Err("built without the `telemetry` feature: no zenoh, nothing to show".into())
 }
 
 #[cfg(not(feature = "telemetry"))]
