@@ -6,7 +6,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # fonts-dejavu-core: the font the plot tests lay the plots' texts out with (cosim/tests/plots.rs).
-apt_packages=(libclang-dev clang pkg-config fonts-dejavu-core)
+# chromium, chromium-driver: the headless browser of the dashboard's test (tests/python/test_rt_dashboard.py).
+apt_packages=(libclang-dev clang pkg-config fonts-dejavu-core chromium chromium-driver)
 missing=()
 for p in "${apt_packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
