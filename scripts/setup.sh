@@ -6,7 +6,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # fonts-dejavu-core: the font the plot tests lay the plots' texts out with (cosim/tests/plots.rs).
-apt_packages=(libclang-dev clang pkg-config fonts-dejavu-core)
+# gcc-mingw-w64-x86-64: links the FMUs' win64 DLLs; wine64: runs the Windows closed loop in the
+# tests (tests/win64/).
+apt_packages=(libclang-dev clang pkg-config fonts-dejavu-core gcc-mingw-w64-x86-64 wine64)
 missing=()
 for p in "${apt_packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
@@ -22,6 +24,8 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 rustup component list --installed 2>/dev/null | grep -q '^clippy' || rustup component add clippy rustfmt
+# The FMUs' win64 binaries are cross-built (`cargo xtask dist`).
+rustup target list --installed 2>/dev/null | grep -q '^x86_64-pc-windows-gnu$' || rustup target add x86_64-pc-windows-gnu
 
 if [ -f tests/requirements.txt ]; then
   if [ ! -x .venv/bin/python ]; then

@@ -76,6 +76,11 @@ pub mod real {
     pub fn exp(x: f64) -> f64 {
         libm::exp(x)
     }
+    /// Natural logarithm.
+    #[inline]
+    pub fn ln(x: f64) -> f64 {
+        libm::log(x)
+    }
     /// Absolute value.
     #[inline]
     pub fn abs(x: f64) -> f64 {

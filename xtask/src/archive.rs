@@ -8,18 +8,15 @@ use zip::{CompressionMethod, DateTime, ZipWriter};
 
 use crate::library::Documents;
 
-/// The entries of an FMU, in archive order: `(name inside the zip, bytes)`.
-pub fn entries(
-    id: &str,
-    docs: &Documents,
-    binary: &[u8],
-    resources: &[(String, PathBuf)],
-) -> Result<Vec<(String, Vec<u8>)>, String> {
-    let mut out = vec![
-        ("modelDescription.xml".to_owned(), docs.xml.clone().into_bytes()),
-        (format!("binaries/linux64/{id}.so"), binary.to_vec()),
-        ("documentation/index.html".to_owned(), docs.html.clone().into_bytes()),
-    ];
+/// A file of an FMU: `(name inside the zip, bytes)`.
+pub type Entry = (String, Vec<u8>);
+
+/// The entries of an FMU, in archive order: the XML, the `binaries` (each already named by
+/// its platform, see [`crate::platform::Platform::entry`]), the documentation, the resources.
+pub fn entries(docs: &Documents, binaries: &[Entry], resources: &[(String, PathBuf)]) -> Result<Vec<Entry>, String> {
+    let mut out = vec![("modelDescription.xml".to_owned(), docs.xml.clone().into_bytes())];
+    out.extend(binaries.iter().cloned());
+    out.push(("documentation/index.html".to_owned(), docs.html.clone().into_bytes()));
     for (name, path) in resources {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
         out.push((format!("resources/{name}"), bytes));
@@ -30,16 +27,15 @@ pub fn entries(
 /// Writes the FMU; the same inputs give the same bytes.
 pub fn write_fmu(
     path: &Path,
-    id: &str,
     docs: &Documents,
-    binary: &[u8],
+    binaries: &[Entry],
     resources: &[(String, PathBuf)],
 ) -> Result<(), String> {
-    write_zip(path, &entries(id, docs, binary, resources)?)
+    write_zip(path, &entries(docs, binaries, resources)?)
 }
 
 /// Writes a zip of `entries` in their order, with fixed timestamps and permissions.
-pub fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
+pub fn write_zip(path: &Path, entries: &[Entry]) -> Result<(), String> {
     let mut zip = ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let options = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
@@ -76,14 +72,18 @@ mod tests {
         std::fs::write(&res, b"{\"a\": 1}").unwrap();
         let resources = vec![("data/table.json".to_owned(), res.clone())];
         let (a, b) = (dir.join("a.fmu"), dir.join("b.fmu"));
-        write_fmu(&a, "m", &docs(), b"\x7fELF binary", &resources).unwrap();
+        let binaries = [
+            ("binaries/linux64/m.so".to_owned(), b"\x7fELF binary".to_vec()),
+            ("binaries/win64/m.dll".to_owned(), b"MZ binary".to_vec()),
+        ];
+        write_fmu(&a, &docs(), &binaries, &resources).unwrap();
         std::thread::sleep(std::time::Duration::from_millis(1100)); // a later clock changes nothing
-        write_fmu(&b, "m", &docs(), b"\x7fELF binary", &resources).unwrap();
+        write_fmu(&b, &docs(), &binaries, &resources).unwrap();
         let bytes = std::fs::read(&a).unwrap();
         assert_eq!(bytes, std::fs::read(&b).unwrap());
 
         let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
-        assert_eq!(zip.len(), 4);
+        assert_eq!(zip.len(), 5);
         let mut found = Vec::new();
         for i in 0..zip.len() {
             let mut f = zip.by_index(i).unwrap();
@@ -98,6 +98,7 @@ mod tests {
             vec![
                 ("modelDescription.xml".to_owned(), b"<x guid=\"{g}\"/>".to_vec()),
                 ("binaries/linux64/m.so".to_owned(), b"\x7fELF binary".to_vec()),
+                ("binaries/win64/m.dll".to_owned(), b"MZ binary".to_vec()),
                 ("documentation/index.html".to_owned(), b"<html/>".to_vec()),
                 ("resources/data/table.json".to_owned(), b"{\"a\": 1}".to_vec()),
             ]

@@ -42,13 +42,9 @@ pub struct Workspace {
 }
 
 impl FmuTarget {
-    /// The release shared library cargo builds for this target.
+    /// The release shared library cargo builds for this target on the host (Linux).
     pub fn library_path(&self, target_dir: &Path) -> PathBuf {
-        let file = format!("lib{}.so", self.target_name.replace('-', "_"));
-        match self.kind {
-            Kind::Lib => target_dir.join("release").join(file),
-            Kind::Example => target_dir.join("release").join("examples").join(file),
-        }
+        crate::platform::LINUX64.library_path(self, target_dir)
     }
 
     /// `(path inside resources/, file on disk)` of every resource file, sorted. A listed file

@@ -18,6 +18,7 @@ mod archive;
 mod discover;
 mod interface;
 mod library;
+mod platform;
 mod ssp;
 mod urdf;
 mod xmlscan;
@@ -80,10 +81,23 @@ fn dist(examples: bool) -> Result<(), String> {
         return Ok(());
     }
     targets.sort_by(|a, b| a.model_identifier.cmp(&b.model_identifier));
-    build(&targets)?;
+    for p in platform::DIST {
+        let on = |t: &&FmuTarget| platform::of(t.kind).contains(&p);
+        let of_platform: Vec<FmuTarget> = targets.iter().filter(on).cloned().collect();
+        if let Some(missing) = p.missing_toolchain() {
+            return Err(format!("cannot build the {} binaries: {missing}", p.fmi));
+        }
+        build(&of_platform, p)?;
+    }
     for t in &targets {
         let so = t.library_path(&ws.target_dir);
         let docs = library::documents(&so, &t.model_identifier)?;
+        let mut binaries = Vec::new();
+        for p in platform::of(t.kind) {
+            let lib = p.library_path(t, &ws.target_dir);
+            let bytes = std::fs::read(&lib).map_err(|e| format!("{}: {e}", lib.display()))?;
+            binaries.push((p.entry(&t.model_identifier), bytes));
+        }
         let out_dir = match t.kind {
             Kind::Lib => ws.root.join("dist"),
             Kind::Example => ws.target_dir.join("test-fmus"),
@@ -91,9 +105,15 @@ fn dist(examples: bool) -> Result<(), String> {
         std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
         let fmu = out_dir.join(format!("{}.fmu", t.model_identifier));
         let resources = t.resource_files()?;
-        let binary = std::fs::read(&so).map_err(|e| format!("{}: {e}", so.display()))?;
-        archive::write_fmu(&fmu, &t.model_identifier, &docs, &binary, &resources)?;
-        println!("xtask dist: wrote {} (GUID {}, {} resource files)", fmu.display(), docs.guid, resources.len());
+        archive::write_fmu(&fmu, &docs, &binaries, &resources)?;
+        let platforms: Vec<&str> = platform::of(t.kind).iter().map(|p| p.fmi).collect();
+        println!(
+            "xtask dist: wrote {} (GUID {}, {}, {} resource files)",
+            fmu.display(),
+            docs.guid,
+            platforms.join(" + "),
+            resources.len()
+        );
     }
     write_system(&ws.root)
 }
@@ -110,7 +130,7 @@ fn libraries(ws: &discover::Workspace) -> Vec<FmuTarget> {
 fn docs(check: bool) -> Result<bool, String> {
     let ws = discover::workspace(&mut cargo())?;
     let libs = libraries(&ws);
-    build(&libs)?;
+    build(&libs, platform::LINUX64)?;
     let mut files =
         vec![(interface::OUTPUT.to_owned(), interface::generate(&ws.root, &interface::load(&libs, &ws.target_dir)?)?)];
     files.extend(urdf::models().map(|(name, text)| (format!("{}/{name}", urdf::DOCS_DIR), text)));
@@ -175,10 +195,13 @@ fn write_system(root: &std::path::Path) -> Result<(), String> {
 }
 
 /// One `cargo build` per target: target-selection flags apply to every `-p` of a command.
-fn build(targets: &[FmuTarget]) -> Result<(), String> {
+fn build(targets: &[FmuTarget], platform: platform::Platform) -> Result<(), String> {
     for t in targets {
         let mut cmd = cargo();
         cmd.args(["build", "--release", "-p", &t.package]);
+        if let Some(triple) = platform.triple {
+            cmd.args(["--target", triple]);
+        }
         match t.kind {
             Kind::Lib => cmd.arg("--lib"),
             Kind::Example => cmd.args(["--example", &t.target_name]),

@@ -10,6 +10,7 @@
 //! a 16-bit acquisition); noise, bandwidth, bias and mounting are assumptions.
 
 use serde::Deserialize;
+use teleop_core::math::real::{cos, exp, ln, sqrt};
 
 /// A sensor's data (`ft_sensor` of `chula3_dynamics.json`).
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
@@ -84,7 +85,7 @@ impl FtSensor {
     fn gauss(&mut self) -> f64 {
         let uniform = |bits: u64| ((bits >> 11) as f64 + 1.0) / (1u64 << 53) as f64;
         let (u1, u2) = (uniform(self.next_u64()), uniform(self.next_u64()));
-        (-2.0 * u1.ln()).sqrt() * (core::f64::consts::TAU * u2).cos()
+        sqrt(-2.0 * ln(u1)) * cos(core::f64::consts::TAU * u2)
     }
 
     /// The reading after `h` seconds of the true wrench `truth` (sensor frame, held over the
@@ -94,7 +95,7 @@ impl FtSensor {
         let y = match self.filtered {
             None => *truth,
             Some(prev) => {
-                let a = 1.0 - (-core::f64::consts::TAU * d.bandwidth * h.max(0.0)).exp();
+                let a = 1.0 - exp(-core::f64::consts::TAU * d.bandwidth * h.max(0.0));
                 core::array::from_fn(|i| prev[i] + a * (truth[i] - prev[i]))
             }
         };

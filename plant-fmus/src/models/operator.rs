@@ -29,6 +29,7 @@
 
 use super::ModelError;
 use serde::Deserialize;
+use teleop_core::math::real::{cos, sin};
 use teleop_core::math::{so3_exp, so3_log, Pose, Rot3, Vec3};
 
 teleop_core::coded! {
@@ -146,7 +147,7 @@ fn fade(t: f64, ramp: f64) -> (f64, f64) {
     }
     let u = (t / ramp).clamp(0.0, 1.0);
     let s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
-    let integral = if t < ramp { ramp * u.powi(4) * (2.5 + u * (-3.0 + u)) } else { 0.5 * ramp + (t - ramp) };
+    let integral = if t < ramp { ramp * (u * u) * (u * u) * (2.5 + u * (-3.0 + u)) } else { 0.5 * ramp + (t - ramp) };
     (s, integral)
 }
 
@@ -226,7 +227,7 @@ impl Operator {
         match self.task {
             Task::Hold => self.start,
             Task::GeneralMotion => {
-                let (s1, s2, s3) = ((w0 * t).sin(), (2.0 * w0 * t).sin(), (3.0 * w0 * t).sin());
+                let (s1, s2, s3) = (sin(w0 * t), sin(2.0 * w0 * t), sin(3.0 * w0 * t));
                 let p = x0 + Vec3::new(s1, s2, s3) * (s * d.amplitude);
                 let phi = Vec3::new(s2, s3, s1) * (s * d.amplitude_rot);
                 Pose { p, r: so3_exp(&phi) * self.start.r }
@@ -235,22 +236,22 @@ impl Operator {
             Task::Circle => {
                 let phase = w0 * integral;
                 let (u, v) = self.plane;
-                let p = x0 + (u * (phase.cos() - 1.0) + v * phase.sin()) * d.amplitude;
+                let p = x0 + (u * (cos(phase) - 1.0) + v * sin(phase)) * d.amplitude;
                 Pose { p, r: self.start.r }
             }
             Task::Orbit => {
                 let phase = w0 * integral;
                 let (u, v) = self.plane;
-                Pose { p: x0 + (u * phase.cos() + v * phase.sin()) * (s * d.amplitude), r: self.start.r }
+                Pose { p: x0 + (u * cos(phase) + v * sin(phase)) * (s * d.amplitude), r: self.start.r }
             }
             Task::Press => self.start,
             Task::Touch => {
-                let stroke = self.stroke * ((w0 * t).sin() * s * d.wander);
+                let stroke = self.stroke * (sin(w0 * t) * s * d.wander);
                 Pose { p: x0 + self.direction * (d.amplitude / d.period * integral) + stroke, r: self.start.r }
             }
             Task::Trace => {
                 let (e1, e2) = self.across;
-                let wander = (e1 * (2.0 * w0 * t).sin() + e2 * (3.0 * w0 * t).sin()) * (s * d.wander);
+                let wander = (e1 * sin(2.0 * w0 * t) + e2 * sin(3.0 * w0 * t)) * (s * d.wander);
                 Pose { p: x0 + self.direction * (d.amplitude / d.period * integral) + wander, r: self.start.r }
             }
         }
