@@ -21,6 +21,10 @@ rm -f target/fuzz-report.txt
 cargo test --workspace --release
 echo "== fuzzing: cases run (tests/fuzz, seed ${FUZZ_SEED:-0})"
 cat target/fuzz-report.txt
+# The FMUs' win64 binaries are loaded and stepped under Wine by the runner built for Windows
+# (tests/python/test_win64.py).
+echo "== the Windows runner (cross-built for the Wine tests)"
+cargo build --release --target x86_64-pc-windows-gnu -p cosim --bin teleop-cosim
 if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
   echo "== pytest"
   .venv/bin/python -m pytest -q tests/python

@@ -27,6 +27,8 @@
 //! real rig), each checked when read (a missing or invalid file fails `fmi2Instantiate`), or
 //! from the compiled-in copies when the importer gives no resource location at all. FMU
 //! parameters (`Gp`, `Ts`, walls, PID gains...) override the files, within the same ranges.
+// Scalar functions from the pure-Rust libm only (clippy.toml says why).
+#![cfg_attr(not(test), deny(clippy::disallowed_methods))]
 
 mod params;
 mod state;

@@ -9,6 +9,8 @@
 //!
 #![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
+// Scalar functions from the pure-Rust libm only (clippy.toml says why).
+#![cfg_attr(not(test), deny(clippy::disallowed_methods))]
 
 mod access;
 pub mod api;

@@ -7,6 +7,8 @@
 //! structs, usable without FMI; `fmu` (feature `fmu`) the declarations their FMU crates share
 //! (which save their hidden state with `modeldescription::codec`).
 #![deny(missing_docs)]
+// Scalar functions from the pure-Rust libm only (clippy.toml says why).
+#![cfg_attr(not(test), deny(clippy::disallowed_methods))]
 
 pub mod dynamics;
 #[cfg(feature = "fmu")]

@@ -40,6 +40,8 @@
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
+// Scalar functions from the pure-Rust libm only (clippy.toml says why).
+#![cfg_attr(not(test), deny(clippy::disallowed_methods))]
 
 pub mod codes;
 pub mod control;

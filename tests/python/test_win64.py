@@ -67,8 +67,13 @@ def wine(tmp_path_factory):
     subprocess.run([str(pathlib.Path(WINE).parent / "wineserver"), "-k"], env=env)
 
 
-def test_every_fmu_carries_linux64_and_win64_binaries():
+def test_every_fmu_carries_linux64_and_win64_binaries_stripped():
     for name in FMUS:
+        # Both binaries without their debug information (dist/debug/ keeps it): at most 3 MB.
+        size = (DIST / f"{name}.fmu").stat().st_size
+        assert size <= 3_000_000, (name, size)
+        for platform, ext in [("linux64", "so"), ("win64", "dll")]:
+            assert (DIST / "debug" / platform / f"{name}.{ext}.debug").is_file(), (name, platform)
         with zipfile.ZipFile(DIST / f"{name}.fmu") as z:
             names = set(z.namelist())
             assert f"binaries/linux64/{name}.so" in names, (name, sorted(names))
@@ -138,3 +143,41 @@ def test_the_closed_loop_on_win64_under_wine_equals_linux64_bit_for_bit(wine, tm
         if la != lb:
             for name, x, y in zip(names, la.split(","), lb.split(",")):
                 assert x == y, f"first difference at row {row} (t = {la.split(',')[0]} s), {name}: linux64 {x}, win64 {y}"
+
+
+def ssp_with_garbage_resource(out: pathlib.Path) -> pathlib.Path:
+    """dist/teleop.ssp with master_arm.fmu's resources/master_arm.json replaced by garbage."""
+    import io
+
+    def rewrite(data: bytes, replace) -> bytes:
+        buf = io.BytesIO()
+        with zipfile.ZipFile(io.BytesIO(data)) as src, zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as dst:
+            for item in src.infolist():
+                dst.writestr(item.filename, replace(item.filename, src.read(item.filename)))
+        return buf.getvalue()
+
+    def in_fmu(name, data):
+        return b"garbage {" if name == "resources/master_arm.json" else data
+
+    def in_ssp(name, data):
+        return rewrite(data, in_fmu) if name.endswith("/master_arm.fmu") else data
+
+    out.write_bytes(rewrite((DIST / "teleop.ssp").read_bytes(), in_ssp))
+    return out
+
+
+def test_a_garbage_resource_file_is_a_clear_error_on_both_platforms(wine, tmp_path):
+    # A user's replaced data file is used or refused, never swapped for the compiled-in copy:
+    # on Windows too, where the resource URI is file:///C:/... (a drive, not a Unix path).
+    ssp = ssp_with_garbage_resource(tmp_path / "garbage.ssp")
+    scenario = ROOT / "cosim" / "data" / "scenarios" / "general_gp1.json"
+    linux = subprocess.run(
+        [str(RUNNER), "run", str(scenario), "--system", str(ssp), "--stop", "0.1", "--out", str(tmp_path / "l.csv")],
+        capture_output=True, text=True, cwd=ROOT,
+    )
+    win = wine(RUNNER_EXE, "run", windows_path(scenario), "--system", windows_path(ssp), "--stop", "0.1", "--out", windows_path(tmp_path / "w.csv"))
+    for platform, r in [("linux64", linux), ("win64", win)]:
+        assert r.returncode != 0, (platform, r.stdout)
+        assert "master_arm.json" in r.stderr and "expected value" in r.stderr, (platform, r.stderr)
+        assert "fmi2Instantiate" in r.stderr, (platform, r.stderr)
+    assert not (tmp_path / "w.csv").exists() and not (tmp_path / "l.csv").exists()

@@ -92,16 +92,16 @@ fn dist(examples: bool) -> Result<(), String> {
     for t in &targets {
         let so = t.library_path(&ws.target_dir);
         let docs = library::documents(&so, &t.model_identifier)?;
-        let mut binaries = Vec::new();
-        for p in platform::of(t.kind) {
-            let lib = p.library_path(t, &ws.target_dir);
-            let bytes = std::fs::read(&lib).map_err(|e| format!("{}: {e}", lib.display()))?;
-            binaries.push((p.entry(&t.model_identifier), bytes));
-        }
         let out_dir = match t.kind {
             Kind::Lib => ws.root.join("dist"),
             Kind::Example => ws.target_dir.join("test-fmus"),
         };
+        let mut binaries = Vec::new();
+        for p in platform::of(t.kind) {
+            let lib = p.library_path(t, &ws.target_dir);
+            let debug = out_dir.join("debug").join(p.fmi).join(format!("{}.{}.debug", t.model_identifier, p.extension));
+            binaries.push((p.entry(&t.model_identifier), p.stripped(&lib, &debug)?));
+        }
         std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
         let fmu = out_dir.join(format!("{}.fmu", t.model_identifier));
         let resources = t.resource_files()?;

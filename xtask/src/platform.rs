@@ -16,16 +16,24 @@ pub struct Platform {
     pub prefix: &'static str,
     /// The shared library's extension.
     pub extension: &'static str,
+    /// The binutils `objcopy` that reads its binaries (splits off the debug information).
+    pub objcopy: &'static str,
 }
 
 /// Linux x86_64, the host: it also answers for the XML (the binaries of one build describe
 /// themselves alike).
-pub const LINUX64: Platform = Platform { fmi: "linux64", triple: None, prefix: "lib", extension: "so" };
+pub const LINUX64: Platform =
+    Platform { fmi: "linux64", triple: None, prefix: "lib", extension: "so", objcopy: "objcopy" };
 
 /// Windows x86_64, cross-built with MinGW-w64 (`x86_64-w64-mingw32-gcc` links it); the DLL
 /// imports only system DLLs.
-pub const WIN64: Platform =
-    Platform { fmi: "win64", triple: Some("x86_64-pc-windows-gnu"), prefix: "", extension: "dll" };
+pub const WIN64: Platform = Platform {
+    fmi: "win64",
+    triple: Some("x86_64-pc-windows-gnu"),
+    prefix: "",
+    extension: "dll",
+    objcopy: "x86_64-w64-mingw32-objcopy",
+};
 
 /// Every platform a library FMU of `dist/` carries, in archive order.
 pub const DIST: [Platform; 2] = [LINUX64, WIN64];
@@ -55,6 +63,34 @@ impl Platform {
     /// The binary's name inside the FMU.
     pub fn entry(&self, model_identifier: &str) -> String {
         format!("binaries/{}/{model_identifier}.{}", self.fmi, self.extension)
+    }
+
+    /// The library at `lib` without its debug information, for the FMU; the debug information
+    /// goes to `debug` (linked from the stripped binary by `.gnu_debuglink`, for a debugger
+    /// that is given the folder). The release build keeps line tables for profiling: 3-4x the
+    /// code's size, which users of the FMU do not need to download.
+    pub fn stripped(&self, lib: &Path, debug: &Path) -> Result<Vec<u8>, String> {
+        let run = |args: &[&std::ffi::OsStr]| -> Result<(), String> {
+            let out = std::process::Command::new(self.objcopy)
+                .args(args)
+                .output()
+                .map_err(|e| format!("cannot run {} (binutils): {e}", self.objcopy))?;
+            if out.status.success() {
+                Ok(())
+            } else {
+                Err(format!("{} {args:?} failed: {}", self.objcopy, String::from_utf8_lossy(&out.stderr)))
+            }
+        };
+        if let Some(dir) = debug.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+        let stripped = debug.with_extension("stripped");
+        run(&["--only-keep-debug".as_ref(), lib.as_os_str(), debug.as_os_str()])?;
+        let link = format!("--add-gnu-debuglink={}", debug.display());
+        run(&["--strip-debug".as_ref(), link.as_ref(), lib.as_os_str(), stripped.as_os_str()])?;
+        let bytes = std::fs::read(&stripped).map_err(|e| format!("{}: {e}", stripped.display()))?;
+        std::fs::remove_file(&stripped).map_err(|e| format!("{}: {e}", stripped.display()))?;
+        Ok(bytes)
     }
 
     /// What is missing to cross-build for this platform, said with how to get it; `None`

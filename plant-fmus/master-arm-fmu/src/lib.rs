@@ -18,6 +18,8 @@
 //! `resources/master_arm_dynamics.json` (`plant-fmus/data/`), each checked when read (a missing
 //! or invalid file fails `fmi2Instantiate`), or the compiled-in copies when the importer gives
 //! no resource location.
+// Scalar functions from the pure-Rust libm only (clippy.toml says why).
+#![cfg_attr(not(test), deny(clippy::disallowed_methods))]
 
 use modeldescription::codec::{Reader, Record, Writer};
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};

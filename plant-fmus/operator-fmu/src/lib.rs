@@ -25,6 +25,8 @@
 //! each read and checked at `fmi2Instantiate` (a missing or invalid file fails it); the
 //! compiled-in copies only when the importer gives no resource location. The start values of
 //! `x`, `R`, `x0` and `R0` are the compiled-in master's home (a model description is fixed).
+// Scalar functions from the pure-Rust libm only (clippy.toml says why).
+#![cfg_attr(not(test), deny(clippy::disallowed_methods))]
 
 use modeldescription::codec::{Reader, Record, Writer};
 use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
