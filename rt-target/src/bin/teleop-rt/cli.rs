@@ -45,6 +45,11 @@ const COMMAND_EXIT: &str = "\
 The reply is printed as JSON: accepted, the value in force and the cycle it took effect in, or
   why it was refused. Credentials: a zenoh config with transport.auth.usrpwd.user and password.
 exit status: 0 accepted, 1 refused, 2 no reply (not reachable, not allowed) or bad arguments";
+const DASHBOARD_EXIT: &str = "\
+The page (everything embedded, nothing fetched from elsewhere) plots the slave tool's position,
+  err.pos and err.rot, the wall's force and the slave's torques, shows the state and the faults,
+  and draws both arms from above and from the side from their URDF models and joint angles.
+exit status: 0 messages received, 1 none, 2 refused (arguments, telemetry, the HTTP address)";
 
 const SOAK_EXIT: &str = "\
 exit status: 0 every fault stopped within its bound and RSS flat, 1 else, 2 refused (arguments,
@@ -87,6 +92,9 @@ enum Verb {
     /// Disable a running rig over zenoh (only its local enable switch enables it again)
     #[command(after_help = COMMAND_EXIT)]
     Disable(CommandTarget),
+    /// Serve a web page of a rig's live telemetry: plots, state, faults, both arms drawn
+    #[command(after_help = DASHBOARD_EXIT)]
+    Dashboard(DashboardCmd),
     /// The default run for S s, then its loop timing
     #[command(after_help = STDIN_SIGNALS_EXIT)]
     Bench(BenchCmd),
@@ -295,6 +303,22 @@ struct FixturesCmd {
     target: CommandTarget,
 }
 
+#[derive(Args, Debug)]
+struct DashboardCmd {
+    /// Zenoh endpoint to connect to (repeatable; the default is where the shipped settings listen)
+    #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
+    connect: Vec<String>,
+    /// <rig> of the keys teleop/<rig>/... to show
+    #[arg(long, value_name = "NAME", default_value = "*")]
+    rig: String,
+    /// Where to serve the page (port 0: a free one, printed)
+    #[arg(long, value_name = "ADDR:PORT", default_value = "127.0.0.1:8080")]
+    http: std::net::SocketAddr,
+    /// End after S seconds (default: until Ctrl-C)
+    #[arg(long = "duration", value_name = "S", allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
+    duration_s: Option<f64>,
+}
+
 /// A number of type `T` inside `range`; the message names the option, its value and the range.
 #[derive(Clone, Copy)]
 struct Within<T> {
@@ -378,6 +402,12 @@ pub enum Mode {
     },
     /// A network command: the verb, what its payload is made of, where.
     Command(CommandArgs),
+    Dashboard {
+        connect: Vec<String>,
+        rig: String,
+        http: std::net::SocketAddr,
+        duration_s: Option<f64>,
+    },
 }
 
 /// A network command as the client sends it.
@@ -476,5 +506,8 @@ pub fn parse<I: IntoIterator<Item = T>, T: Into<OsString> + Clone>(args: I) -> R
         }
         Verb::Reset(t) => Mode::Command(t.into_args(remote::Verb::Reset)),
         Verb::Disable(t) => Mode::Command(t.into_args(remote::Verb::Disable)),
+        Verb::Dashboard(d) => {
+            Mode::Dashboard { connect: d.connect, rig: d.rig, http: d.http, duration_s: d.duration_s }
+        }
     })
 }
