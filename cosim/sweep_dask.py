@@ -79,8 +79,10 @@ class Progress:
             print(line, file=self.out, flush=True)
 
 
-def on_cluster(client, base, axes, combos, stop, fmu_dir, log):
-    """The metrics of every combination, computed on the client's cluster."""
+def on_cluster(client, base, axes, combos, stop, fmu_dir, log, remote_scheduler=False):
+    """The metrics of every combination, computed on the client's cluster; a
+    `remote_scheduler` (another process) gets the modules too: it unpickles the task graph,
+    whose functions and arguments name them."""
     workers = client.scheduler_info()["workers"]
     threads = sum(w["nthreads"] for w in workers.values())
     print(f"dask: {client.scheduler.address}, {len(workers)} workers, {threads} threads; dashboard {client.dashboard_link}", file=log)
@@ -88,9 +90,12 @@ def on_cluster(client, base, axes, combos, stop, fmu_dir, log):
     # would load them into the scheduler as well, which with --cluster runs in this process and
     # would replace the modules this process imported.
     from dask.distributed import UploadFile
+    from distributed.diagnostics.plugin import SchedulerUploadFile
 
     for m in MODULES:
         client.register_plugin(UploadFile(str(m)), name=f"teleop-upload-{m.name}")
+        if remote_scheduler:
+            client.register_plugin(SchedulerUploadFile(str(m)), name=f"teleop-upload-scheduler-{m.name}")
     s = fmpy_cosim.Scenario(base)
     names = sorted({c["fmu"] for c in s.system_spec["components"]})
     fmus = client.scatter(sweep_worker.ShippedFmus(fmu_dir, names), broadcast=True)
@@ -130,7 +135,7 @@ def sweep(sweep_file, scheduler="processes", stop=None, fmu_dir=ROOT / "dist", c
         from dask.distributed import Client
 
         with Client(scheduler) as c:
-            results = on_cluster(c, base, axes, combos, stop, fmu_dir, log)
+            results = on_cluster(c, base, axes, combos, stop, fmu_dir, log, remote_scheduler=True)
     else:
         results = locally(base, axes, combos, stop, fmu_dir, scheduler, log)
     rows = [[json.dumps(v) for v in c] + cells(m) for c, m in zip(combos, results)]
