@@ -220,12 +220,13 @@ struct CheckCmd {
     config: Option<String>,
 }
 
+/// Where a subscriber of a rig's telemetry (watch, record, dashboard) listens, and how long.
 #[derive(Args, Debug)]
-struct WatchCmd {
+struct Feed {
     /// Zenoh endpoint to connect to (repeatable; the default is where the shipped settings listen)
     #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
     connect: Vec<String>,
-    /// <rig> of the keys teleop/<rig>/... to watch
+    /// <rig> of the keys teleop/<rig>/... to read (`*`: every rig)
     #[arg(long, value_name = "NAME", default_value = "*")]
     rig: String,
     /// End after S seconds (default: until Ctrl-C)
@@ -234,16 +235,15 @@ struct WatchCmd {
 }
 
 #[derive(Args, Debug)]
+struct WatchCmd {
+    #[command(flatten)]
+    feed: Feed,
+}
+
+#[derive(Args, Debug)]
 struct RecordCmd {
-    /// Zenoh endpoint to connect to (repeatable; the default is where the shipped settings listen)
-    #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
-    connect: Vec<String>,
-    /// <rig> of the keys teleop/<rig>/... to record
-    #[arg(long, value_name = "NAME", default_value = "*")]
-    rig: String,
-    /// End after S seconds (default: until Ctrl-C)
-    #[arg(long = "duration", value_name = "S", allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
-    duration_s: Option<f64>,
+    #[command(flatten)]
+    feed: Feed,
     /// The MCAP file to write (replaced)
     #[arg(value_name = "FILE.mcap")]
     file: String,
@@ -251,18 +251,11 @@ struct RecordCmd {
 
 #[derive(Args, Debug)]
 struct DashboardCmd {
-    /// Zenoh endpoint to connect to (repeatable; the default is where the shipped settings listen)
-    #[arg(long, value_name = "EP", default_values_t = TeleopConfig::defaults().telemetry.listen)]
-    connect: Vec<String>,
-    /// <rig> of the keys teleop/<rig>/... to show
-    #[arg(long, value_name = "NAME", default_value = "*")]
-    rig: String,
+    #[command(flatten)]
+    feed: Feed,
     /// Where to serve the page (port 0: a free one, printed)
     #[arg(long, value_name = "ADDR:PORT", default_value = "127.0.0.1:8080")]
     http: std::net::SocketAddr,
-    /// End after S seconds (default: until Ctrl-C)
-    #[arg(long = "duration", value_name = "S", allow_negative_numbers = true, value_parser = within::<f64>(RUN_TIME_S))]
-    duration_s: Option<f64>,
 }
 
 /// A number of type `T` inside `range`; the message names the option, its value and the range.
@@ -406,10 +399,12 @@ pub fn parse<I: IntoIterator<Item = T>, T: Into<OsString> + Clone>(args: I) -> R
             ..RunArgs::default()
         }),
         Verb::Check(c) => Mode::Check(RunArgs { bus: c.bus, config: c.config, ..RunArgs::default() }),
-        Verb::Watch(w) => Mode::Watch { connect: w.connect, rig: w.rig, duration_s: w.duration_s },
-        Verb::Record(r) => Mode::Record { connect: r.connect, rig: r.rig, duration_s: r.duration_s, file: r.file },
+        Verb::Watch(WatchCmd { feed: f }) => Mode::Watch { connect: f.connect, rig: f.rig, duration_s: f.duration_s },
+        Verb::Record(RecordCmd { feed: f, file }) => {
+            Mode::Record { connect: f.connect, rig: f.rig, duration_s: f.duration_s, file }
+        }
         Verb::Dashboard(d) => {
-            Mode::Dashboard { connect: d.connect, rig: d.rig, http: d.http, duration_s: d.duration_s }
+            Mode::Dashboard { connect: d.feed.connect, rig: d.feed.rig, http: d.http, duration_s: d.feed.duration_s }
         }
     })
 }
