@@ -229,14 +229,17 @@ fn drive<B: CanBus + Send + 'static>(
     let time_scale = cfg.cycle.time_scale.unwrap_or(1.0);
     #[cfg(feature = "telemetry")]
     let remote = match publish {
-        true => Some(crate::remote::start(
-            &mut sinks,
-            teleop.controller(),
-            remote_ends,
-            time_scale / rate,
-            Arc::clone(&done),
-            !a.quiet,
-        )?),
+        true => Some(
+            crate::remote::start(
+                &mut sinks,
+                teleop.controller(),
+                remote_ends,
+                time_scale / rate,
+                Arc::clone(&done),
+                !a.quiet,
+            )
+            .map_err(|why| if why.starts_with("refused:") { why } else { telemetry_refused(&why) })?,
+        ),
         false => None,
     };
     #[cfg(not(feature = "telemetry"))]
@@ -268,9 +271,7 @@ fn drive<B: CanBus + Send + 'static>(
             return Err(format!("refused: --record: {e}"));
         }
         let why = report.zenoh_error.unwrap_or_else(|| "the telemetry thread ended".into());
-        return Err(format!(
-            "refused: telemetry asked for (--listen, --connect or a zenoh config) and unavailable: {why}"
-        ));
+        return Err(telemetry_refused(&why));
     }
 
     let mut process = RtOutcome::default();
@@ -417,4 +418,10 @@ fn exit_report(
     } else {
         0
     }
+}
+
+/// Telemetry asked for and unavailable (its configuration unreadable, zenoh not starting): the
+/// run is refused before any drive is enabled.
+fn telemetry_refused(why: &str) -> String {
+    format!("refused: telemetry asked for (--listen, --connect or a zenoh config) and unavailable: {why}")
 }
