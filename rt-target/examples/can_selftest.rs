@@ -7,7 +7,7 @@
 //! can_selftest vcan0 --role drives &       # drives alone (second process)...
 //! can_selftest vcan0 --role master         # ...and the master alone
 //! options: --drives 1|2 (default 2), --seconds S (drives role: run time, default 10),
-//!          --fd (CAN FD frames, the first bus of `data/bus-fd.json`)
+//!          --csp (the drives of the first slave bus of `data/bus-csp.json`, in CSP)
 //! ```
 //!
 //! The drives are the first nodes of the first bus of the shipped `data/bus.json` (classic).
@@ -27,18 +27,18 @@ struct Args {
     drives: usize,
     role: String,
     seconds: f64,
-    fd: bool,
+    csp: bool,
 }
 
 fn parse() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let mut a = Args { interface: String::new(), drives: 2, role: "both".into(), seconds: 10.0, fd: false };
+    let mut a = Args { interface: String::new(), drives: 2, role: "both".into(), seconds: 10.0, csp: false };
     while let Some(arg) = it.next() {
         let mut value = || it.next().ok_or(format!("{arg} needs a value"));
         match arg.as_str() {
             "--drives" => a.drives = value()?.parse().map_err(|e| format!("--drives: {e}"))?,
             "--role" => a.role = value()?,
-            "--fd" => a.fd = true,
+            "--csp" => a.csp = true,
             "--seconds" => a.seconds = value()?.parse().map_err(|e| format!("--seconds: {e}"))?,
             s if !s.starts_with("--") && a.interface.is_empty() => a.interface = s.to_string(),
             s => return Err(format!("unknown argument `{s}`")),
@@ -46,7 +46,7 @@ fn parse() -> Result<Args, String> {
     }
     if a.interface.is_empty() {
         return Err(
-            "usage: can_selftest <interface> [--drives 1|2] [--role both|master|drives] [--seconds S] [--fd]".into()
+            "usage: can_selftest <interface> [--drives 1|2] [--role both|master|drives] [--seconds S] [--csp]".into()
         );
     }
     if !(1..=2).contains(&a.drives) || !["both", "master", "drives"].contains(&a.role.as_str()) {
@@ -56,8 +56,12 @@ fn parse() -> Result<Args, String> {
 }
 
 fn description(a: &Args) -> Result<BusDescription, String> {
-    let json = if a.fd { include_str!("../data/bus-fd.json") } else { rt_target::DEFAULT_BUS_JSON };
+    let json = if a.csp { include_str!("../data/bus-csp.json") } else { rt_target::DEFAULT_BUS_JSON };
     let mut d = BusDescription::from_json(json).map_err(|e| e.to_string())?;
+    if a.csp {
+        // The first slave bus.
+        d.buses.retain(|b| b.nodes.iter().any(|n| n.mode == rt_target::canopen::cia402::OperationMode::Csp));
+    }
     d.buses.truncate(1);
     d.buses[0].nodes.truncate(a.drives);
     d.buses[0].interface = a.interface.clone();

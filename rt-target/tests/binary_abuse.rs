@@ -222,14 +222,33 @@ fn a_stop_is_seen_within_a_bounded_time_at_the_slowest_period() {
     // 100 x slow motion: a 0.1 s wall period, the longest allowed; the stop within 10 ms of the
     // signal plus the 5 shutdown cycles (0.5 s).
     let file = settings_file("slow", "loop.time_scale", "100");
+    // The shipped rig's drives watch the master's heartbeat for 15 ms: refused at this period.
+    let r = run(&["--config", file.to_str().unwrap(), "--no-telemetry", "--duration", "2"], Duration::from_secs(20));
+    assert_eq!(r.status.and_then(|s| s.code()), Some(2), "{:?} {}", r.status, r.stderr);
+    assert!(r.stderr.contains("master.heartbeat_timeout_ms 15"), "{}", r.stderr);
+    // With a heartbeat for slow motion: 250 ms, watched for 500 ms.
+    let mut bus: serde_json::Value = serde_json::from_str(rt_target::DEFAULT_BUS_JSON).unwrap();
+    bus["master"]["heartbeat_ms"] = 250.into();
+    bus["master"]["heartbeat_timeout_ms"] = 500.into();
+    let bus_file = std::env::temp_dir().join(format!("teleop-rt-abuse-{}-slow-bus.json", std::process::id()));
+    std::fs::write(&bus_file, bus.to_string()).unwrap();
     let started = Instant::now();
-    let child = spawn(&["--config", file.to_str().unwrap(), "--no-telemetry", "--duration", "60"]);
+    let child = spawn(&[
+        "--config",
+        file.to_str().unwrap(),
+        "--bus",
+        bus_file.to_str().unwrap(),
+        "--no-telemetry",
+        "--duration",
+        "60",
+    ]);
     std::thread::sleep(Duration::from_millis(1000));
     // SAFETY: as above.
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
     let sent = started.elapsed();
     let r = finish(child, started, Duration::from_secs(20));
     let _ = std::fs::remove_file(&file);
+    let _ = std::fs::remove_file(&bus_file);
     assert_eq!(r.status.and_then(|s| s.code()), Some(0), "{:?} {}", r.status, r.stderr);
     assert!(r.took - sent < Duration::from_millis(900), "stopped {:?} after the signal", r.took - sent);
 }

@@ -138,21 +138,27 @@ fn the_shipped_descriptions_are_accepted_at_1khz() {
     let loads = check_load(&classic).expect("default rig under the limit");
     assert_eq!(loads.len(), 4);
     // Per bus: SYNC 55 + 3 x (RPDO 4 bytes 95 + TPDO 6 bytes 115) + 3 heartbeats of 65 bits
-    // every 50 ms, in bits per 1 ms at 1 Mbit/s.
-    let expected = (55.0 + 3.0 * (95.0 + 115.0) + 3.0 * 65.0 / 50.0) / 1000.0;
+    // every 50 ms + the master's every 10 ms, in bits per 1 ms at 1 Mbit/s.
+    let expected = (55.0 + 3.0 * (95.0 + 115.0) + 3.0 * 65.0 / 50.0 + 65.0 / 10.0) / 1000.0;
     for l in &loads {
         assert!((l.load - expected).abs() < 1e-9, "{l}");
     }
-    let fd = BusDescription::from_json(include_str!("../data/bus-fd.json")).unwrap();
-    let loads = check_load(&fd).expect("FD rig under the limit");
-    assert!(loads.iter().all(|l| l.load < 0.7 && l.load > 0.6), "{loads:?}");
+    // The CSP rig: the master's two buses as above; the slave's three, two axes each with an
+    // 8-byte RPDO and an 8-byte TPDO (135 bits each).
+    let csp = BusDescription::from_json(include_str!("../data/bus-csp.json")).unwrap();
+    let loads = check_load(&csp).expect("CSP rig under the limit");
+    let slave = (55.0 + 2.0 * (135.0 + 135.0) + 2.0 * 65.0 / 50.0 + 65.0 / 10.0) / 1000.0;
+    assert_eq!(loads.len(), 5);
+    for l in &loads[2..] {
+        assert!((l.load - slave).abs() < 1e-9, "{l}");
+    }
 }
 
 #[test]
 fn a_classic_1mbit_bus_carries_three_axes_at_1khz_not_four() {
     let mut d = default_desc();
     d.buses.truncate(1);
-    let three = bus_load(&d.buses[0], d.cycle_hz);
+    let three = bus_load(&d, 0);
     assert_eq!((three.rpdo_frames, three.tpdo_frames), (3, 3));
     assert!(three.load < 0.70, "{three}");
     assert!(check_load(&d).is_ok());
@@ -163,19 +169,22 @@ fn a_classic_1mbit_bus_carries_three_axes_at_1khz_not_four() {
     d.buses[0].nodes.push(fourth);
     let err = check_load(&d).expect_err("four axes refused");
     let four = &err.loads[0];
-    assert!((four.load - (55.0 + 4.0 * 210.0 + 4.0 * 65.0 / 50.0) / 1000.0).abs() < 1e-9);
+    assert!((four.load - (55.0 + 4.0 * 210.0 + 4.0 * 65.0 / 50.0 + 65.0 / 10.0) / 1000.0).abs() < 1e-9);
     let text = err.to_string();
-    assert!(text.contains("OVER") && text.contains("90.0 %") && text.contains("4 RPDO + 4 TPDO"), "{text}");
+    assert!(text.contains("OVER") && text.contains("90.7 %") && text.contains("4 RPDO + 4 TPDO"), "{text}");
     // The master refuses it too.
     assert!(rt_target::canopen::CanopenMaster::new(&d, 0).is_err());
 }
 
 #[test]
-fn the_fd_rig_at_5mbit_data_is_refused() {
-    let mut fd = BusDescription::from_json(include_str!("../data/bus-fd.json")).unwrap();
-    for b in &mut fd.buses {
-        b.fd.as_mut().unwrap().data_bitrate = 5_000_000;
-    }
-    let err = check_load(&fd).expect_err("refused at 5 Mbit/s");
-    assert!(err.loads.iter().all(|l| l.load > 0.7 && l.load < 0.8), "{err}");
+fn a_can_fd_bus_is_refused_with_the_reason() {
+    // No standard device follows a CiA 301 configuration over FD (CiA 1301 has USDO instead).
+    let json = rt_target::DEFAULT_BUS_JSON.replacen(
+        "\"bitrate\": 1000000,",
+        "\"bitrate\": 1000000, \"fd\": {\"data_bitrate\": 8000000},",
+        1,
+    );
+    assert_ne!(json, rt_target::DEFAULT_BUS_JSON, "the edit applies");
+    let e = BusDescription::from_json(&json).unwrap_err().to_string();
+    assert!(e.contains("CAN FD is not offered") && e.contains("CiA 1301") && e.contains("USDO"), "{e}");
 }

@@ -119,13 +119,13 @@ fn classic_rig_frames_and_reports_unchanged() {
 }
 
 #[test]
-fn fd_rig_frames_and_reports_unchanged() {
-    let json = include_str!("../data/bus-fd.json");
-    let got = [run(json, 0), run(json, 1)];
-    assert_eq!(got, EXPECTED_FD);
+fn csp_rig_frames_and_reports_unchanged() {
+    let json = include_str!("../data/bus-csp.json");
+    let got = [run(json, 0), run(json, 2)];
+    assert_eq!(got, EXPECTED_CSP);
 }
 
 const EXPECTED_CLASSIC: [(u64, u64, u64); 2] =
-    [(1719, 0xf99677259fd0ee2a, 0xb5bbc8bd6bed25ba), (1719, 0x8cc708f5bf44660b, 0x25ab60c9c30ce15e)];
-const EXPECTED_FD: [(u64, u64, u64); 2] =
-    [(3045, 0x2f672e9c29019144, 0x6af4f5cd71146798), (3051, 0x17c0e8b95eabc981, 0x41620c838a62bc6f)];
+    [(1782, 0x499df71004780250, 0xfdfa9a048ab82932), (1782, 0xa21f5e19023d1295, 0xbb8765fe62dbcae)];
+const EXPECTED_CSP: [(u64, u64, u64); 2] =
+    [(1782, 0x499df71004780250, 0xfdfa9a048ab82932), (1342, 0x3d1825b1ce75e8c1, 0x829b6a378e6790ca)];

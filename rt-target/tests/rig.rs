@@ -86,42 +86,34 @@ fn boot_and_1000_cycles_follow_the_commanded_torques() {
 }
 
 #[test]
-fn fd_rig_slaves_follow_position_targets_in_csp() {
-    let desc = BusDescription::from_json(include_str!("../data/bus-fd.json")).unwrap();
+fn csp_rig_slaves_follow_position_targets_with_the_torque_as_feed_forward() {
+    let desc = BusDescription::from_json(include_str!("../data/bus-csp.json")).unwrap();
     let mut rig = SimRig::new(desc.clone());
     rig.boot().expect("boot");
     let dt = 1.0 / desc.cycle_hz;
-    let target = |i: usize, c: usize| {
-        let n = &desc.buses[1].nodes[i];
+    let slave = [2usize, 3, 4];
+    let target = |bus: usize, i: usize, c: usize| {
+        let n = &desc.buses[bus].nodes[i];
         let mid = 0.5 * (n.limits.position_min + n.limits.position_max);
         mid + 0.2 * (std::f64::consts::TAU * 0.5 * c as f64 * dt).sin() * (1.0 - (-(c as f64) * dt / 0.1).exp())
     };
     let mut worst: f64 = 0.0;
-    let mut previous = [0.0; 6];
     for c in 0..1500 {
         rig.cycle(|b, _, cmd| {
-            if b == 1 {
-                for i in 0..6 {
-                    cmd.axes[i].position = target(i, c);
+            if slave.contains(&b) {
+                for i in 0..2 {
+                    cmd.axes[i].position = target(b, i, c);
                 }
             }
         });
-        let fb = &rig.buses[1].feedback;
-        for (i, a) in fb.axes().iter().enumerate() {
-            if c > 500 {
-                // Feedback of cycle c is the position at SYNC c-1, after the target of cycle
-                // c-2 was in force for one period.
-                worst = worst.max((a.position - target(i, c - 2)).abs());
-                // The mapped velocity (0x606C) agrees with the change of the mapped position.
-                let fd_velocity = (a.position - previous[i]) / dt;
-                assert!(
-                    (a.velocity - fd_velocity).abs() < 0.05 * fd_velocity.abs() + 0.05,
-                    "node {}: {} vs {fd_velocity}",
-                    a.node_id,
-                    a.velocity
-                );
+        for &b in &slave {
+            for (i, a) in rig.buses[b].feedback.axes().iter().enumerate() {
+                if c > 500 {
+                    // Feedback of cycle c is the position at SYNC c-1, after the target of
+                    // cycle c-2 was in force for one period.
+                    worst = worst.max((a.position - target(b, i, c - 2)).abs());
+                }
             }
-            previous[i] = a.position;
         }
     }
     assert!(worst < 0.05, "tracking error {worst} rad");
@@ -130,6 +122,24 @@ fn fd_rig_slaves_follow_position_targets_in_csp() {
         let n = desc.buses[0].nodes.iter().find(|n| n.node_id == a.node_id).unwrap();
         assert!((a.position - n.sim.unwrap().initial_position).abs() < 1e-3);
     }
+
+    // The torque goes to the drive as feed-forward (torque offset 0x60B2): held at a target
+    // with a feed-forward tau and nothing else acting, the drive's position loop settles where
+    // k_p (q_t - q) + tau = 0, tau / k_p beyond the target (a drive that got it in the target
+    // torque, which CSP ignores, would settle on the target).
+    let n = desc.buses[2].nodes[0].clone();
+    let (q_t, tau) = (0.1, 5.0);
+    for _ in 0..3000 {
+        rig.cycle(|b, _, cmd| {
+            if b == 2 {
+                cmd.axes[0].position = q_t;
+                cmd.axes[0].torque = tau;
+            }
+        });
+    }
+    let q = rig.buses[2].feedback.axes()[0].position;
+    let expected = q_t + tau / n.sim.unwrap().position_gain;
+    assert!((q - expected).abs() < 1e-3, "settled at {q}, expected {expected}");
 }
 
 fn booted() -> SimRig {
@@ -337,19 +347,11 @@ fn boot_fails_clearly_for_a_missing_node_and_a_wrong_drive() {
         other => panic!("{other:?}"),
     }
 
-    // A classic drive asked for a 12-byte PDO by an FD description: the drive's SDO abort
-    // "would exceed PDO length" stops the boot and names the object.
-    let fd = BusDescription::from_json(include_str!("../data/bus-fd.json")).unwrap();
-    let mut classic = fd.clone();
-    for b in &mut classic.buses {
-        b.fd = None;
-    }
-    let mut rig = SimRig::new(fd);
-    rig.buses[0].rack = rt_target::emulator::DriveRack::simulated(&classic.buses[0]).unwrap();
-    match rig.boot() {
-        Err(e @ BootError::Sdo { index: 0x1A00, sub: 0, .. }) => {
-            assert!(e.to_string().contains("06040042"), "{e}");
-        }
-        other => panic!("{other:?}"),
-    }
+    // A CSP drive described with its torque in the target torque, which CSP ignores: refused
+    // before anything touches a bus.
+    let csp = include_str!("../data/bus-csp.json");
+    let wrong = csp.replacen("\"torque_offset\"", "\"target_torque\"", 1);
+    assert_ne!(wrong, csp, "the edit applies");
+    let e = BusDescription::from_json(&wrong).unwrap_err().to_string();
+    assert!(e.contains("TargetTorque is mapped, but CSP ignores the target torque (0x6071)"), "{e}");
 }

@@ -26,6 +26,9 @@ pub struct BusDescription {
     pub load_limit: f64,
     /// Timeouts of the boot sequence and the cyclic exchange.
     pub timeouts: Timeouts,
+    /// The master as a node of every bus: its heartbeat, which every drive consumes, and what
+    /// a drive does when it stops.
+    pub master: MasterNode,
     /// The CAN buses.
     pub buses: Vec<BusConfig>,
 }
@@ -42,6 +45,36 @@ pub struct Timeouts {
     pub enable_ms: u32,
     /// Cycles without a TPDO from a node before its feedback is reported stale.
     pub pdo_cycles: u32,
+}
+
+/// The master as the drives see it. It produces a heartbeat on every bus; each drive is
+/// configured to consume it (0x1016) and, when it stops for `heartbeat_timeout_ms`, to leave
+/// "operation enabled" as `on_loss` says (0x6007), so that a master that dies (a killed
+/// process, a crashed host, a cut cable) does not leave the drives applying their last torque.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MasterNode {
+    /// The master's node id, 1..=127, used by no device of any bus.
+    pub node_id: u8,
+    /// Its producer heartbeat period, ms.
+    pub heartbeat_ms: u16,
+    /// The drives' consumer heartbeat time, ms: above `heartbeat_ms` (CiA 301), at most
+    /// twice it.
+    pub heartbeat_timeout_ms: u16,
+    /// What a drive does when the master's heartbeat stops.
+    pub on_loss: AbortConnection,
+}
+
+teleop_core::coded! {
+    /// A CiA 402 drive's reaction to a loss of its master (abort connection option code,
+    /// 0x6007). "No action" (0) is not offered: it is the defect the heartbeat is there to fix.
+    #[derive(Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    pub enum AbortConnection {
+        Fault = 1, "fault", "fault signal: the drive goes to fault and stays there until reset";
+        DisableVoltage = 2, "disable_voltage", "disable voltage: the power stage off, the brake on";
+        QuickStop = 3, "quick_stop", "quick stop: the drive brakes per its quick stop option code";
+    }
 }
 
 /// One CAN bus and the drives on it.
@@ -322,6 +355,7 @@ impl BusDescription {
         if t.sdo_ms == 0 || t.boot_ms == 0 || t.enable_ms == 0 || t.pdo_cycles == 0 {
             return err("timeouts must be positive".into());
         }
+        self.master.validate(self)?;
         let mut joints = Vec::new();
         for bus in &self.buses {
             bus.validate()?;
@@ -360,10 +394,15 @@ impl BusConfig {
         if self.bitrate == 0 || self.bitrate > 1_000_000 {
             return e(format!("nominal bitrate {} outside (0, 1 Mbit/s]", self.bitrate));
         }
-        if let Some(fd) = self.fd {
-            if fd.data_bitrate < self.bitrate || fd.data_bitrate > 12_000_000 {
-                return e(format!("data bitrate {} below nominal or above 12 Mbit/s", fd.data_bitrate));
-            }
+        if self.fd.is_some() {
+            // The frame layer speaks FD (SocketCAN FD frames); CANopen over it is CiA 1301,
+            // whose devices are configured by USDO: a classic CANopen device refuses a PDO
+            // longer than 8 bytes, an FD device has no SDO server. No standard device follows a
+            // CiA 301 configuration over FD.
+            return e("CAN FD is not offered: CANopen FD (CiA 1301) configures its devices by USDO, which this \
+                      master does not speak, and a classic CANopen device refuses PDOs longer than 8 bytes; \
+                      remove `fd` and map at most 8 bytes per PDO (data/bus-csp.json shows a CSP rig so)"
+                .into());
         }
         let devices = self.nodes.len() + usize::from(self.ft_sensor.is_some());
         if devices == 0 || devices > MAX_AXES {
@@ -381,6 +420,40 @@ impl BusConfig {
             }
             n.validate(self.is_fd())
                 .map_err(|m| DescriptionError(format!("bus `{}`, node {}: {m}", self.name, n.node_id)))?;
+        }
+        Ok(())
+    }
+}
+
+impl MasterNode {
+    /// The master heartbeat's period, µs.
+    pub fn heartbeat_us(&self) -> u64 {
+        u64::from(self.heartbeat_ms) * 1000
+    }
+
+    fn validate(&self, desc: &BusDescription) -> Result<(), DescriptionError> {
+        let err = |m: String| Err(DescriptionError(format!("master: {m}")));
+        if !(1..=127).contains(&self.node_id) {
+            return err(format!("node id {} outside 1..=127", self.node_id));
+        }
+        if desc.node_ids().contains(&self.node_id) {
+            return err(format!(
+                "node id {} is also a device's: the master's heartbeat would be taken for it",
+                self.node_id
+            ));
+        }
+        if self.heartbeat_ms == 0
+            || self.heartbeat_timeout_ms <= self.heartbeat_ms
+            || self.heartbeat_timeout_ms > 2 * self.heartbeat_ms
+        {
+            return err(format!(
+                "heartbeat_timeout_ms {} must exceed a non-zero heartbeat_ms {} (CiA 301) and be at most twice it \
+                 (the drives must notice a dead master within two periods)",
+                self.heartbeat_timeout_ms, self.heartbeat_ms
+            ));
+        }
+        if u64::from(self.heartbeat_ms) * 1000 < desc.cycle_us() {
+            return err(format!("heartbeat_ms {} shorter than a cycle", self.heartbeat_ms));
         }
         Ok(())
     }
@@ -450,10 +523,16 @@ impl NodeConfig {
             }
         }
         let has = |pdos: &Vec<Vec<PdoObject>>, o: PdoObject| pdos.iter().flatten().filter(|&&x| x == o).count();
-        let (commands, feedback) = profile::build(self).required_objects();
+        let profile = profile::build(self);
+        let (commands, feedback) = profile.required_objects();
         for (pdos, objects) in [(&self.rpdo, commands), (&self.tpdo, feedback)] {
             if let Some(o) = objects.iter().find(|&&o| has(pdos, o) != 1) {
                 return Err(format!("{o:?} must be mapped exactly once for {:?}", self.mode));
+            }
+        }
+        for (o, why) in profile.ignored_objects() {
+            if has(&self.rpdo, *o) > 0 {
+                return Err(format!("{o:?} is mapped, but {why}"));
             }
         }
         for o in PdoObject::ALL {

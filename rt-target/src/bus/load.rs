@@ -37,7 +37,7 @@
 //!
 //! One SYNC (classic, no counter), every RPDO and every TPDO of every node, the wrist sensor's
 //! included (FD frames on an FD bus), and each node's heartbeat (classic, 1 byte) once per
-//! heartbeat period, pro rata. SDO, NMT and EMCY are acyclic and not counted.
+//! heartbeat period, pro rata, the master's own heartbeat included on a bus with drives. SDO, NMT and EMCY are acyclic and not counted.
 
 use super::description::{BusConfig, BusDescription};
 use super::frame::fd_padded_len;
@@ -124,12 +124,15 @@ impl core::fmt::Display for BusLoad {
     }
 }
 
-/// Worst-case load of `bus` at `cycle_hz`.
-pub fn bus_load(bus: &BusConfig, cycle_hz: f64) -> BusLoad {
-    let cycle = 1.0 / cycle_hz;
+/// Worst-case load of bus `bus` of `desc`.
+pub fn bus_load(desc: &BusDescription, bus: usize) -> BusLoad {
+    let cycle = 1.0 / desc.cycle_hz;
+    let bus = &desc.buses[bus];
     let fd = bus.is_fd();
     let bytes = |objs: &Vec<crate::canopen::od::PdoObject>| objs.iter().map(|o| usize::from(o.bits()) / 8).sum();
-    let (mut rpdo, mut tpdo, mut pdo_s, mut hb_per_s) = (0, 0, 0.0, 0.0);
+    let (mut rpdo, mut tpdo, mut pdo_s) = (0, 0, 0.0);
+    // The master's heartbeat goes on the buses with drives, which watch it.
+    let mut hb_per_s = if bus.nodes.is_empty() { 0.0 } else { 1000.0 / f64::from(desc.master.heartbeat_ms) };
     for node in &bus.nodes {
         for objs in &node.rpdo {
             rpdo += 1;
@@ -189,7 +192,7 @@ impl std::error::Error for LoadError {}
 
 /// The load of every bus, or the refusal when one is above `desc.load_limit`.
 pub fn check_load(desc: &BusDescription) -> Result<Vec<BusLoad>, LoadError> {
-    let loads: Vec<BusLoad> = desc.buses.iter().map(|b| bus_load(b, desc.cycle_hz)).collect();
+    let loads: Vec<BusLoad> = (0..desc.buses.len()).map(|b| bus_load(desc, b)).collect();
     if loads.iter().any(|l| l.load > desc.load_limit) {
         return Err(LoadError { limit: desc.load_limit, loads });
     }

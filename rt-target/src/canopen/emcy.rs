@@ -45,6 +45,8 @@ pub mod code {
     pub const DRIVE_TEMPERATURE: u16 = 0x4310;
     /// Life guard or heartbeat error.
     pub const HEARTBEAT: u16 = 0x8130;
+    /// Communication error (CANopenNode's SYNC timeout: no SYNC for 1.5 periods of 0x1006).
+    pub const SYNC_TIMEOUT: u16 = 0x8100;
     /// PDO not processed due to length error.
     pub const PDO_LENGTH: u16 = 0x8210;
     /// PDO length exceeded.
@@ -93,6 +95,7 @@ pub fn code_name(code: u16) -> &'static str {
         0x4310 => Some("excess temperature drive"),
         0x5530 => Some("data storage (EEPROM) error"),
         0x7305 => Some("incremental sensor 1 fault"),
+        0x8100 => Some("communication (SYNC timeout)"),
         0x8110 => Some("CAN overrun (objects lost)"),
         0x8120 => Some("CAN in error passive mode"),
         0x8130 => Some("life guard error or heartbeat error"),

@@ -77,6 +77,8 @@ pub struct NodeHealth {
     pub emcy_count: u32,
     /// PDOs from this node with a wrong length, dropped.
     pub malformed_pdos: u64,
+    /// Optional objects of the configuration the node does not have (skipped at boot).
+    pub optional_missing: u8,
 }
 
 impl NodeHealth {

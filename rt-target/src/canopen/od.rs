@@ -12,6 +12,8 @@ pub const ERROR_REGISTER: u16 = 0x1001;
 pub const SYNC_COB_ID: u16 = 0x1005;
 /// Communication cycle period, µs.
 pub const COMM_CYCLE_PERIOD: u16 = 0x1006;
+/// Synchronous counter overflow value (0: SYNC without a counter).
+pub const SYNC_COUNTER_OVERFLOW: u16 = 0x1019;
 /// Consumer heartbeat time (sub 1..: node id << 16 | time ms).
 pub const CONSUMER_HEARTBEAT: u16 = 0x1016;
 /// Producer heartbeat time, ms.
@@ -24,6 +26,8 @@ pub const RPDO_MAP: u16 = 0x1600;
 pub const TPDO_COMM: u16 = 0x1800;
 /// First TPDO mapping parameter (0x1A00..0x1BFF).
 pub const TPDO_MAP: u16 = 0x1A00;
+/// Abort connection option code (CiA 402): what the drive does on a loss of its master.
+pub const ABORT_CONNECTION: u16 = 0x6007;
 /// Error code of the last drive fault (CiA 402).
 pub const ERROR_CODE: u16 = 0x603F;
 /// Controlword.
@@ -52,6 +56,12 @@ pub const TORQUE_ACTUAL: u16 = 0x6077;
 pub const TARGET_POSITION: u16 = 0x607A;
 /// Software position limit (sub 1 min, sub 2 max), increments.
 pub const SOFTWARE_POSITION_LIMIT: u16 = 0x607D;
+/// Velocity offset, increments/s (CSP's velocity feed-forward).
+pub const VELOCITY_OFFSET: u16 = 0x60B1;
+/// Torque offset, per mille of rated torque (CSP's torque feed-forward).
+pub const TORQUE_OFFSET: u16 = 0x60B2;
+/// Interpolation time period (sub 1 value, sub 2 exponent: `value · 10^exponent` s).
+pub const INTERPOLATION_PERIOD: u16 = 0x60C2;
 /// The wrist sensor's status per group (sub 1 forces, sub 2 moments), u8 (CiA 404 "AI status").
 pub const FT_STATUS: u16 = 0x6150;
 /// The wrist sensor's readings in counts (sub 1-3 Fx, Fy, Fz; sub 4-6 Mx, My, Mz), i16
@@ -69,66 +79,72 @@ pub enum Direction {
     Feedback,
 }
 
-/// A process-data object that a PDO of this rig may carry. The JSON bus description names them
-/// in snake case (`"controlword"`, `"position_actual"`, ...).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PdoObject {
+/// The process-data objects of this rig, one row each: `Name = index, sub-index, bits, signed,
+/// direction;` (the JSON bus description names them in snake case: `"controlword"`,
+/// `"position_actual"`, ...).
+macro_rules! pdo_objects {
+    ($($(#[$doc:meta])* $name:ident = $index:expr, $sub:expr, $bits:expr, $signed:expr, $dir:ident;)*) => {
+        /// A process-data object that a PDO of this rig may carry.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum PdoObject {
+            $($(#[$doc])* $name,)*
+        }
+
+        impl PdoObject {
+            /// Every mappable object.
+            pub const ALL: [PdoObject; [$(stringify!($name)),*].len()] = [$(PdoObject::$name),*];
+
+            /// Its row: index, sub-index, bits, signed, direction.
+            const fn row(self) -> (u16, u8, u8, bool, Direction) {
+                match self {
+                    $(PdoObject::$name => ($index, $sub, $bits, $signed, Direction::$dir),)*
+                }
+            }
+        }
+    };
+}
+
+pdo_objects! {
     /// 0x6040, u16.
-    Controlword,
-    /// 0x6071, i16.
-    TargetTorque,
-    /// 0x607A, i32.
-    TargetPosition,
+    Controlword = CONTROLWORD, 0, 16, false, Command;
+    /// 0x6071, i16: the target in CST (CSP ignores it).
+    TargetTorque = TARGET_TORQUE, 0, 16, true, Command;
+    /// 0x607A, i32: the target in CSP.
+    TargetPosition = TARGET_POSITION, 0, 32, true, Command;
+    /// 0x60B2, i16: the torque feed-forward of CSP (per mille of rated torque).
+    TorqueOffset = TORQUE_OFFSET, 0, 16, true, Command;
+    /// 0x60B1, i32: the velocity feed-forward of CSP (increments/s).
+    VelocityOffset = VELOCITY_OFFSET, 0, 32, true, Command;
     /// 0x6041, u16.
-    Statusword,
+    Statusword = STATUSWORD, 0, 16, false, Feedback;
     /// 0x6064, i32.
-    PositionActual,
+    PositionActual = POSITION_ACTUAL, 0, 32, true, Feedback;
     /// 0x606C, i32.
-    VelocityActual,
+    VelocityActual = VELOCITY_ACTUAL, 0, 32, true, Feedback;
     /// 0x6077, i16.
-    TorqueActual,
+    TorqueActual = TORQUE_ACTUAL, 0, 16, true, Feedback;
     /// 0x6061, i8.
-    ModesDisplay,
+    ModesDisplay = MODES_DISPLAY, 0, 8, true, Feedback;
     /// 0x7130:1, i16: the wrist sensor's Fx in counts.
-    ForceX,
+    ForceX = FT_VALUE, 1, 16, true, Feedback;
     /// 0x7130:2, i16.
-    ForceY,
+    ForceY = FT_VALUE, 2, 16, true, Feedback;
     /// 0x7130:3, i16.
-    ForceZ,
+    ForceZ = FT_VALUE, 3, 16, true, Feedback;
     /// 0x7130:4, i16: the wrist sensor's Mx in counts.
-    MomentX,
+    MomentX = FT_VALUE, 4, 16, true, Feedback;
     /// 0x7130:5, i16.
-    MomentY,
+    MomentY = FT_VALUE, 5, 16, true, Feedback;
     /// 0x7130:6, i16.
-    MomentZ,
+    MomentZ = FT_VALUE, 6, 16, true, Feedback;
     /// 0x6150:1, u8: the status of the force readings.
-    ForceStatus,
+    ForceStatus = FT_STATUS, 1, 8, false, Feedback;
     /// 0x6150:2, u8: the status of the moment readings.
-    MomentStatus,
+    MomentStatus = FT_STATUS, 2, 8, false, Feedback;
 }
 
 impl PdoObject {
-    /// Every mappable object.
-    pub const ALL: [PdoObject; 16] = [
-        PdoObject::Controlword,
-        PdoObject::TargetTorque,
-        PdoObject::TargetPosition,
-        PdoObject::Statusword,
-        PdoObject::PositionActual,
-        PdoObject::VelocityActual,
-        PdoObject::TorqueActual,
-        PdoObject::ModesDisplay,
-        PdoObject::ForceX,
-        PdoObject::ForceY,
-        PdoObject::ForceZ,
-        PdoObject::MomentX,
-        PdoObject::MomentY,
-        PdoObject::MomentZ,
-        PdoObject::ForceStatus,
-        PdoObject::MomentStatus,
-    ];
-
     /// The wrench's six readings, in `[Fx, Fy, Fz, Mx, My, Mz]` order.
     pub const WRENCH: [PdoObject; 6] = [
         PdoObject::ForceX,
@@ -141,67 +157,27 @@ impl PdoObject {
 
     /// Object dictionary index.
     pub fn index(self) -> u16 {
-        match self {
-            PdoObject::Controlword => CONTROLWORD,
-            PdoObject::TargetTorque => TARGET_TORQUE,
-            PdoObject::TargetPosition => TARGET_POSITION,
-            PdoObject::Statusword => STATUSWORD,
-            PdoObject::PositionActual => POSITION_ACTUAL,
-            PdoObject::VelocityActual => VELOCITY_ACTUAL,
-            PdoObject::TorqueActual => TORQUE_ACTUAL,
-            PdoObject::ModesDisplay => MODES_DISPLAY,
-            PdoObject::ForceX
-            | PdoObject::ForceY
-            | PdoObject::ForceZ
-            | PdoObject::MomentX
-            | PdoObject::MomentY
-            | PdoObject::MomentZ => FT_VALUE,
-            PdoObject::ForceStatus | PdoObject::MomentStatus => FT_STATUS,
-        }
+        self.row().0
     }
 
     /// Sub-index (0 for the drives' objects, the channel for the sensor's).
     pub fn sub(self) -> u8 {
-        match self {
-            PdoObject::ForceX | PdoObject::ForceStatus => 1,
-            PdoObject::ForceY | PdoObject::MomentStatus => 2,
-            PdoObject::ForceZ => 3,
-            PdoObject::MomentX => 4,
-            PdoObject::MomentY => 5,
-            PdoObject::MomentZ => 6,
-            _ => 0,
-        }
+        self.row().1
     }
 
     /// Size in bits.
     pub fn bits(self) -> u8 {
-        match self {
-            PdoObject::Controlword | PdoObject::Statusword | PdoObject::TargetTorque | PdoObject::TorqueActual => 16,
-            PdoObject::TargetPosition | PdoObject::PositionActual | PdoObject::VelocityActual => 32,
-            PdoObject::ModesDisplay | PdoObject::ForceStatus | PdoObject::MomentStatus => 8,
-            PdoObject::ForceX
-            | PdoObject::ForceY
-            | PdoObject::ForceZ
-            | PdoObject::MomentX
-            | PdoObject::MomentY
-            | PdoObject::MomentZ => 16,
-        }
+        self.row().2
     }
 
     /// True for signed integer types (sign-extended when unpacked).
     pub fn signed(self) -> bool {
-        !matches!(
-            self,
-            PdoObject::Controlword | PdoObject::Statusword | PdoObject::ForceStatus | PdoObject::MomentStatus
-        )
+        self.row().3
     }
 
     /// Which PDO kind may carry it.
     pub fn direction(self) -> Direction {
-        match self {
-            PdoObject::Controlword | PdoObject::TargetTorque | PdoObject::TargetPosition => Direction::Command,
-            _ => Direction::Feedback,
-        }
+        self.row().4
     }
 
     /// The CiA 301 mapping entry `index << 16 | subindex << 8 | bit length`.

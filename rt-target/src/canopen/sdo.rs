@@ -103,6 +103,12 @@ impl AbortCode {
     /// Data cannot be transferred or stored to the application because of the present device state.
     pub const DEVICE_STATE: AbortCode = AbortCode(0x0800_0022);
 
+    /// "Object does not exist" or "sub-index does not exist": the device lacks an object
+    /// (what an optional one may answer), as against refusing a value.
+    pub fn is_missing_object(self) -> bool {
+        self == AbortCode::NO_OBJECT || self == AbortCode::NO_SUB
+    }
+
     /// The CiA 301 text of the code.
     pub fn name(self) -> &'static str {
         match self.0 {

@@ -11,8 +11,8 @@ use crate::bus::description::SimAxis;
 pub trait Axis {
     /// Torque (force) to apply until the next command; already limited by the drive.
     fn apply_torque(&mut self, torque: f64);
-    /// Position to servo to until the next command, with the torque the drive allows.
-    fn apply_position_target(&mut self, position: f64, torque_limit: f64);
+    /// A set-point to servo to until the next command, with the torque the drive allows.
+    fn apply_position_target(&mut self, setpoint: Setpoint, torque_limit: f64);
     /// The motor's holding brake until the next command: the axis stays where it is, whatever
     /// else acts on it (the brake is rated for the arm's load), and no motor torque.
     fn apply_brake(&mut self);
@@ -24,11 +24,39 @@ pub trait Axis {
     fn velocity(&self) -> f64;
     /// Torque (force) actually applied.
     fn torque_actual(&self) -> f64;
+    /// Whether the axis goes on with its last command when the SYNCs stop, as a real one does
+    /// (the drive then advances it by the clock, and watches its master by the clock). An
+    /// axis of a plant that steps in lockstep with the loop's SYNCs, in the loop's thread,
+    /// says no: the plant and its drives pause with the loop.
+    fn moves_without_sync(&self) -> bool {
+        true
+    }
+}
+
+/// A CSP set-point in joint SI units: the position target and the feed-forwards a CiA 402
+/// drive adds in its position loop (velocity offset 0x60B1, torque offset 0x60B2).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Setpoint {
+    /// Position target (rad or m).
+    pub position: f64,
+    /// Velocity feed-forward (rad/s or m/s).
+    pub velocity: f64,
+    /// Torque (force) feed-forward.
+    pub torque: f64,
+}
+
+impl Setpoint {
+    /// The drive's position loop on the state `(q, qd)`: `k_p (q_t − q) + k_d (v_ff − q̇) + τ_ff`,
+    /// limited to `±limit`.
+    pub fn torque(&self, p: &SimAxis, q: f64, qd: f64, limit: f64) -> f64 {
+        let t = p.position_gain * (self.position - q) + p.velocity_gain * (self.velocity - qd) + self.torque;
+        t.clamp(-limit, limit)
+    }
 }
 
 /// An inertia `J` with viscous friction `b`: `J q̈ = τ − b q̇`, integrated exactly for a
-/// torque held constant over each step. In position mode the torque of each step is a PD law
-/// `τ = k_p (q_t − q) − k_d q̇` evaluated at the step start and limited.
+/// torque held constant over each step. In position mode the torque of each step is the
+/// drive's position loop ([`Setpoint::torque`]) evaluated at the step start.
 #[derive(Clone, Copy, Debug)]
 pub struct InertiaAxis {
     params: SimAxis,
@@ -41,7 +69,7 @@ pub struct InertiaAxis {
 #[derive(Clone, Copy, Debug)]
 enum AxisCommand {
     Torque(f64),
-    Position { target: f64, limit: f64 },
+    Position { setpoint: Setpoint, limit: f64 },
     Brake,
 }
 
@@ -68,8 +96,8 @@ impl Axis for InertiaAxis {
     fn apply_torque(&mut self, torque: f64) {
         self.command = AxisCommand::Torque(torque);
     }
-    fn apply_position_target(&mut self, position: f64, torque_limit: f64) {
-        self.command = AxisCommand::Position { target: position, limit: torque_limit };
+    fn apply_position_target(&mut self, setpoint: Setpoint, torque_limit: f64) {
+        self.command = AxisCommand::Position { setpoint, limit: torque_limit };
     }
     fn apply_brake(&mut self) {
         self.command = AxisCommand::Brake;
@@ -81,10 +109,7 @@ impl Axis for InertiaAxis {
                 return;
             }
             AxisCommand::Torque(t) => t,
-            AxisCommand::Position { target, limit } => {
-                let t = self.params.position_gain * (target - self.q) - self.params.velocity_gain * self.qd;
-                t.clamp(-limit, limit)
-            }
+            AxisCommand::Position { setpoint, limit } => setpoint.torque(&self.params, self.q, self.qd, limit),
         };
         (self.q, self.qd) = InertiaAxis::step_exact(&self.params, self.q, self.qd, self.torque, dt);
     }

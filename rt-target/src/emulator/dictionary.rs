@@ -51,8 +51,12 @@ pub struct Dictionary {
     pub sync_cob_id: u32,
     /// 0x1006, µs.
     pub cycle_period_us: u32,
+    /// 0x1016:1: the consumer heartbeat entry (node id << 16 | time ms; 0: none).
+    pub consumer_heartbeat: u32,
     /// 0x1017, ms.
     pub heartbeat_ms: u16,
+    /// 0x1019: synchronous counter overflow value (0: SYNC without a counter).
+    pub sync_counter_overflow: u8,
     /// 0x1400.. / 0x1600..
     pub rpdo: [PdoParams; MAX_PDOS],
     /// 0x1800.. / 0x1A00..
@@ -63,6 +67,8 @@ pub struct Dictionary {
     pub controlword: u16,
     /// 0x6041.
     pub statusword: u16,
+    /// 0x6007: what the drive does when the master's heartbeat stops.
+    pub abort_connection: i16,
     /// 0x605A.
     pub quick_stop_option: i16,
     /// 0x6060.
@@ -85,6 +91,13 @@ pub struct Dictionary {
     pub target_position: i32,
     /// 0x607D sub 1 (min) and 2 (max).
     pub position_limit: [i32; 2],
+    /// 0x60B1, increments/s.
+    pub velocity_offset: i32,
+    /// 0x60B2, per mille.
+    pub torque_offset: i16,
+    /// 0x60C2 sub 1 (value) and 2 (exponent): the period `value · 10^exponent` s over which
+    /// the drive moves from one target to the next.
+    pub interpolation_period: (u8, i8),
     max_pdo_bytes: usize,
 }
 
@@ -96,12 +109,15 @@ impl Dictionary {
             error_register: 0,
             sync_cob_id: u32::from(cob::SYNC),
             cycle_period_us: 0,
+            consumer_heartbeat: 0,
             heartbeat_ms: 0,
+            sync_counter_overflow: 0,
             rpdo: core::array::from_fn(|i| PdoParams::new(cob::rpdo(i, node))),
             tpdo: core::array::from_fn(|i| PdoParams::new(cob::tpdo(i, node))),
             error_code: 0,
             controlword: 0,
             statusword: 0,
+            abort_connection: 1,
             quick_stop_option,
             mode: 0,
             mode_display: 0,
@@ -113,6 +129,10 @@ impl Dictionary {
             torque_actual: 0,
             target_position: 0,
             position_limit: [i32::MIN, i32::MAX],
+            velocity_offset: 0,
+            torque_offset: 0,
+            // A drive's own default where the master sets none (AKD's: 2 ms).
+            interpolation_period: (2, -3),
             max_pdo_bytes,
         }
     }
@@ -122,7 +142,9 @@ impl Dictionary {
         self.error_register = defaults.error_register;
         self.sync_cob_id = defaults.sync_cob_id;
         self.cycle_period_us = defaults.cycle_period_us;
+        self.consumer_heartbeat = defaults.consumer_heartbeat;
         self.heartbeat_ms = defaults.heartbeat_ms;
+        self.sync_counter_overflow = defaults.sync_counter_overflow;
         self.rpdo = defaults.rpdo;
         self.tpdo = defaults.tpdo;
     }
@@ -136,6 +158,12 @@ impl Dictionary {
             od::SYNC_COB_ID => only0(self.sync_cob_id, 4),
             od::COMM_CYCLE_PERIOD => only0(self.cycle_period_us, 4),
             od::PRODUCER_HEARTBEAT => only0(u32::from(self.heartbeat_ms), 2),
+            od::CONSUMER_HEARTBEAT => match sub {
+                0 => Ok((1, 1)),
+                1 => Ok((self.consumer_heartbeat, 4)),
+                _ => Err(AbortCode::NO_SUB),
+            },
+            od::SYNC_COUNTER_OVERFLOW => only0(u32::from(self.sync_counter_overflow), 1),
             0x1400..=0x1403 | 0x1800..=0x1803 => {
                 let p = self.pdo(index)?;
                 match sub {
@@ -156,6 +184,7 @@ impl Dictionary {
             od::ERROR_CODE => only0(u32::from(self.error_code), 2),
             od::CONTROLWORD => only0(u32::from(self.controlword), 2),
             od::STATUSWORD => only0(u32::from(self.statusword), 2),
+            od::ABORT_CONNECTION => only0(self.abort_connection as u16 as u32, 2),
             od::QUICK_STOP_OPTION => only0(self.quick_stop_option as u16 as u32, 2),
             od::MODES_OF_OPERATION => only0(self.mode as u8 as u32, 1),
             od::MODES_DISPLAY => only0(self.mode_display as u8 as u32, 1),
@@ -169,6 +198,14 @@ impl Dictionary {
             od::SOFTWARE_POSITION_LIMIT => match sub {
                 0 => Ok((2, 1)),
                 1 | 2 => Ok((self.position_limit[usize::from(sub - 1)] as u32, 4)),
+                _ => Err(AbortCode::NO_SUB),
+            },
+            od::VELOCITY_OFFSET => only0(self.velocity_offset as u32, 4),
+            od::TORQUE_OFFSET => only0(self.torque_offset as u16 as u32, 2),
+            od::INTERPOLATION_PERIOD => match sub {
+                0 => Ok((2, 1)),
+                1 => Ok((u32::from(self.interpolation_period.0), 1)),
+                2 => Ok((u32::from(self.interpolation_period.1 as u8), 1)),
                 _ => Err(AbortCode::NO_SUB),
             },
             _ => Err(AbortCode::NO_OBJECT),
@@ -204,9 +241,31 @@ impl Dictionary {
             }
             od::COMM_CYCLE_PERIOD => only0().map(|_| self.cycle_period_us = value),
             od::PRODUCER_HEARTBEAT => only0().map(|_| self.heartbeat_ms = value as u16),
+            od::CONSUMER_HEARTBEAT => match sub {
+                // Bits 24-31 reserved; node id 1..=127 or 0 (entry unused).
+                1 if value >> 24 == 0 && (value >> 16 & 0xFF) <= 127 => {
+                    self.consumer_heartbeat = value;
+                    Ok(())
+                }
+                1 => Err(AbortCode::INVALID_VALUE),
+                _ => Err(AbortCode::READ_ONLY),
+            },
+            od::SYNC_COUNTER_OVERFLOW => match value {
+                // Only SYNC without a counter is emulated; 1 and above 240 are invalid anyway.
+                0 => only0().map(|_| self.sync_counter_overflow = 0),
+                _ => Err(AbortCode::INVALID_VALUE),
+            },
             0x1400..=0x1403 | 0x1800..=0x1803 => self.write_pdo_comm(index, sub, value),
             0x1600..=0x1603 | 0x1A00..=0x1A03 => self.write_pdo_map(index, sub, value),
             od::CONTROLWORD => only0().map(|_| self.controlword = value as u16),
+            od::ABORT_CONNECTION => {
+                let v = value as u16 as i16;
+                if !(0..=3).contains(&v) {
+                    return Err(AbortCode::INVALID_VALUE);
+                }
+                self.abort_connection = v;
+                Ok(())
+            }
             od::QUICK_STOP_OPTION => {
                 let v = value as u16 as i16;
                 if !(0..=8).contains(&v) {
@@ -242,8 +301,34 @@ impl Dictionary {
                 }
                 _ => Err(AbortCode::READ_ONLY),
             },
+            od::VELOCITY_OFFSET => only0().map(|_| self.velocity_offset = value as i32),
+            od::TORQUE_OFFSET => only0().map(|_| self.torque_offset = value as u16 as i16),
+            od::INTERPOLATION_PERIOD => match sub {
+                1 if value > 0 => {
+                    self.interpolation_period.0 = value as u8;
+                    Ok(())
+                }
+                2 if (-6..=0).contains(&(value as u8 as i8)) => {
+                    self.interpolation_period.1 = value as u8 as i8;
+                    Ok(())
+                }
+                1 | 2 => Err(AbortCode::INVALID_VALUE),
+                _ => Err(AbortCode::READ_ONLY),
+            },
             _ => Err(AbortCode::NO_OBJECT),
         }
+    }
+
+    /// The interpolation time period 0x60C2, µs.
+    pub fn interpolation_period_us(&self) -> f64 {
+        let (v, e) = self.interpolation_period;
+        f64::from(v) * 10f64.powi(i32::from(e) + 6)
+    }
+
+    /// The node whose heartbeat this drive consumes, and the consumer time in µs, when set.
+    pub fn consumed_heartbeat(&self) -> Option<(u8, u64)> {
+        let (node, ms) = ((self.consumer_heartbeat >> 16 & 0x7F) as u8, self.consumer_heartbeat & 0xFFFF);
+        (node != 0 && ms != 0).then_some((node, u64::from(ms) * 1000))
     }
 
     fn pdo_mut(&mut self, index: u16) -> (&mut PdoParams, Direction) {

@@ -1,8 +1,19 @@
 //! One emulated CiA 402 drive: NMT slave, SDO server over its [`Dictionary`], synchronous
-//! RPDOs/TPDOs, heartbeat producer, EMCY producer, and the drive state machine with quick stop,
-//! fault and fault reset. Nothing here allocates.
+//! RPDOs/TPDOs, heartbeat producer and consumer, EMCY producer, and the drive state machine
+//! with quick stop, fault and fault reset. Nothing here allocates.
+//!
+//! It watches its communication as a conforming drive does, so that a master that forgets to
+//! configure it is caught here and not on the rig: the consumer heartbeat (0x1016), whose loss
+//! is a heartbeat event — EMCY 0x8130, pre-operational (CiA 301's default error behaviour) and
+//! the abort connection option 0x6007 (fault, disable voltage or quick stop); and the SYNC,
+//! when the master gives the communication cycle period 0x1006, whose loss for 1.5 periods is
+//! a SYNC timeout (as CANopenNode does) with the same consequences. Its mechanics advance one
+//! interpolation period (0x60C2; 2 ms when the master sets none) per SYNC, and, for an axis of
+//! its own, go on with the last command when the SYNCs stop, as a real drive does: a CST drive
+//! keeps its last torque. A drive of the virtual rig, whose plant steps in lockstep with the
+//! loop in the loop's thread, watches neither (a host stall would look like a lost master).
 
-use super::axis::Axis;
+use super::axis::{Axis, Setpoint};
 use super::dictionary::Dictionary;
 use super::heartbeat::Heartbeat;
 use crate::bus::description::{BusConfig, NodeConfig, SimAxis};
@@ -36,6 +47,12 @@ pub struct DriveEmulator<A: Axis> {
     pending_emcy_reset: bool,
     sync_count: u32,
     sent_failed: u64,
+    /// When the consumed heartbeat last came (`None`: not yet, or its loss was handled).
+    master_seen_us: Option<u64>,
+    /// When the last SYNC came (`None`: not yet, or its loss was handled).
+    last_sync_us: Option<u64>,
+    /// Until when the axis has been advanced.
+    motion_us: Option<u64>,
 }
 
 impl<A: Axis> DriveEmulator<A> {
@@ -66,6 +83,9 @@ impl<A: Axis> DriveEmulator<A> {
             pending_emcy_reset: false,
             sync_count: 0,
             sent_failed: 0,
+            master_seen_us: None,
+            last_sync_us: None,
+            motion_us: None,
         }
     }
 
@@ -104,6 +124,12 @@ impl<A: Axis> DriveEmulator<A> {
         self.pending_fault = Some((code, manufacturer));
     }
 
+    /// Clears the drive's consumer heartbeat entry, as a master that never configured it
+    /// leaves it: the drive then does not notice that master's loss.
+    pub fn forget_master(&mut self) {
+        self.od.consumer_heartbeat = 0;
+    }
+
     fn send<B: CanBus + ?Sized>(&mut self, bus: &mut B, f: &Frame) {
         if bus.send(f).is_err() {
             self.sent_failed += 1;
@@ -115,8 +141,11 @@ impl<A: Axis> DriveEmulator<A> {
         self.send(bus, &e.frame(self.node));
     }
 
-    /// Time-driven duties: boot-up message, heartbeat, pending faults.
+    /// Time-driven duties: boot-up message, heartbeat, pending faults, the watch of the
+    /// master's heartbeat and of the SYNC, the axis between SYNCs that do not come.
     pub fn poll<B: CanBus + ?Sized>(&mut self, bus: &mut B, now_us: u64) {
+        self.watch_communication(bus, now_us);
+        self.move_on(now_us);
         let booting = self.heartbeat.booting();
         if let Some(f) = self.heartbeat.poll(self.node, &mut self.nmt, self.od.heartbeat_ms, now_us) {
             if booting {
@@ -139,11 +168,16 @@ impl<A: Axis> DriveEmulator<A> {
     pub fn handle<B: CanBus + ?Sized>(&mut self, frame: &Frame, bus: &mut B, now_us: u64) {
         if frame.id() == self.od.sync_cob_id & 0x7FF && frame.id() != 0 {
             if self.nmt == NmtState::Operational {
+                self.last_sync_us = Some(now_us);
+                self.motion_us = Some(now_us);
                 self.on_sync(bus);
             }
             return;
         }
         match Cob::classify(frame.id()) {
+            Cob::Heartbeat(n) if self.od.consumed_heartbeat().is_some_and(|(m, _)| m == n) => {
+                self.master_seen_us = Some(now_us);
+            }
             Cob::Nmt => {
                 if let Some(c) = nmt::decode_nmt(frame, self.node) {
                     self.on_nmt(c, now_us);
@@ -197,6 +231,7 @@ impl<A: Axis> DriveEmulator<A> {
 
     fn restart(&mut self, now_us: u64) {
         self.heartbeat.restart(now_us);
+        (self.master_seen_us, self.last_sync_us) = (None, None);
         self.nmt = NmtState::BootUp;
         self.state = DriveState::NotReadyToSwitchOn;
         self.rpdo_pending = [None; MAX_PDOS];
@@ -233,6 +268,8 @@ impl<A: Axis> DriveEmulator<A> {
                     PdoObject::Controlword => od.controlword = v as u16,
                     PdoObject::TargetTorque => od.target_torque = v as i16,
                     PdoObject::TargetPosition => od.target_position = v as i32,
+                    PdoObject::TorqueOffset => od.torque_offset = v as i16,
+                    PdoObject::VelocityOffset => od.velocity_offset = v as i32,
                     _ => {}
                 });
             }
@@ -312,13 +349,89 @@ impl<A: Axis> DriveEmulator<A> {
     }
 
     fn dt(&self) -> f64 {
-        f64::from(self.od.cycle_period_us.max(1)) * 1e-6
+        self.od.interpolation_period_us() * 1e-6
+    }
+
+    /// The heartbeat consumer and the SYNC monitor: each loss is handled once, until the
+    /// heartbeat or the SYNC comes again.
+    fn watch_communication<B: CanBus + ?Sized>(&mut self, bus: &mut B, now_us: u64) {
+        if !self.axis.moves_without_sync() {
+            // A drive of a plant in lockstep with the loop runs in the loop's thread: it
+            // cannot see the master stop, only the host stall the loop with it.
+            return;
+        }
+        if let (Some((_, timeout_us)), Some(seen)) = (self.od.consumed_heartbeat(), self.master_seen_us) {
+            if now_us.saturating_sub(seen) > timeout_us {
+                self.master_seen_us = None;
+                self.communication_lost(bus, code::HEARTBEAT);
+            }
+        }
+        let period_us = u64::from(self.od.cycle_period_us);
+        if let (true, Some(last)) = (period_us > 0 && self.nmt == NmtState::Operational, self.last_sync_us) {
+            if 2 * now_us.saturating_sub(last) > 3 * period_us {
+                self.last_sync_us = None;
+                self.communication_lost(bus, code::SYNC_TIMEOUT);
+            }
+        }
+    }
+
+    /// A heartbeat event or a SYNC timeout: EMCY, pre-operational, and the drive's reaction
+    /// per its abort connection option code.
+    fn communication_lost<B: CanBus + ?Sized>(&mut self, bus: &mut B, emcy: u16) {
+        self.od.error_register |= register::COMMUNICATION;
+        self.emcy(bus, emcy, [0; 5]);
+        if self.nmt == NmtState::Operational {
+            self.nmt = NmtState::PreOperational;
+        }
+        let powered =
+            matches!(self.state, DriveState::OperationEnabled | DriveState::SwitchedOn | DriveState::ReadyToSwitchOn);
+        self.state = match self.od.abort_connection {
+            1 if self.state != DriveState::Fault => {
+                self.od.error_code = emcy;
+                DriveState::FaultReactionActive
+            }
+            2 if powered => DriveState::SwitchOnDisabled,
+            3 if self.state == DriveState::OperationEnabled => DriveState::QuickStopActive,
+            3 if powered => DriveState::SwitchOnDisabled,
+            _ => self.state,
+        };
+        self.od.statusword = self.statusword();
+        self.apply_command();
+    }
+
+    /// The axis of a drive whose SYNCs stopped goes on with its last command, in steps of the
+    /// interpolation period (the quick stop's braking re-evaluated at each).
+    fn move_on(&mut self, now_us: u64) {
+        if !self.axis.moves_without_sync() {
+            return;
+        }
+        let step_us = self.od.interpolation_period_us().max(1.0) as u64;
+        let Some(mut t) = self.motion_us else {
+            self.motion_us = Some(now_us);
+            return;
+        };
+        // Within a SYNC period and a half of the last, the next SYNC moves it.
+        if 2 * now_us.saturating_sub(t) <= 3 * step_us {
+            return;
+        }
+        while t + step_us <= now_us {
+            self.apply_command();
+            self.axis.advance(step_us as f64 * 1e-6);
+            t += step_us;
+        }
+        self.motion_us = Some(t);
     }
 
     fn actuate(&mut self) {
+        self.apply_command();
+        let dt = self.dt();
+        self.axis.advance(dt);
+    }
+
+    /// The command the drive's state gives the axis until the next one.
+    fn apply_command(&mut self) {
         let s = self.scaling;
         let limit = s.permille_to_torque(self.od.max_torque.min(i16::MAX as u16) as i16);
-        let dt = self.dt();
         match self.state {
             DriveState::OperationEnabled => match OperationMode::from_code(self.od.mode) {
                 Some(OperationMode::Cst) => {
@@ -327,7 +440,12 @@ impl<A: Axis> DriveEmulator<A> {
                 Some(OperationMode::Csp) => {
                     let [lo, hi] = self.od.position_limit;
                     let target = self.od.target_position.clamp(lo, hi);
-                    self.axis.apply_position_target(s.counts_to_position(target), limit);
+                    let setpoint = Setpoint {
+                        position: s.counts_to_position(target),
+                        velocity: s.counts_to_velocity(self.od.velocity_offset),
+                        torque: s.permille_to_torque(self.od.torque_offset),
+                    };
+                    self.axis.apply_position_target(setpoint, limit);
                 }
                 None => self.axis.apply_torque(0.0),
             },
@@ -338,7 +456,6 @@ impl<A: Axis> DriveEmulator<A> {
             }
             _ => self.axis.apply_torque(0.0),
         }
-        self.axis.advance(dt);
     }
 }
 

@@ -47,6 +47,8 @@ pub struct FtSensorEmulator {
     status: [u8; 2],
     silent: bool,
     sync_count: u32,
+    /// When the last SYNC came.
+    last_sync_us: Option<u64>,
     sent_failed: u64,
 }
 
@@ -77,6 +79,7 @@ impl FtSensorEmulator {
             status: [0; 2],
             silent: false,
             sync_count: 0,
+            last_sync_us: None,
             sent_failed: 0,
         }
     }
@@ -149,7 +152,11 @@ impl FtSensorEmulator {
         }
         if frame.id() == self.od.sync_cob_id & 0x7FF && frame.id() != 0 {
             if self.nmt == NmtState::Operational {
-                self.on_sync(bus);
+                // It samples on every SYNC: its filter steps by the time since the last one
+                // (the master leaves 0x1006 at 0, so the period is measured, not told).
+                let dt_us = self.last_sync_us.map_or(u64::from(self.od.cycle_period_us), |t| now_us.saturating_sub(t));
+                self.last_sync_us = Some(now_us);
+                self.on_sync(bus, dt_us as f64 * 1e-6);
             }
             return;
         }
@@ -162,6 +169,7 @@ impl FtSensorEmulator {
                     // Its application has nothing to keep: both resets restore the defaults.
                     self.od = self.defaults.clone();
                     self.nmt = NmtState::BootUp;
+                    self.last_sync_us = None;
                     self.heartbeat.restart(now_us);
                 }
                 _ => {}
@@ -212,9 +220,8 @@ impl FtSensorEmulator {
         }
     }
 
-    fn on_sync<B: CanBus + ?Sized>(&mut self, bus: &mut B) {
+    fn on_sync<B: CanBus + ?Sized>(&mut self, bus: &mut B, dt: f64) {
         self.sync_count = self.sync_count.wrapping_add(1);
-        let dt = f64::from(self.od.cycle_period_us.max(1)) * 1e-6;
         let truth: [f64; 6] = core::array::from_fn(|i| self.load[i] + self.external[i]);
         let reading = self.model.sample(&truth, dt);
         for i in 0..6 {

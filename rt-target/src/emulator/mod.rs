@@ -9,7 +9,7 @@ pub mod ft_sensor;
 pub mod heartbeat;
 pub mod rack;
 
-pub use axis::{Axis, InertiaAxis};
+pub use axis::{Axis, InertiaAxis, Setpoint};
 pub use drive::DriveEmulator;
 pub use ft_sensor::FtSensorEmulator;
 pub use rack::DriveRack;

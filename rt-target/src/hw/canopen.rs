@@ -124,6 +124,7 @@ impl<B: CanBus> CanopenHardware<B> {
         let mut all = true;
         for l in &mut self.links {
             if l.ready {
+                l.master.keep_alive(&mut l.bus, now_us);
                 continue;
             }
             match l.master.poll_boot(&mut l.bus, now_us) {

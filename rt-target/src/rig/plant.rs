@@ -4,7 +4,7 @@ use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use crate::bus::description::SimAxis;
-use crate::emulator::Axis;
+use crate::emulator::{Axis, Setpoint};
 
 /// A model of one whole arm: six joints stepped together (a coupled rigid-body model steps
 /// them as one). Torques and states are at the drives' axes, in SI (rad or m, N·m or N).
@@ -84,14 +84,19 @@ impl Axis for PlantAxis {
     fn apply_torque(&mut self, torque: f64) {
         (self.torque, self.braked) = (torque, false);
     }
-    fn apply_position_target(&mut self, position: f64, torque_limit: f64) {
+    fn apply_position_target(&mut self, setpoint: Setpoint, torque_limit: f64) {
         // The drive's own position loop (CSP), on the plant's state at the step start.
         let c = &self.cells[self.joint];
-        let t = self.position_gain * (position - load(&c.q)) - self.velocity_gain * load(&c.qd);
+        let t = self.position_gain * (setpoint.position - load(&c.q))
+            + self.velocity_gain * (setpoint.velocity - load(&c.qd))
+            + setpoint.torque;
         (self.torque, self.braked) = (t.clamp(-torque_limit, torque_limit), false);
     }
     fn apply_brake(&mut self) {
         (self.torque, self.braked) = (0.0, true);
+    }
+    fn moves_without_sync(&self) -> bool {
+        false
     }
     fn advance(&mut self, _dt: f64) {
         // The plant steps by its link's period: the SYNC period of the description.

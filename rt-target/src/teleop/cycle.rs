@@ -160,6 +160,7 @@ impl<H: Hardware> Teleop<H> {
         let rate = options.rate_hz;
         cfg.validate()?;
         super::ranges::check_timing(cfg, rate)?;
+        super::ranges::check_master_heartbeat(cfg, rate, &desc.master)?;
         for (t, i) in &options.injections {
             super::ranges::RUN_TIME_S.check(&format!("the time of `{i}`"), *t)?;
             i.check(desc)?;

@@ -265,3 +265,23 @@ pub fn check_timing(cfg: &TeleopConfig, rate_hz: f64) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// The master's heartbeat goes out from the loop, at most once per wall-clock period: a period
+/// of the loop later than due in the worst case. The drives must not take that for a dead
+/// master: `heartbeat_ms` plus the wall-clock period must stay below their
+/// `heartbeat_timeout_ms` (a slow-motion run needs a longer heartbeat).
+pub fn check_master_heartbeat(
+    cfg: &TeleopConfig,
+    rate_hz: f64,
+    master: &crate::bus::description::MasterNode,
+) -> Result<(), String> {
+    let wall_ms = cfg.cycle.time_scale.unwrap_or(1.0) / rate_hz * 1e3;
+    if f64::from(master.heartbeat_ms) + wall_ms >= f64::from(master.heartbeat_timeout_ms) {
+        return Err(format!(
+            "bus description master.heartbeat_ms {} + the loop's {wall_ms} ms wall-clock period reaches the drives' \
+             master.heartbeat_timeout_ms {}: they would stop the rig between two heartbeats",
+            master.heartbeat_ms, master.heartbeat_timeout_ms
+        ));
+    }
+    Ok(())
+}

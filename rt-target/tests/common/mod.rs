@@ -48,17 +48,26 @@ impl SimRig {
         SimRig::new(BusDescription::from_json(rt_target::DEFAULT_BUS_JSON).unwrap())
     }
 
-    /// Boots every bus; the drives are polled once per simulated cycle.
+    /// Boots every bus side by side, as the loop does (each bus's master keeps its heartbeat
+    /// going, which its drives watch); the drives are polled once per simulated cycle.
     pub fn boot(&mut self) -> Result<(), BootError> {
-        let cycle = self.cycle_us;
+        use rt_target::canopen::BootProgress;
+        let mut ready = vec![false; self.buses.len()];
         for b in &mut self.buses {
-            let (rack, ep) = (&mut b.rack, &mut b.rack_ep);
-            let now = &mut self.now_us;
-            b.master.boot(&mut b.master_ep, || {
-                rack.poll(ep, *now);
-                *now += cycle;
-                *now
-            })?;
+            b.master.poll_boot(&mut b.master_ep, self.now_us)?;
+        }
+        while !ready.iter().all(|&r| r) {
+            for b in &mut self.buses {
+                b.rack.poll(&mut b.rack_ep, self.now_us);
+            }
+            self.now_us += self.cycle_us;
+            for (b, ready) in self.buses.iter_mut().zip(&mut ready) {
+                if !*ready {
+                    *ready = b.master.poll_boot(&mut b.master_ep, self.now_us)? == BootProgress::Ready;
+                } else {
+                    b.master.keep_alive(&mut b.master_ep, self.now_us);
+                }
+            }
         }
         Ok(())
     }

@@ -133,10 +133,11 @@ fn finite(fb: &Feedback) -> Result<(), String> {
 
 #[test]
 fn the_master_and_the_drives_take_any_frames_while_booting_and_running() {
-    let descs: Vec<BusDescription> = [rt_target::DEFAULT_BUS_JSON, include_str!("../../../rt-target/data/bus-fd.json")]
-        .iter()
-        .map(|t| BusDescription::from_json(t).unwrap())
-        .collect();
+    let descs: Vec<BusDescription> =
+        [rt_target::DEFAULT_BUS_JSON, include_str!("../../../rt-target/data/bus-csp.json")]
+            .iter()
+            .map(|t| BusDescription::from_json(t).unwrap())
+            .collect();
     // Noise per cycle: which cycles get frames, and the frames.
     let noise = vec((0u16..600, vec(frame(), 1..4)), 1..30);
     run("can_frames master+drives", 12.0, REGRESSIONS, (0usize..2, noise), |(d, noise)| {

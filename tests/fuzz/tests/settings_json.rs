@@ -69,7 +69,8 @@ fn bus_descriptions() {
     let texts = seeds(&[
         "rt-target/data/bus.json",
         "rt-target/data/bus-vcan.json",
-        "rt-target/data/bus-fd.json",
+        "rt-target/data/bus-csp.json",
+        "rt-target/data/bus-ft.json",
         "rt-target/data/bus-overload.json",
     ]);
     let cfg = TeleopConfig::defaults();

@@ -74,12 +74,14 @@ pub(crate) struct NodeBoot {
     outcome: Option<Result<SdoResponse, SdoError>>,
     /// The boot-up message came.
     booted: bool,
+    /// Optional objects the node does not have ([`Step::Try`] answered "no such object").
+    skipped: u8,
 }
 
 impl NodeBoot {
     /// Not booted, with an SDO client for `node`.
     pub fn new(node: u8, sdo_timeout_us: u64) -> NodeBoot {
-        NodeBoot { step: 0, sdo: SdoClient::new(node, sdo_timeout_us), outcome: None, booted: false }
+        NodeBoot { step: 0, sdo: SdoClient::new(node, sdo_timeout_us), outcome: None, booted: false, skipped: 0 }
     }
 
     /// A new boot. A transfer left pending by a boot that failed is forgotten: the node is
@@ -88,12 +90,18 @@ impl NodeBoot {
         self.step = 0;
         self.outcome = None;
         self.booted = false;
+        self.skipped = 0;
         self.sdo.cancel();
     }
 
     /// The node sent its boot-up message.
     pub fn on_boot_up(&mut self) {
         self.booted = true;
+    }
+
+    /// Optional objects of the configuration the node does not have.
+    pub fn skipped(&self) -> u8 {
+        self.skipped
     }
 
     /// An SDO response from the node.
@@ -106,7 +114,10 @@ impl NodeBoot {
 
 fn object(step: Step) -> (u16, u8) {
     match step {
-        Step::Write { index, sub, .. } | Step::Check { index, sub, .. } | Step::Read { index, sub, .. } => (index, sub),
+        Step::Write { index, sub, .. }
+        | Step::Try { index, sub, .. }
+        | Step::Check { index, sub, .. }
+        | Step::Read { index, sub, .. } => (index, sub),
     }
 }
 
@@ -129,6 +140,7 @@ impl CanopenMaster {
             return Ok(BootProgress::Resetting);
         }
         self.drain(bus, now_us);
+        self.produce_heartbeat(bus, now_us);
         let elapsed = now_us.saturating_sub(self.sequencer.phase_since_us);
         match self.sequencer.phase {
             Phase::WaitBootUp => {
@@ -212,6 +224,14 @@ impl CanopenMaster {
             if let Some(outcome) = b.outcome.take() {
                 let step = script[b.step];
                 let (index, sub) = object(step);
+                let outcome = match (step, outcome) {
+                    // An optional object the node does not have: skipped, counted.
+                    (Step::Try { .. }, Err(SdoError::Abort(code))) if code.is_missing_object() => {
+                        b.skipped += 1;
+                        Ok(SdoResponse::Downloaded { index, sub })
+                    }
+                    (_, outcome) => outcome,
+                };
                 let response = outcome.map_err(|error| BootError::Sdo { node: id, index, sub, error })?;
                 match (step, response) {
                     (Step::Check { mask, expect, what, .. }, SdoResponse::Uploaded { value, .. })
@@ -240,7 +260,9 @@ impl CanopenMaster {
             }
             if !b.sdo.busy() && b.step < script.len() {
                 let request = match script[b.step] {
-                    Step::Write { index, sub, value, len } => SdoRequest::Download { index, sub, value, len },
+                    Step::Write { index, sub, value, len } | Step::Try { index, sub, value, len } => {
+                        SdoRequest::Download { index, sub, value, len }
+                    }
                     Step::Check { index, sub, .. } | Step::Read { index, sub, .. } => SdoRequest::Upload { index, sub },
                 };
                 if let Err(SdoError::Bus(e)) = b.sdo.start(bus, request, now_us) {
@@ -378,6 +400,22 @@ mod tests {
         assert!(matches!(p, Ok(BootProgress::Configuring { done: 0, .. })), "{p:?}");
         let asked: Vec<_> = wire.sent.iter().map(|f| (f.id(), f.data()[0..4].to_vec())).collect();
         assert_eq!(asked, [0x601, 0x602, 0x603].map(|id| (id, vec![0x40, 0x00, 0x10, 0x00])), "device type, each");
+    }
+
+    /// The master's heartbeat goes out from the first step after the reset, every period of
+    /// the description, while the drives are configured and enabled.
+    #[test]
+    fn the_master_heartbeat_runs_through_the_boot() {
+        let mut wire = Wire::default();
+        let (mut m, t0) = booted_up(&mut wire);
+        let period_us = desc().master.heartbeat_us();
+        for k in 0..100 {
+            let _ = m.poll_boot(&mut wire, t0 + 1000 * k);
+        }
+        let expected = 100u64.div_ceil(period_us / 1000) as usize;
+        assert_eq!(wire.heartbeats.len(), expected, "one per {period_us} µs over 100 ms");
+        let hb = nmt::heartbeat_frame(desc().master.node_id, NmtState::Operational);
+        assert!(wire.heartbeats.iter().all(|f| *f == hb), "{:?}", wire.heartbeats);
     }
 
     /// A node that went quiet in its configuration boots on the next try once it is back.

@@ -189,6 +189,7 @@ impl CanopenMaster {
     /// Call once per cycle before [`CanopenMaster::write`]. Non-blocking, allocation-free.
     pub fn read<B: CanBus + ?Sized>(&mut self, bus: &mut B, now_us: u64, feedback: &mut Feedback) {
         self.drain(bus, now_us);
+        self.produce_heartbeat(bus, now_us);
         feedback.len = self.axes;
         let cycle_s = self.cycle_us as f64 * 1e-6;
         let (drives, sensor) = self.nodes.split_at_mut(self.axes);

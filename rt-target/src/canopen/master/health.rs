@@ -112,6 +112,7 @@ impl CanopenMaster {
                 last_emcy: m.last_emcy,
                 emcy_count: m.emcy_count,
                 malformed_pdos: m.malformed,
+                optional_missing: n.boot.skipped(),
             });
         }
         let c = &self.counters;

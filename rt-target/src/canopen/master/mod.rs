@@ -7,7 +7,8 @@
 //! - [`cyclic`]: the cyclic exchange: received frames dispatched to the job they belong to,
 //!   [`CanopenMaster::read`] (TPDOs → SI feedback), [`CanopenMaster::write`] (RPDOs, then
 //!   SYNC) and the intents (enable, quick stop, disable, fault reset);
-//! - [`health`]: heartbeats, NMT states, EMCYs, the counters, [`CanopenMaster::health`].
+//! - [`health`]: heartbeats, NMT states, EMCYs, the counters, [`CanopenMaster::health`];
+//! - [`heartbeat`]: the master's own heartbeat, which the drives watch.
 //!
 //! The wrist force/torque sensor, when the description puts it on the bus, is one more node
 //! after the drives: booted, configured and watched as they are, its TPDOs decoded by its
@@ -23,6 +24,7 @@
 pub mod boot;
 pub mod cyclic;
 pub mod health;
+pub mod heartbeat;
 pub mod node;
 
 pub use super::profile::Intent;
@@ -69,6 +71,7 @@ pub struct CanopenMaster {
     /// SYNCs sent.
     cycle: u64,
     counters: health::Counters,
+    heartbeat: heartbeat::Producer,
 }
 
 /// `by_id` of an id that is no node of this bus.
@@ -83,7 +86,7 @@ impl CanopenMaster {
             .buses
             .get(bus)
             .ok_or_else(|| ConfigError::Description(DescriptionError(format!("no bus number {bus}"))))?;
-        let load = bus_load(cfg, desc.cycle_hz);
+        let load = bus_load(desc, bus);
         if load.load > desc.load_limit {
             return Err(ConfigError::Load(LoadError { limit: desc.load_limit, loads: vec![load] }));
         }
@@ -93,6 +96,7 @@ impl CanopenMaster {
             max_bytes: if cfg.is_fd() { 64 } else { 8 },
             sync_cob: cob::SYNC,
             cycle_us: cycle_us as u32,
+            master: desc.master,
         };
         let mut nodes: Vec<Node> = cfg.nodes.iter().map(|n| Node::new(n, &params)).collect();
         nodes.extend(cfg.ft_sensor.iter().map(|s| Node::sensor(s, &params)));
@@ -112,6 +116,7 @@ impl CanopenMaster {
             sequencer: boot::Sequencer::default(),
             cycle: 0,
             counters: health::Counters::default(),
+            heartbeat: heartbeat::Producer::new(desc.master.node_id, desc.master.heartbeat_us()),
         })
     }
 

@@ -5,7 +5,7 @@
 use super::boot::NodeBoot;
 use super::cyclic::NodePdos;
 use super::health::NodeMonitor;
-use crate::bus::description::{Arm, FtSensorConfig, NodeConfig};
+use crate::bus::description::{Arm, FtSensorConfig, MasterNode, NodeConfig};
 use crate::canopen::configure::{self, Plan, Step};
 use crate::canopen::pdo::{PdoLayout, MAX_PDOS};
 use crate::canopen::profile::ft_sensor::{self, FtSensorProfile};
@@ -22,6 +22,8 @@ pub(crate) struct BusParams {
     pub sync_cob: u16,
     /// SYNC period, µs.
     pub cycle_us: u32,
+    /// The master as the drives see it (its heartbeat, what they do when it stops).
+    pub master: MasterNode,
 }
 
 /// The joint of the sensor's node: none (it drives nothing).
@@ -74,7 +76,8 @@ pub(crate) struct Node {
 impl Node {
     /// The drive of `n` on a bus of `bus`.
     pub fn new(n: &NodeConfig, bus: &BusParams) -> Node {
-        Node::of(Plan::of_drive(n), n.arm, n.joint, n.heartbeat_timeout_ms, profile::build(n), bus)
+        let plan = Plan { master: Some(bus.master), ..Plan::of_drive(n) };
+        Node::of(plan, n.arm, n.joint, n.heartbeat_timeout_ms, profile::build(n), bus)
     }
 
     /// The wrist sensor of `s` on a bus of `bus`.
@@ -84,6 +87,8 @@ impl Node {
             rpdo: Vec::new(),
             tpdo: ft_sensor::TPDOS.to_vec(),
             heartbeat_ms: s.heartbeat_ms,
+            // The sensor moves nothing: it streams on whether the master lives or not.
+            master: None,
         };
         Node::of(plan, Arm::Slave, NO_JOINT, s.heartbeat_timeout_ms, Box::new(FtSensorProfile::new(s)), bus)
     }
@@ -93,7 +98,7 @@ impl Node {
         arm: Arm,
         joint: u8,
         heartbeat_timeout_ms: u16,
-        profile: Box<dyn DriveProfile>,
+        mut profile: Box<dyn DriveProfile>,
         bus: &BusParams,
     ) -> Node {
         let layouts = |pdos: &[&[crate::canopen::od::PdoObject]]| {
@@ -103,7 +108,8 @@ impl Node {
             }
             l
         };
-        let script = configure::script(&plan, profile.configuration(), bus.sync_cob, bus.cycle_us);
+        let context = profile::BusContext { cycle_us: bus.cycle_us, master: bus.master };
+        let script = configure::script(&plan, profile.configuration(&context), bus.sync_cob);
         Node {
             setup: NodeSetup {
                 id: plan.node_id,
@@ -141,7 +147,8 @@ mod tests {
     fn the_setup_follows_the_description() {
         let desc = super::super::testing::desc();
         let n = &desc.buses[0].nodes[0];
-        let bus = BusParams { sdo_timeout_us: 1000, max_bytes: 8, sync_cob: cob::SYNC, cycle_us: 1000 };
+        let bus =
+            BusParams { sdo_timeout_us: 1000, max_bytes: 8, sync_cob: cob::SYNC, cycle_us: 1000, master: desc.master };
         let node = Node::new(n, &bus);
         assert_eq!((node.setup.id, node.setup.arm, node.setup.joint), (n.node_id, n.arm, n.joint));
         assert_eq!(node.setup.heartbeat_timeout_us, u64::from(n.heartbeat_timeout_ms) * 1000);

@@ -14,11 +14,13 @@ pub fn desc() -> BusDescription {
     BusDescription::from_json(crate::DEFAULT_BUS_JSON).unwrap()
 }
 
-/// A bus on which the test is every drive: it sees what the master sent and queues what the
-/// master receives; it refuses the next `refuse` sends.
+/// A bus on which the test is every drive: it sees what the master sent (its heartbeats
+/// apart, in `heartbeats`) and queues what the master receives; it refuses the next `refuse`
+/// sends.
 #[derive(Default)]
 pub struct Wire {
     pub sent: Vec<Frame>,
+    pub heartbeats: Vec<Frame>,
     pub inbox: VecDeque<Frame>,
     pub refuse: usize,
 }
@@ -29,7 +31,12 @@ impl CanBus for Wire {
             self.refuse -= 1;
             return Err(BusError::TxFull);
         }
-        self.sent.push(*f);
+        let master = desc().master.node_id;
+        if f.id() == u32::from(crate::canopen::cob::HEARTBEAT + u16::from(master)) {
+            self.heartbeats.push(*f);
+        } else {
+            self.sent.push(*f);
+        }
         Ok(())
     }
     fn recv(&mut self) -> Result<Option<Frame>, BusError> {

@@ -3,7 +3,7 @@
 //! per cycle, targets in the units of 0x6071 (per mille of rated torque) and 0x607A (encoder
 //! increments).
 
-use super::{CommandCounters, DriveFeedback, DriveProfile, Intent, ObjectValues, ProfileSteps};
+use super::{BusContext, CommandCounters, DriveFeedback, DriveProfile, Intent, ObjectValues, ProfileSteps};
 use crate::bus::description::{Limits, NodeConfig};
 use crate::canopen::cia402::{self, Command, DriveState, OperationMode};
 use crate::canopen::configure::Step;
@@ -34,6 +34,10 @@ pub struct Cia402Drive {
     last_cw: u16,
     rated_mnm: u32,
     quick_stop_option: i16,
+    /// The last CSP target sent (counts), for the velocity feed-forward.
+    last_target: Option<i32>,
+    /// The bus's cycle, s (for the velocity feed-forward; set by the configuration).
+    cycle_s: f64,
 }
 
 impl Cia402Drive {
@@ -57,6 +61,8 @@ impl Cia402Drive {
             last_cw: 0,
             rated_mnm: (node.rated_torque * 1000.0).round() as u32,
             quick_stop_option: node.quick_stop_option,
+            last_target: None,
+            cycle_s: 1e-3,
         }
     }
 
@@ -82,6 +88,18 @@ impl Cia402Drive {
     }
 }
 
+/// The interpolation time period 0x60C2 of a cycle of `cycle_us`: `(value, exponent)`, the
+/// period being `value · 10^exponent` s (sub 1 UNSIGNED8, sub 2 INTEGER8, -128..=63).
+pub fn interpolation_period(cycle_us: u32) -> (u8, i8) {
+    let (mut value, mut exponent) = (cycle_us, -6i8);
+    while value > u32::from(u8::MAX) || (value % 10 == 0 && value > 0) {
+        // Rounds only a period no u8 holds exactly (none of the rates a rig runs).
+        value = (value + 5) / 10;
+        exponent += 1;
+    }
+    (value as u8, exponent)
+}
+
 impl DriveProfile for Cia402Drive {
     fn required_objects(&self) -> (&'static [PdoObject], &'static [PdoObject]) {
         let commands: &'static [PdoObject] = match self.mode {
@@ -91,13 +109,26 @@ impl DriveProfile for Cia402Drive {
         (commands, &[PdoObject::Statusword, PdoObject::PositionActual])
     }
 
-    fn configuration(&self) -> ProfileSteps {
+    fn ignored_objects(&self) -> &'static [(PdoObject, &'static str)] {
+        match self.mode {
+            OperationMode::Cst => &[],
+            OperationMode::Csp => &[(
+                PdoObject::TargetTorque,
+                "CSP ignores the target torque (0x6071): the torque feed-forward is torque_offset (0x60B2)",
+            )],
+        }
+    }
+
+    fn configuration(&mut self, bus: &BusContext) -> ProfileSteps {
+        self.cycle_s = f64::from(bus.cycle_us) * 1e-6;
         let scaling = self.scaling;
         let rated_mnm = self.rated_mnm;
         let max_pm =
             (self.limits.torque_max / scaling.torque_per_permille).round().clamp(1.0, f64::from(i16::MAX)) as u32;
         let mode = u32::from(self.mode.code() as u8);
         let w = |index, sub, value, len| Step::Write { index, sub, value, len };
+        let optional = |index, sub, value, len| Step::Try { index, sub, value, len };
+        let (period, exponent) = interpolation_period(bus.cycle_us);
         ProfileSteps {
             identity: vec![
                 Step::Check {
@@ -121,6 +152,13 @@ impl DriveProfile for Cia402Drive {
                 w(od::SOFTWARE_POSITION_LIMIT, 1, scaling.position_to_counts(self.limits.position_min) as u32, 4),
                 w(od::SOFTWARE_POSITION_LIMIT, 2, scaling.position_to_counts(self.limits.position_max) as u32, 4),
                 w(od::QUICK_STOP_OPTION, 0, u32::from(self.quick_stop_option as u16), 2),
+                // What the drive does when the master's heartbeat stops: mandatory, a drive
+                // that cannot be told is refused.
+                w(od::ABORT_CONNECTION, 0, bus.master.on_loss.code() as u32, 2),
+                // The period the drive interpolates its targets over (CiA 402 leaves it to the
+                // drive to default: AKD's is 2 ms), where it has one.
+                optional(od::INTERPOLATION_PERIOD, 1, u32::from(period), 1),
+                optional(od::INTERPOLATION_PERIOD, 2, u32::from(exponent as u8), 1),
             ],
             verification: vec![Step::Check {
                 index: od::MODES_DISPLAY,
@@ -201,6 +239,7 @@ impl DriveProfile for Cia402Drive {
             // Outside operation: no torque, and a CSP target equal to where the axis is, so that
             // enabling never jumps.
             values.set(PdoObject::TargetPosition, i64::from(hold));
+            self.last_target = None;
             return values;
         }
         let s = self.scaling;
@@ -230,8 +269,16 @@ impl DriveProfile for Cia402Drive {
                 (t.clamp(-l.torque_max, l.torque_max), clip(p, l.position_min, l.position_max))
             }
         };
+        let target = s.position_to_counts(position);
         values.set(PdoObject::TargetTorque, i64::from(s.torque_to_permille(torque)));
-        values.set(PdoObject::TargetPosition, i64::from(s.position_to_counts(position)));
+        values.set(PdoObject::TargetPosition, i64::from(target));
+        if self.mode == OperationMode::Csp {
+            values.set(PdoObject::TorqueOffset, i64::from(s.torque_to_permille(torque)));
+            // The velocity feed-forward: the targets' own rate, per cycle of the bus.
+            let step = self.last_target.map_or(0, |t| target.wrapping_sub(t));
+            values.set(PdoObject::VelocityOffset, (f64::from(step) / self.cycle_s).round() as i64);
+        }
+        self.last_target = Some(target);
         values
     }
 
@@ -251,9 +298,19 @@ mod tests {
         BusDescription::from_json(crate::DEFAULT_BUS_JSON).unwrap().buses[0].nodes[0].clone()
     }
 
-    /// Node 11 of the FD rig: CSP, velocity and torque mapped.
+    /// Node 11 of the CSP rig, with velocity and torque in its TPDO (12 bytes: a layout the
+    /// profile reads whatever the bus carries).
     fn csp_node() -> NodeConfig {
-        BusDescription::from_json(include_str!("../../../data/bus-fd.json")).unwrap().buses[1].nodes[0].clone()
+        let d = BusDescription::from_json(include_str!("../../../data/bus-csp.json")).unwrap();
+        let mut n = d.buses.iter().flat_map(|b| &b.nodes).find(|n| n.node_id == 11).unwrap().clone();
+        assert_eq!(n.mode, OperationMode::Csp);
+        n.tpdo = vec![vec![
+            PdoObject::Statusword,
+            PdoObject::PositionActual,
+            PdoObject::VelocityActual,
+            PdoObject::TorqueActual,
+        ]];
+        n
     }
 
     /// The drive's TPDO1 with statusword `sw`, position `counts`, velocity `v`, torque `t` (those
@@ -405,12 +462,26 @@ mod tests {
     }
 
     #[test]
+    fn the_interpolation_period_is_the_cycle_in_the_units_of_0x60c2() {
+        assert_eq!(interpolation_period(1000), (1, -3));
+        assert_eq!(interpolation_period(500), (5, -4));
+        assert_eq!(interpolation_period(2000), (2, -3));
+        assert_eq!(interpolation_period(1250), (125, -5));
+        assert_eq!(interpolation_period(250), (25, -5));
+        assert_eq!(interpolation_period(10_000), (1, -2));
+        for us in [100u32, 250, 400, 500, 1000, 1250, 2000, 4000, 5000] {
+            let (v, e) = interpolation_period(us);
+            assert!((f64::from(v) * 10f64.powi(i32::from(e)) - f64::from(us) * 1e-6).abs() < 1e-15, "{us}");
+        }
+    }
+
+    #[test]
     fn the_objects_it_needs_follow_the_mode_and_the_identity_comes_first() {
-        let (cst, csp) = (Cia402Drive::new(&cst_node()), Cia402Drive::new(&csp_node()));
+        let (cst, mut csp) = (Cia402Drive::new(&cst_node()), Cia402Drive::new(&csp_node()));
         assert_eq!(cst.required_objects().0, [PdoObject::Controlword, PdoObject::TargetTorque]);
         assert_eq!(csp.required_objects().0, [PdoObject::Controlword, PdoObject::TargetPosition]);
         assert_eq!(cst.required_objects().1, [PdoObject::Statusword, PdoObject::PositionActual]);
-        let steps = csp.configuration();
+        let steps = csp.configuration(&super::super::testing_context());
         assert!(matches!(steps.identity[0], Step::Check { index: 0x1000, mask: 0xFFFF, expect: 402, .. }));
         // CSP is mode 8 (0x6060), read back from 0x6061.
         assert!(steps.parameters.contains(&Step::Write { index: 0x6060, sub: 0, value: 8, len: 1 }));

@@ -89,7 +89,7 @@ impl DriveProfile for FtSensorProfile {
         (&[], &[])
     }
 
-    fn configuration(&self) -> ProfileSteps {
+    fn configuration(&mut self, _bus: &super::BusContext) -> ProfileSteps {
         let mut identity = vec![Step::Check {
             index: od::DEVICE_TYPE,
             sub: 0,
@@ -178,10 +178,10 @@ mod tests {
 
     #[test]
     fn a_scale_the_description_gives_is_checked_and_one_it_does_not_is_read() {
-        let given = FtSensorProfile::new(&sensor(Some(16))).configuration().identity;
+        let given = FtSensorProfile::new(&sensor(Some(16))).configuration(&super::super::testing_context()).identity;
         assert!(matches!(given[1], Step::Check { index: 0x2100, sub: 1, expect: 16, .. }), "{:?}", given[1]);
         let mut p = FtSensorProfile::new(&sensor(None));
-        let read = p.configuration().identity;
+        let read = p.configuration(&super::super::testing_context()).identity;
         assert!(matches!(
             read[..],
             [Step::Check { expect: 404, .. }, Step::Read { sub: 1, .. }, Step::Read { sub: 2, .. }]

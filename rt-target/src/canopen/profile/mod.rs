@@ -43,7 +43,7 @@ use super::configure::Step;
 use super::master::AxisCommand;
 use super::od::PdoObject;
 use super::pdo::PdoLayout;
-use crate::bus::description::NodeConfig;
+use crate::bus::description::{MasterNode, NodeConfig};
 
 /// The profiles a node of the bus description may name (`"profile"`, CiA 402 when absent).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
@@ -70,6 +70,16 @@ pub enum Intent {
     QuickStop,
     /// Disable voltage: power stage off, the axis coasts.
     Disabled,
+}
+
+/// What a profile's configuration needs of its bus: the cycle a drive interpolates over, and
+/// the master whose loss it must react to.
+#[derive(Clone, Copy, Debug)]
+pub struct BusContext {
+    /// SYNC period, µs.
+    pub cycle_us: u32,
+    /// The master, as the drives see it.
+    pub master: MasterNode,
 }
 
 /// The profile's part of a drive's SDO configuration, in the order the master sends it around
@@ -131,8 +141,15 @@ pub trait DriveProfile: Send {
     /// The objects that must be mapped exactly once: (in the RPDOs, in the TPDOs).
     fn required_objects(&self) -> (&'static [PdoObject], &'static [PdoObject]);
 
-    /// The profile's SDO configuration of its node (allocates: called when the master is made).
-    fn configuration(&self) -> ProfileSteps;
+    /// Objects the drive ignores in its present mode, with why: a description that maps one
+    /// of them in an RPDO is refused (the value would be lost without a word).
+    fn ignored_objects(&self) -> &'static [(PdoObject, &'static str)] {
+        &[]
+    }
+
+    /// The profile's SDO configuration of its node on a bus of `bus`, which the profile also
+    /// takes for its own use (allocates: called once, when the master is made).
+    fn configuration(&mut self, bus: &BusContext) -> ProfileSteps;
 
     /// The value of a [`Step::Read`] of the configuration; `false` when the profile cannot
     /// use it (the boot then fails naming the object).
@@ -165,6 +182,13 @@ pub trait DriveProfile: Send {
     fn wrench(&self) -> Option<ft_sensor::WrenchReading> {
         None
     }
+}
+
+/// The context of bus 0 of the shipped description, for the profiles' unit tests.
+#[cfg(test)]
+pub(crate) fn testing_context() -> BusContext {
+    let d = crate::bus::description::BusDescription::from_json(crate::DEFAULT_BUS_JSON).unwrap();
+    BusContext { cycle_us: d.cycle_us() as u32, master: d.master }
 }
 
 #[cfg(test)]
