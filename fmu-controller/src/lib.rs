@@ -33,9 +33,11 @@
 mod params;
 mod state;
 
-use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
+use modeldescription::{export_fmi2, Declarations, DefaultExperiment, EnumType, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use params::{Data, Parameters};
+use teleop_core::codes::Coded;
+use teleop_core::controller::Mode;
 use teleop_core::kinematics::master::{JOINT_RATE_UNITS, JOINT_UNITS};
 use teleop_core::tick::{Field, Units, OUTPUTS};
 use teleop_core::{Controller, TickInputs, TickOutputs};
@@ -103,7 +105,9 @@ fn declare_outputs(t: &mut Declarations<TeleopController>) {
         let d = match o.field {
             Field::Reals(get) => t.real_slice(o.name, o.len(), move |m| get(&mut m.out)),
             Field::Boolean(get) => t.boolean_with(o.name, move |m| get(&mut m.out)),
-            Field::Mode(get) => t.coded(o.name, move |m| get(&mut m.out)),
+            Field::Mode(get) => t
+                .coded(o.name, move |m| get(&mut m.out))
+                .enumeration(EnumType::new(Mode::TYPE_NAME, teleop_core::codes::items::<Mode>())),
             Field::Status(get) => t.coded(o.name, move |m| get(&mut m.out)),
         };
         d.output().depends_on(none).describe(&o.description().to_string());

@@ -2,10 +2,10 @@
 //! between steps reach the controller.
 
 use crate::TeleopController;
-use modeldescription::{Declarations, Description, Model};
+use modeldescription::{Declarations, Description, EnumType, Model};
 use std::path::Path;
 use std::sync::OnceLock;
-use teleop_core::codes::{CodeList, Coded};
+use teleop_core::codes::{self, CodeList, Coded};
 use teleop_core::controller::{ControllerParams, SlaveConstraint, SlaveFeedForward};
 use teleop_core::force::{FeedbackMode, ForceFeedback};
 use teleop_core::guidance::{ShapeKind, WallError, WallSpec};
@@ -200,6 +200,7 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .start(d.orientation_mode.code())
         .min(f64::from(OrientationMode::min_code()))
         .max(f64::from(OrientationMode::max_code()))
+        .enumeration(EnumType::new(OrientationMode::TYPE_NAME, codes::items::<OrientationMode>()))
         .describe(&format!("the orientation mapping: {}", CodeList::<OrientationMode>::meanings()));
     t.real("Ts", |m| &mut m.parameters().ts)
         .parameter()
@@ -308,6 +309,7 @@ pub fn declare<M: HasParameters>(t: &mut Declarations<M>) {
         .start(c.slave_feedforward.code())
         .min(f64::from(SlaveFeedForward::min_code()))
         .max(f64::from(SlaveFeedForward::max_code()))
+        .enumeration(EnumType::new(SlaveFeedForward::TYPE_NAME, codes::items::<SlaveFeedForward>()))
         .describe(&format!("the slave PIDs' feed-forward: {}", CodeList::<SlaveFeedForward>::meanings()));
     t.real("slave.payload", |m| &mut m.parameters().payload)
         .parameter()
@@ -401,6 +403,10 @@ fn declare_wall<M: HasParameters>(t: &mut Declarations<M>, k: usize) {
         .start(d.shape)
         .min(f64::from(ShapeKind::NONE_CODE))
         .max(f64::from(ShapeKind::max_code()))
+        .enumeration(EnumType::new(
+            ShapeKind::TYPE_NAME,
+            std::iter::once((ShapeKind::NONE_CODE, "none", "no wall")).chain(codes::items::<ShapeKind>()),
+        ))
         .describe(&format!(
             "{} none, {} (all but the half-space allow their inside; 6 to 9 attract)",
             ShapeKind::NONE_CODE,
@@ -503,6 +509,7 @@ fn declare_force_feedback<M: HasParameters>(t: &mut Declarations<M>, c: &ForceFe
         .start(c.mode.code())
         .min(f64::from(FeedbackMode::min_code()))
         .max(f64::from(FeedbackMode::max_code()))
+        .enumeration(EnumType::new(FeedbackMode::TYPE_NAME, codes::items::<FeedbackMode>()))
         .describe(&format!("what the master feels of the slave's contact: {}", CodeList::<FeedbackMode>::meanings()));
     t.real("Kf", |m| &mut m.parameters().force_feedback.kf)
         .parameter()

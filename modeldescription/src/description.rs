@@ -4,7 +4,7 @@ use std::fmt;
 
 use crate::model::{Model, ModelInfo};
 use crate::rules::{self, allowed_initials, causality_name, default_variability, type_name};
-use crate::variable::{Access, Causality, Declaration, Declarations, Initial, Value, VarType};
+use crate::variable::{Access, Causality, Declaration, Declarations, EnumType, Initial, Value, VarType};
 use crate::variable::{Value as V, Variability};
 use crate::{guid, units, xml};
 
@@ -37,6 +37,8 @@ pub struct ScalarVariable {
     pub description: String,
     /// For outputs: 1-based `ModelVariables` indices of the inputs it depends on directly.
     pub dependencies: Option<Vec<usize>>,
+    /// The enumeration type of an Integer declared as `<Enumeration declaredType=...>`.
+    pub declared_type: Option<EnumType>,
 }
 
 /// Why a table was refused.
@@ -92,6 +94,7 @@ impl<M: 'static> Description<M> {
             spans.push((first, variables.len() - first));
         }
         check_unique(&variables)?;
+        enum_types(&variables)?;
         if variables.iter().filter(|v| v.causality == Causality::Independent).count() > 1 {
             return err("more than one variable has causality=independent".into());
         }
@@ -292,6 +295,7 @@ fn expand(d: &Declaration<impl Sized>, out: &mut Vec<ScalarVariable>) -> Result<
             max: d.max,
             description: d.description.clone(),
             dependencies: None,
+            declared_type: d.enumeration.clone(),
         });
     }
     Ok(())
@@ -343,6 +347,9 @@ fn check_attributes(d: &Declaration<impl Sized>, ty: VarType) -> Result<(), Tabl
             return err(format!("min {lo} > max {hi}"));
         }
     }
+    if let Some(e) = &d.enumeration {
+        check_enumeration(e, ty, d)?;
+    }
     if d.depends_on.is_some() && d.causality != Some(Causality::Output) {
         return err("only outputs declare dependencies".into());
     }
@@ -350,6 +357,51 @@ fn check_attributes(d: &Declaration<impl Sized>, ty: VarType) -> Result<(), Tabl
         return err("an output must declare depends_on(&[..]) (use &[] for none)".into());
     }
     Ok(())
+}
+
+fn check_enumeration(e: &EnumType, ty: VarType, d: &Declaration<impl Sized>) -> Result<(), TableError> {
+    if ty != VarType::Integer {
+        return err(format!("a {} cannot be of enumeration type {}", type_name(ty), e.name));
+    }
+    if !is_identifier(e.name) {
+        return err(format!("enumeration type name `{}` is not an identifier", e.name));
+    }
+    if e.items.is_empty() {
+        return err(format!("enumeration type {} has no items", e.name));
+    }
+    for (k, a) in e.items.iter().enumerate() {
+        if a.name.is_empty() {
+            return err(format!("enumeration type {}: item {} has no name", e.name, a.value));
+        }
+        if e.items[..k].iter().any(|b| b.value == a.value || b.name == a.name) {
+            return err(format!("enumeration type {}: item {} `{}` is not unique", e.name, a.value, a.name));
+        }
+    }
+    let starts = d.start.iter().filter_map(|v| match v {
+        Value::Integer(i) => Some(f64::from(*i)),
+        _ => None,
+    });
+    for x in [d.min, d.max].into_iter().flatten().chain(starts) {
+        let is_item = x.fract() == 0.0 && x.abs() <= f64::from(i32::MAX) && e.item(x as i32).is_some();
+        if !is_item {
+            return err(format!("{x} (a start value or bound) is not an item of enumeration type {}", e.name));
+        }
+    }
+    Ok(())
+}
+
+/// The enumeration types in use, each once by name, in order of first use; one name has
+/// one list of items.
+pub(crate) fn enum_types(vars: &[ScalarVariable]) -> Result<Vec<&EnumType>, TableError> {
+    let mut types: Vec<&EnumType> = Vec::new();
+    for t in vars.iter().filter_map(|v| v.declared_type.as_ref()) {
+        match types.iter().find(|o| o.name == t.name) {
+            Some(o) if *o != t => return err(format!("two enumeration types are called {}", t.name)),
+            Some(_) => {}
+            None => types.push(t),
+        }
+    }
+    Ok(types)
 }
 
 fn check_start(s: &Value, ty: VarType, min: Option<f64>, max: Option<f64>) -> Result<(), TableError> {

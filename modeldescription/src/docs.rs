@@ -57,7 +57,10 @@ pub fn html<M: 'static>(d: &Description<M>) -> String {
         let cells = [
             format!("<code>{}</code>", escape(&v.name)),
             v.value_reference.to_string(),
-            type_name(v.var_type).into(),
+            match &v.declared_type {
+                Some(t) => format!("Enumeration <a href=\"#type-{0}\">{0}</a>", escape(t.name)),
+                None => type_name(v.var_type).into(),
+            },
             causality_name(v.causality).into(),
             variability_name(v.variability).into(),
             v.initial.map(initial_name).unwrap_or("").into(),
@@ -71,7 +74,32 @@ pub fn html<M: 'static>(d: &Description<M>) -> String {
         ];
         let _ = writeln!(h, "<tr><td>{}</td></tr>", cells.join("</td><td>"));
     }
-    h.push_str("</table>\n<h2>Log categories</h2>\n<ul>\n");
+    h.push_str("</table>\n");
+    let types = crate::description::enum_types(&d.variables).unwrap_or_default();
+    if !types.is_empty() {
+        h.push_str(
+            "<h2>Enumerations</h2>\n<p>Variables of these types are exchanged as Integers \
+             (<code>fmi2GetInteger</code>, <code>fmi2SetInteger</code>): the item's value.</p>\n",
+        );
+        for t in types {
+            let _ = writeln!(
+                h,
+                "<h3 id=\"type-{0}\">{0}</h3>\n<table>\n<tr><th>value</th><th>name</th><th>meaning</th></tr>",
+                escape(t.name)
+            );
+            for i in &t.items {
+                let _ = writeln!(
+                    h,
+                    "<tr><td>{}</td><td><code>{}</code></td><td>{}</td></tr>",
+                    i.value,
+                    escape(i.name),
+                    escape(i.description)
+                );
+            }
+            h.push_str("</table>\n");
+        }
+    }
+    h.push_str("<h2>Log categories</h2>\n<ul>\n");
     for c in CATEGORIES {
         let _ = writeln!(h, "<li><code>{}</code>: {}</li>", c.name, escape(c.description));
     }

@@ -38,5 +38,6 @@ pub use instance::{same_time, time_tolerance, Instance, TIME_ABS_TOL, TIME_REL_T
 pub use model::{DefaultExperiment, Experiment, Model, ModelInfo, Setup, StepError};
 pub use state::{Call, State};
 pub use variable::{
-    Access, Accessor, Causality, CodedAccess, Declaration, Declarations, Initial, Value, VarType, Variability,
+    Access, Accessor, Causality, CodedAccess, Declaration, Declarations, EnumItem, EnumType, Initial, Value, VarType,
+    Variability,
 };

@@ -145,7 +145,7 @@ pub fn interface_section<M: 'static>(d: &Description<M>) -> String {
         let v = &group[0];
         let cells = [
             format!("`{name}`"),
-            type_name(v.var_type).to_owned(),
+            type_text(v),
             causality_name(v.causality).to_owned(),
             variability_name(v.variability).to_owned(),
             cell(&per_element(group, unit_text)),
@@ -157,7 +157,32 @@ pub fn interface_section<M: 'static>(d: &Description<M>) -> String {
         let _ = writeln!(md, "| {} |", cells.join(" | "));
         rest = tail;
     }
-    md + "\n" + &feedthrough_line(&d.variables) + "\n"
+    md + "\n" + &feedthrough_line(&d.variables) + "\n" + &enumerations(&d.variables)
+}
+
+/// `Integer`, or `Enumeration Name` for a variable of an enumeration type.
+fn type_text(v: &ScalarVariable) -> String {
+    match &v.declared_type {
+        Some(t) => format!("Enumeration `{}`", t.name),
+        None => type_name(v.var_type).to_owned(),
+    }
+}
+
+/// The enumeration types of `TypeDefinitions`, one list of items each (empty without any).
+fn enumerations(vars: &[ScalarVariable]) -> String {
+    let types = crate::description::enum_types(vars).unwrap_or_default();
+    if types.is_empty() {
+        return String::new();
+    }
+    let mut md = String::from(
+        "\nEnumeration types (the variables exchange the items' values through `fmi2GetInteger`/`fmi2SetInteger`):\n\n",
+    );
+    for t in types {
+        let items: Vec<String> =
+            t.items.iter().map(|i| format!("{} `{}` ({})", i.value, i.name, cell(i.description))).collect();
+        let _ = writeln!(md, "- `{}`: {}", t.name, items.join(", "));
+    }
+    md
 }
 
 #[cfg(test)]

@@ -108,6 +108,40 @@ impl From<&str> for Value {
     }
 }
 
+/// One item of an [`EnumType`]: `<Item name value description/>`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EnumItem {
+    /// Its integer value (what `fmi2GetInteger` / `fmi2SetInteger` exchange).
+    pub value: i32,
+    /// Its name, as tools show it.
+    pub name: &'static str,
+    /// What it means.
+    pub description: &'static str,
+}
+
+/// An enumeration type (FMI 2.0 §2.2.3: a `SimpleType` with an `Enumeration`): the variables
+/// declared with it are `<Enumeration declaredType="name"/>`, exchanged as Integers.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EnumType {
+    /// The type's name, unique in the model description.
+    pub name: &'static str,
+    /// Its items, in value order.
+    pub items: Vec<EnumItem>,
+}
+
+impl EnumType {
+    /// A type of `(value, name, description)` items.
+    pub fn new(name: &'static str, items: impl IntoIterator<Item = (i32, &'static str, &'static str)>) -> Self {
+        let items = items.into_iter().map(|(value, name, description)| EnumItem { value, name, description }).collect();
+        EnumType { name, items }
+    }
+
+    /// The item of `value`, if there is one.
+    pub fn item(&self, value: i32) -> Option<&EnumItem> {
+        self.items.iter().find(|i| i.value == value)
+    }
+}
+
 /// Maps a model to the slice holding a variable (a scalar is a slice of one).
 pub type Accessor<M, T> = Arc<dyn for<'a> Fn(&'a mut M) -> &'a mut [T] + Send + Sync>;
 
@@ -195,6 +229,7 @@ pub struct Declaration<M> {
     pub(crate) max: Option<f64>,
     pub(crate) description: String,
     pub(crate) depends_on: Option<Vec<String>>,
+    pub(crate) enumeration: Option<EnumType>,
 }
 
 impl<M> Declaration<M> {
@@ -214,6 +249,7 @@ impl<M> Declaration<M> {
             max: None,
             description: String::new(),
             depends_on: None,
+            enumeration: None,
         }
     }
 
@@ -316,6 +352,13 @@ impl<M> Declaration<M> {
     /// The `description` attribute.
     pub fn describe(&mut self, text: &str) -> &mut Self {
         self.description = text.to_owned();
+        self
+    }
+    /// An Integer whose values are the items of `ty`: declared as `<Enumeration
+    /// declaredType=...>` with `ty` among the `TypeDefinitions` (still `fmi2Get/SetInteger`).
+    /// Its start value and bounds must be items of the type.
+    pub fn enumeration(&mut self, ty: EnumType) -> &mut Self {
+        self.enumeration = Some(ty);
         self
     }
     /// For an output: the inputs (by name; an array name means all its elements) its value

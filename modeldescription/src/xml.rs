@@ -87,6 +87,7 @@ pub fn emit(info: &ModelInfo, vars: &[ScalarVariable], guid: &str) -> String {
     }
     x.push_str("/>\n");
     emit_units(&mut x, vars);
+    emit_types(&mut x, vars);
     x.push_str("  <LogCategories>\n");
     for c in CATEGORIES {
         x.push_str("    <Category");
@@ -159,6 +160,30 @@ fn emit_units(x: &mut String, vars: &[ScalarVariable]) {
     x.push_str("  </UnitDefinitions>\n");
 }
 
+fn emit_types(x: &mut String, vars: &[ScalarVariable]) {
+    let types = crate::description::enum_types(vars).expect("types are checked when the table is built");
+    if types.is_empty() {
+        return;
+    }
+    x.push_str("  <TypeDefinitions>\n");
+    for t in types {
+        x.push_str("    <SimpleType");
+        attr(x, "name", t.name);
+        x.push_str(">\n      <Enumeration>\n");
+        for i in &t.items {
+            x.push_str("        <Item");
+            attr(x, "name", i.name);
+            attr(x, "value", &i.value.to_string());
+            if !i.description.is_empty() {
+                attr(x, "description", i.description);
+            }
+            x.push_str("/>\n");
+        }
+        x.push_str("      </Enumeration>\n    </SimpleType>\n");
+    }
+    x.push_str("  </TypeDefinitions>\n");
+}
+
 fn emit_variable(x: &mut String, index: usize, v: &ScalarVariable) {
     let _ = write!(x, "    <!-- index {index} -->\n    <ScalarVariable");
     attr(x, "name", &v.name);
@@ -171,7 +196,15 @@ fn emit_variable(x: &mut String, index: usize, v: &ScalarVariable) {
     if let Some(i) = v.initial {
         attr(x, "initial", initial_name(i));
     }
-    let _ = write!(x, ">\n      <{}", type_name(v.var_type));
+    match &v.declared_type {
+        Some(t) => {
+            x.push_str(">\n      <Enumeration");
+            attr(x, "declaredType", t.name);
+        }
+        None => {
+            let _ = write!(x, ">\n      <{}", type_name(v.var_type));
+        }
+    }
     if let Some(u) = v.unit {
         attr(x, "unit", u);
     }

@@ -1,7 +1,7 @@
 //! What the plant FMU crates share on top of the FMI export layer (feature `fmu`).
 
 use crate::models::{Integration, Integrator};
-use modeldescription::Declarations;
+use modeldescription::{Declarations, EnumType};
 use teleop_core::codes::{CodeList, Coded};
 
 /// The most internal steps one `fmi2DoStep` of a plant FMU takes: 10 s at the default 1 ms
@@ -51,5 +51,6 @@ pub fn declare_integration<M: 'static>(
         .start(defaults.integrator.code())
         .min(f64::from(Integrator::min_code()))
         .max(f64::from(Integrator::max_code()))
+        .enumeration(EnumType::new(Integrator::TYPE_NAME, teleop_core::codes::items::<Integrator>()))
         .describe(&format!("how the internal steps integrate: {}", CodeList::<Integrator>::meanings()));
 }

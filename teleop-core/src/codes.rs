@@ -83,6 +83,18 @@ pub trait Coded: Copy + PartialEq + 'static {
     }
 }
 
+/// The rows of `T`'s table as `(code, name, meaning)`, in code order: the items of an FMU
+/// enumeration type named [`Coded::TYPE_NAME`].
+///
+/// ```
+/// use teleop_core::controller::Mode;
+/// let items: Vec<_> = teleop_core::codes::items::<Mode>().map(|(c, n, _)| (c, n)).collect();
+/// assert_eq!(items, [(0, "disabled"), (1, "enabled"), (2, "clutched")]);
+/// ```
+pub fn items<T: Coded>() -> impl Iterator<Item = (i32, &'static str, &'static str)> {
+    T::TABLE.iter().map(|c| (c.code, c.name, c.meaning))
+}
+
 /// A code that is not in its table.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct UnknownCode {

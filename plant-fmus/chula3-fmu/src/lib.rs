@@ -25,7 +25,7 @@
 #![cfg_attr(not(test), deny(clippy::disallowed_methods))]
 
 use modeldescription::codec::{Reader, Record, Writer};
-use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
+use modeldescription::{export_fmi2, Declarations, DefaultExperiment, EnumType, Experiment};
 use modeldescription::{Description, Model, ModelInfo, Setup, StepError, Value};
 use plant_fmus::dynamics::JointState;
 use plant_fmus::fmu::{check_plausible, declare_integration, internal_steps, MAX_INTERNAL_STEPS};
@@ -346,6 +346,10 @@ fn declare_object(t: &mut Declarations<Chula3Fmu>, k: usize) {
         .start(0)
         .min(0.0)
         .max(f64::from(Primitive::max_code()))
+        .enumeration(EnumType::new(
+            Primitive::TYPE_NAME,
+            std::iter::once((0, "none", "no object")).chain(teleop_core::codes::items::<Primitive>()),
+        ))
         .describe(&describe(&format!("0 none, {}", CodeList::<Primitive>::new())));
     let vectors = [
         VectorParam {

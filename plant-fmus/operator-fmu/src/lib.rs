@@ -29,7 +29,7 @@
 #![cfg_attr(not(test), deny(clippy::disallowed_methods))]
 
 use modeldescription::codec::{Reader, Record, Writer};
-use modeldescription::{export_fmi2, Declarations, DefaultExperiment, Experiment};
+use modeldescription::{export_fmi2, Declarations, DefaultExperiment, EnumType, Experiment};
 use modeldescription::{Model, ModelInfo, Setup, StepError};
 use plant_fmus::models::{defaults, HandWrench, Operator, OperatorData, StickState, Task};
 use teleop_core::codes::Coded;
@@ -249,6 +249,7 @@ impl Model for OperatorFmu {
             .start(d.task)
             .min(f64::from(Task::min_code()))
             .max(f64::from(Task::max_code()))
+            .enumeration(EnumType::new(Task::TYPE_NAME, teleop_core::codes::items::<Task>()))
             .describe(&teleop_core::codes::CodeList::<Task>::meanings().to_string());
         t.real("amplitude", |m| &mut m.amplitude)
             .parameter()
