@@ -49,6 +49,9 @@ pub struct System {
     pub components: Vec<ComponentSpec>,
     /// Scalar connections (arrays expanded).
     pub connections: Vec<Connection>,
+    /// The system's own outputs: component outputs an SSP exposes as output connectors of the
+    /// system, named as the variable (they drive no input).
+    pub outputs: Vec<End>,
     // An SSP's FMUs are extracted here and live as long as the system.
     _unpacked: Option<tempfile::TempDir>,
 }
@@ -63,6 +66,11 @@ struct JsonSystem {
     stop_time: f64,
     components: Vec<JsonComponent>,
     connections: Vec<JsonConnection>,
+    #[serde(default)]
+    outputs: Vec<(String, String)>,
+    /// Which scenarios an SSP carries as parameter sets (read by `cargo xtask dist`).
+    #[allow(dead_code)]
+    parameter_sets: Option<serde_json::Value>,
 }
 
 #[derive(Deserialize)]
@@ -120,12 +128,14 @@ impl System {
                 }
             }
         }
+        let outputs = s.outputs.into_iter().map(|(component, variable)| End { component, variable }).collect();
         let system = System {
             name: s.name,
             start_time: s.start_time,
             stop_time: s.stop_time,
             components,
             connections,
+            outputs,
             _unpacked: None,
         };
         system.check_names().map_err(|e| Error::file(path, e))?;
@@ -163,6 +173,7 @@ impl System {
         };
         let mut components = Vec::new();
         let mut connections = Vec::new();
+        let mut outputs = Vec::new();
         for n in sys.descendants().filter(|n| n.is_element()) {
             match n.tag_name().name() {
                 "Component" => {
@@ -172,7 +183,16 @@ impl System {
                     let start = n.attribute("startElement");
                     let end = n.attribute("endElement");
                     let (Some(start), Some(end)) = (start, end) else {
-                        return Err(bad("connections to the system's own connectors are not supported".into()));
+                        // A component's output exposed as the system's own output connector
+                        // of the same name drives nothing; a system input would.
+                        let exposed = attr(n, "endConnector")? == attr(n, "startConnector")?;
+                        if let (Some(start), None, true) = (start, end, exposed) {
+                            outputs.push(End { component: start.to_owned(), variable: attr(n, "startConnector")? });
+                            continue;
+                        }
+                        return Err(bad(
+                            "connections from the system's own connectors (system inputs) are not supported".into(),
+                        ));
                     };
                     connections.push(Connection {
                         from: End { component: start.to_owned(), variable: attr(n, "startConnector")? },
@@ -196,6 +216,7 @@ impl System {
             stop_time: time("stopTime", 1.0)?,
             components,
             connections,
+            outputs,
             _unpacked: None,
         };
         system.check_names().map_err(bad)?;
@@ -221,6 +242,15 @@ impl System {
                 return Err(format!("{}.{} is driven by two connections", c.to.component, c.to.variable));
             }
         }
+        let mut exposed = std::collections::HashSet::new();
+        for o in &self.outputs {
+            if !seen.contains(o.component.as_str()) {
+                return Err(format!("a system output names the unknown component `{}`", o.component));
+            }
+            if !exposed.insert(&o.variable) {
+                return Err(format!("two system outputs are called `{}`", o.variable));
+            }
+        }
         Ok(())
     }
 
@@ -232,6 +262,7 @@ impl System {
             stop_time: 1.0,
             components: vec![ComponentSpec { name: name.to_owned(), fmu: fmu.to_owned() }],
             connections: Vec::new(),
+            outputs: Vec::new(),
             _unpacked: None,
         }
     }

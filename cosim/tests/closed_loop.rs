@@ -231,6 +231,10 @@ fn the_ssp_package_wires_what_system_json_wires() {
     a.sort_by_key(key);
     b.sort_by_key(key);
     assert_eq!(a, b);
+    // The system's own outputs, the controller's errors and status, drive nothing.
+    assert_eq!(from_ssp.outputs, from_json.outputs);
+    let exposed: Vec<_> = from_ssp.outputs.iter().map(|o| o.variable.as_str()).collect();
+    assert_eq!(exposed, ["err.pos", "err.rot", "status", "wall.penetration"]);
     // And it runs: the same trace as from system.json.
     let s = Scenario::load(&root().join("cosim/data/scenarios/boundary_cylinder.json")).unwrap();
     let mut grid = s.grid;

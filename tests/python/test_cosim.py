@@ -117,7 +117,8 @@ def test_the_ssp_validates_against_the_ssp_1_0_schema_and_names_every_connection
     system = json.loads((ROOT / "cosim" / "data" / "system.json").read_text())
     names = sorted(e.name for e in ssd.system.elements)
     assert names == sorted(c["name"] for c in system["components"])
-    expected = sum(c.get("size", 1) for c in system["connections"])
+    # Every scalar connection, and one from each of the controller's outputs the system exposes.
+    expected = sum(c.get("size", 1) for c in system["connections"]) + len(system["outputs"])
     assert len(ssd.system.connections) == expected
     ends = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
     assert ("operator", "deadman", "controller", "enable") in ends

@@ -1,7 +1,10 @@
 //! `dist/<system>.ssp`: the closed loop as an SSP 1.0 package — `SystemStructure.ssd` with the
-//! components, their connectors and the connections of `cosim/data/system.json`, and the FMUs
-//! under `resources/`. Every wired name is checked against the FMU's own modelDescription.xml
-//! (it must exist, with the right causality at each end and the same type at both).
+//! components, their connectors and the connections of `cosim/data/system.json`, the system's
+//! own output connectors (its `outputs`), the FMUs under `resources/`, and one parameter set
+//! `resources/<scenario>.ssv` (SSP 1.0 SSV) per scenario of its `parameter_sets` list, the
+//! `default` one bound in the SSD. Every wired name and every parameter is checked against the
+//! FMU's own modelDescription.xml (it must exist, with the right causality at each end and the
+//! same type at both; a parameter is a parameter of the component).
 
 use std::collections::BTreeMap;
 use std::io::Read;
@@ -57,6 +60,22 @@ pub struct System {
     pub components: Vec<Component>,
     /// The connections as the file gives them.
     pub wires: Vec<Wire>,
+    /// (component, variable) of each output the system exposes as its own connector.
+    pub outputs: Vec<(String, String)>,
+    /// The scenario files whose parameters become parameter sets, and the bound one's name.
+    parameter_sets: Option<(Vec<PathBuf>, String)>,
+}
+
+/// The scenario files of a list file (`{"scenarios": [path, ...]}`, paths relative to it).
+fn scenario_list(path: &Path) -> Result<Vec<PathBuf>, String> {
+    let raw = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let v: Value = serde_json::from_str(&raw).map_err(|e| format!("{}: {e}", path.display()))?;
+    let what = path.display().to_string();
+    let list = field(&v, "scenarios", &what)?.as_array().ok_or(format!("{what}: `scenarios` must be a list"))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    list.iter()
+        .map(|s| s.as_str().map(|s| base.join(s)).ok_or(format!("{what}: `scenarios` must hold paths")))
+        .collect()
 }
 
 fn field<'a>(v: &'a Value, key: &str, what: &str) -> Result<&'a Value, String> {
@@ -90,12 +109,29 @@ impl System {
             let (from, to) = (end(c, "from", &what)?, end(c, "to", &what)?);
             wires.push(Wire { from, to, size: c.get("size").and_then(Value::as_u64) });
         }
+        let mut outputs = Vec::new();
+        for o in v.get("outputs").and_then(Value::as_array).into_iter().flatten() {
+            match o.as_array().map(Vec::as_slice) {
+                Some([Value::String(c), Value::String(n)]) => outputs.push((c.clone(), n.clone())),
+                _ => return Err(format!("{what}: each of `outputs` must be [component, variable]")),
+            }
+        }
+        let parameter_sets = match v.get("parameter_sets") {
+            None => None,
+            Some(p) => {
+                let base = path.parent().unwrap_or(Path::new("."));
+                let list = scenario_list(&base.join(text(p, "scenarios", &what)?))?;
+                Some((list, text(p, "default", &what)?))
+            }
+        };
         Ok(System {
             name: text(&v, "name", &what)?,
             start_time: num("start_time")?,
             stop_time: num("stop_time")?,
             components,
             wires,
+            outputs,
+            parameter_sets,
         })
     }
 
@@ -150,12 +186,75 @@ fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-/// The SSD text, after checking every link against the FMUs in `dir`.
-pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
+/// The variables of every component's FMU in `dir`, by component name.
+fn component_variables(system: &System, dir: &Path) -> Result<BTreeMap<String, BTreeMap<String, Var>>, String> {
     let mut vars = BTreeMap::new();
     for c in &system.components {
         vars.insert(c.name.clone(), variables(&dir.join(&c.fmu))?);
     }
+    Ok(vars)
+}
+
+/// A parameter set: its file name under `resources/` and its SSV text.
+pub struct ParameterSet {
+    /// The scenario's name (the file is `<name>.ssv`).
+    pub name: String,
+    /// The SSV document.
+    pub text: String,
+}
+
+/// The SSV of one scenario: every setting of it (includes and arrays expanded, as the runner
+/// reads it) as `component.variable`, typed as the FMU declares the variable (an enumeration
+/// as its Integer value, which importers set with `fmi2SetInteger`).
+fn parameter_set(path: &Path, vars: &BTreeMap<String, BTreeMap<String, Var>>) -> Result<ParameterSet, String> {
+    use cosim::Value as V;
+    let s = cosim::Scenario::load(path).map_err(|e| e.to_string())?;
+    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    x += &format!(
+        "<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
+         version=\"1.0\" name=\"{}\">\n  <ssv:Parameters>\n",
+        escape(&s.name)
+    );
+    for set in &s.settings {
+        let what = format!("{}: {}.{}", path.display(), set.component, set.variable);
+        let var = vars
+            .get(&set.component)
+            .and_then(|t| t.get(&set.variable))
+            .ok_or_else(|| format!("{what}: the system has no such variable"))?;
+        if var.causality != "parameter" {
+            return Err(format!("{what} is {}, not a parameter", var.causality));
+        }
+        let (ty, value) = match (var.ty.as_str(), set.value) {
+            ("Real", V::Real(r)) => ("Real", format!("{r:?}")),
+            ("Real", V::Integer(i)) => ("Real", format!("{:?}", f64::from(i))),
+            ("Integer" | "Enumeration", V::Integer(i)) => ("Integer", i.to_string()),
+            ("Boolean", V::Boolean(b)) => ("Boolean", b.to_string()),
+            (ty, v) => return Err(format!("{what}: {v:?} is not a value of a {ty}")),
+        };
+        x += &format!(
+            "    <ssv:Parameter name=\"{}.{}\"><ssv:{ty} value=\"{value}\"/></ssv:Parameter>\n",
+            escape(&set.component),
+            escape(&set.variable)
+        );
+    }
+    x += "  </ssv:Parameters>\n</ssv:ParameterSet>\n";
+    Ok(ParameterSet { name: s.name, text: x })
+}
+
+/// The parameter sets of the system's scenario list (none without one).
+pub fn parameter_sets(system: &System, dir: &Path) -> Result<Vec<ParameterSet>, String> {
+    let Some((list, default)) = &system.parameter_sets else { return Ok(Vec::new()) };
+    let vars = component_variables(system, dir)?;
+    let sets = list.iter().map(|p| parameter_set(p, &vars)).collect::<Result<Vec<_>, _>>()?;
+    if !sets.iter().any(|s| &s.name == default) {
+        return Err(format!("the default parameter set `{default}` is not one of the scenarios listed"));
+    }
+    Ok(sets)
+}
+
+/// The SSD text, after checking every link against the FMUs in `dir`.
+pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
+    let vars = component_variables(system, dir)?;
     // connectors[component] = {variable: (kind, type)}
     let mut connectors: BTreeMap<&str, BTreeMap<&str, (&str, String)>> = BTreeMap::new();
     let links = system.links();
@@ -164,13 +263,43 @@ pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
         connectors.entry(&l.from.0).or_default().insert(&l.from.1, ("output", from.ty.clone()));
         connectors.entry(&l.to.0).or_default().insert(&l.to.1, ("input", from.ty.clone()));
     }
+    // The system's own outputs, each the output of a component of the same name.
+    let mut outputs = Vec::new();
+    for (c, n) in &system.outputs {
+        let var = vars
+            .get(c)
+            .and_then(|t| t.get(n))
+            .ok_or_else(|| format!("system output: component `{c}` has no variable `{n}`"))?;
+        if var.causality != "output" {
+            return Err(format!("system output {c}.{n} is {}, not an output", var.causality));
+        }
+        if outputs.iter().any(|(_, o, _): &(&str, &str, String)| o == n) {
+            return Err(format!("two system outputs are called `{n}`"));
+        }
+        connectors.entry(c).or_default().insert(n, ("output", var.ty.clone()));
+        outputs.push((c.as_str(), n.as_str(), var.ty.clone()));
+    }
     let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     x += &format!(
         "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
          xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" version=\"1.0\" name=\"{}\">\n",
         escape(&system.name)
     );
-    x += &format!("  <ssd:System name=\"{}\">\n    <ssd:Elements>\n", escape(&system.name));
+    x += &format!("  <ssd:System name=\"{}\">\n", escape(&system.name));
+    if !outputs.is_empty() {
+        x += "    <ssd:Connectors>\n";
+        for (_, n, ty) in &outputs {
+            x += &format!("      <ssd:Connector name=\"{}\" kind=\"output\"><ssc:{ty}/></ssd:Connector>\n", escape(n));
+        }
+        x += "    </ssd:Connectors>\n";
+    }
+    if let Some((_, default)) = &system.parameter_sets {
+        x += &format!(
+            "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding source=\"resources/{}.ssv\"/>\n    </ssd:ParameterBindings>\n",
+            escape(default)
+        );
+    }
+    x += "    <ssd:Elements>\n";
     for c in &system.components {
         x += &format!(
             "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}\">\n",
@@ -196,6 +325,14 @@ pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
             escape(&l.to.1)
         );
     }
+    for (c, n, _) in &outputs {
+        x += &format!(
+            "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" endConnector=\"{}\"/>\n",
+            escape(c),
+            escape(n),
+            escape(n)
+        );
+    }
     x += "    </ssd:Connections>\n  </ssd:System>\n";
     x += &format!(
         "  <ssd:DefaultExperiment startTime=\"{}\" stopTime=\"{}\"/>\n</ssd:SystemStructureDescription>\n",
@@ -208,6 +345,9 @@ pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
 pub fn write(system: &System, dir: &Path) -> Result<PathBuf, String> {
     let text = ssd(system, dir)?;
     let mut entries = vec![("SystemStructure.ssd".to_owned(), text.into_bytes())];
+    for set in parameter_sets(system, dir)? {
+        entries.push((format!("resources/{}.ssv", set.name), set.text.into_bytes()));
+    }
     for c in &system.components {
         let path = dir.join(&c.fmu);
         let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
