@@ -12,10 +12,14 @@ use crate::library::Documents;
 pub type Entry = (String, Vec<u8>);
 
 /// The entries of an FMU, in archive order: the XML, the `binaries` (each already named by
-/// its platform, see [`crate::platform::Platform::entry`]), the documentation, the resources.
+/// its platform, see [`crate::platform::Platform::entry`]), the icon, the documentation, the
+/// resources.
 pub fn entries(docs: &Documents, binaries: &[Entry], resources: &[(String, PathBuf)]) -> Result<Vec<Entry>, String> {
     let mut out = vec![("modelDescription.xml".to_owned(), docs.xml.clone().into_bytes())];
     out.extend(binaries.iter().cloned());
+    if !docs.icon.is_empty() {
+        out.push(("model.png".to_owned(), docs.icon.clone()));
+    }
     out.push(("documentation/index.html".to_owned(), docs.html.clone().into_bytes()));
     for (name, path) in resources {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -61,6 +65,7 @@ mod tests {
             html: "<html/>".into(),
             guid: "{g}".into(),
             interface: String::new(),
+            icon: b"\x89PNG icon".to_vec(),
         }
     }
 
@@ -83,7 +88,7 @@ mod tests {
         assert_eq!(bytes, std::fs::read(&b).unwrap());
 
         let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
-        assert_eq!(zip.len(), 5);
+        assert_eq!(zip.len(), 6);
         let mut found = Vec::new();
         for i in 0..zip.len() {
             let mut f = zip.by_index(i).unwrap();
@@ -99,6 +104,7 @@ mod tests {
                 ("modelDescription.xml".to_owned(), b"<x guid=\"{g}\"/>".to_vec()),
                 ("binaries/linux64/m.so".to_owned(), b"\x7fELF binary".to_vec()),
                 ("binaries/win64/m.dll".to_owned(), b"MZ binary".to_vec()),
+                ("model.png".to_owned(), b"\x89PNG icon".to_vec()),
                 ("documentation/index.html".to_owned(), b"<html/>".to_vec()),
                 ("resources/data/table.json".to_owned(), b"{\"a\": 1}".to_vec()),
             ]

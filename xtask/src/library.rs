@@ -58,6 +58,8 @@ pub struct Documents {
     pub guid: String,
     /// The model's section of `docs/interface.md` (Markdown).
     pub interface: String,
+    /// `model.png`, the icon (none when empty).
+    pub icon: Vec<u8>,
 }
 
 fn document(f: ExportDocument, what: u32) -> Result<String, String> {
@@ -102,5 +104,5 @@ pub fn documents(so: &Path, model_identifier: &str) -> Result<Documents, String>
         ));
     }
     let guid = attribute(&xml, "guid").ok_or("the XML has no guid")?;
-    Ok(Documents { xml, html, guid, interface })
+    Ok(Documents { xml, html, guid, interface, icon: Vec::new() })
 }

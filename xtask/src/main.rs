@@ -16,6 +16,7 @@
 
 mod archive;
 mod discover;
+mod fmudoc;
 mod interface;
 mod library;
 mod platform;
@@ -89,9 +90,11 @@ fn dist(examples: bool) -> Result<(), String> {
         }
         build(&of_platform, p)?;
     }
+    let system_file = ws.root.join(SYSTEM_FILE);
+    let system = if system_file.exists() { Some(ssp::System::load(&system_file)?) } else { None };
     for t in &targets {
         let so = t.library_path(&ws.target_dir);
-        let docs = library::documents(&so, &t.model_identifier)?;
+        let mut docs = library::documents(&so, &t.model_identifier)?;
         let out_dir = match t.kind {
             Kind::Lib => ws.root.join("dist"),
             Kind::Example => ws.target_dir.join("test-fmus"),
@@ -105,6 +108,8 @@ fn dist(examples: bool) -> Result<(), String> {
         std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
         let fmu = out_dir.join(format!("{}.fmu", t.model_identifier));
         let resources = t.resource_files()?;
+        docs.html = fmudoc::page(&docs.html, &docs.xml, &t.model_identifier, system.as_ref(), &resources)?;
+        docs.icon = fmudoc::icon(&t.model_identifier);
         archive::write_fmu(&fmu, &docs, &binaries, &resources)?;
         let platforms: Vec<&str> = platform::of(t.kind).iter().map(|p| p.fmi).collect();
         println!(

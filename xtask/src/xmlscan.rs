@@ -53,6 +53,11 @@ pub fn variables(xml: &str, what: &str) -> Result<BTreeMap<String, Var>, String>
     Ok(out)
 }
 
+/// The names of the scalar variables of `xml`, in `ModelVariables` order.
+pub fn names_in_order(xml: &str) -> Vec<String> {
+    xml.split("<ScalarVariable ").skip(1).filter_map(|chunk| attribute(chunk, "name")).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
