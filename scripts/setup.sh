@@ -39,3 +39,21 @@ if [ -f tests/requirements.txt ]; then
     echo "$want" >"$stamp"
   fi
 fi
+
+# The linux64 FMU binaries are linked against glibc 2.17, so that they load on CentOS/RHEL 7
+# and every distribution since (`cargo xtask dist`): cargo-zigbuild, and zig from the ziglang
+# wheel in a tool folder (pip --target, outside the venv), both pinned; zig goes on the PATH
+# beside cargo.
+zig_version=0.14.1
+zigbuild_version=0.25.0
+tools="${TELEOP_TOOLS:-$HOME/.cache/teleop-tools}"
+zig_dir="$tools/ziglang-$zig_version"
+cargo_bin="${CARGO_HOME:-$HOME/.cargo}/bin"
+if [ "$("$zig_dir/ziglang/zig" version 2>/dev/null)" != "$zig_version" ]; then
+  .venv/bin/pip install -q --disable-pip-version-check --target "$zig_dir" "ziglang==$zig_version"
+fi
+mkdir -p "$cargo_bin"
+ln -sfn "$zig_dir/ziglang/zig" "$cargo_bin/zig"
+if [ "$(cargo-zigbuild --version 2>/dev/null)" != "cargo-zigbuild $zigbuild_version" ]; then
+  cargo install -q --locked cargo-zigbuild --version "$zigbuild_version"
+fi

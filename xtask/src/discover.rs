@@ -216,7 +216,10 @@ mod tests {
         assert!(missing.resource_files().unwrap_err().contains("does not exist"));
         let twice = target(&dir, Some(vec!["data/arm.json".into(), "data/../data/arm.json".into()]));
         assert!(twice.resource_files().unwrap_err().contains("would both be resources/arm.json"));
-        assert_eq!(target(&dir, None).library_path(Path::new("/t")), PathBuf::from("/t/release/libmy_fmu.so"));
+        assert_eq!(
+            target(&dir, None).library_path(Path::new("/t")),
+            PathBuf::from("/t/x86_64-unknown-linux-gnu/release/libmy_fmu.so")
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

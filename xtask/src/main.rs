@@ -135,6 +135,9 @@ fn libraries(ws: &discover::Workspace) -> Vec<FmuTarget> {
 fn docs(check: bool) -> Result<bool, String> {
     let ws = discover::workspace(&mut cargo())?;
     let libs = libraries(&ws);
+    if let Some(missing) = platform::LINUX64.missing_toolchain() {
+        return Err(format!("cannot build the {} binaries: {missing}", platform::LINUX64.fmi));
+    }
     build(&libs, platform::LINUX64)?;
     let mut files =
         vec![(interface::OUTPUT.to_owned(), interface::generate(&ws.root, &interface::load(&libs, &ws.target_dir)?)?)];
@@ -203,10 +206,10 @@ fn write_system(root: &std::path::Path) -> Result<(), String> {
 fn build(targets: &[FmuTarget], platform: platform::Platform) -> Result<(), String> {
     for t in targets {
         let mut cmd = cargo();
-        cmd.args(["build", "--release", "-p", &t.package]);
-        if let Some(triple) = platform.triple {
-            cmd.args(["--target", triple]);
-        }
+        match platform.cargo_target() {
+            Some((subcommand, target)) => cmd.args([subcommand, "--release", "-p", &t.package, "--target", &target]),
+            None => cmd.args(["build", "--release", "-p", &t.package]),
+        };
         match t.kind {
             Kind::Lib => cmd.arg("--lib"),
             Kind::Example => cmd.args(["--example", &t.target_name]),

@@ -18,12 +18,26 @@ pub struct Platform {
     pub extension: &'static str,
     /// The binutils `objcopy` that reads its binaries (splits off the debug information).
     pub objcopy: &'static str,
+    /// The oldest glibc the binaries must load with: built by `cargo zigbuild` for
+    /// `<triple>.<glibc>` (zig links against that glibc's symbol versions); `None`: plain cargo.
+    pub glibc: Option<&'static str>,
 }
 
-/// Linux x86_64, the host: it also answers for the XML (the binaries of one build describe
-/// themselves alike).
-pub const LINUX64: Platform =
-    Platform { fmi: "linux64", triple: None, prefix: "lib", extension: "so", objcopy: "objcopy" };
+/// The oldest glibc the linux64 binaries load with: 2.17, the oldest Rust's std supports
+/// (CentOS / RHEL 7 and every distribution since).
+pub const OLDEST_GLIBC: &str = "2.17";
+
+/// Linux x86_64, built for the oldest glibc with cargo-zigbuild (`scripts/setup.sh` installs
+/// it and zig): it also answers for the XML (the binaries of one build describe themselves
+/// alike), loaded on the host.
+pub const LINUX64: Platform = Platform {
+    fmi: "linux64",
+    triple: Some("x86_64-unknown-linux-gnu"),
+    prefix: "lib",
+    extension: "so",
+    objcopy: "objcopy",
+    glibc: Some(OLDEST_GLIBC),
+};
 
 /// Windows x86_64, cross-built with MinGW-w64 (`x86_64-w64-mingw32-gcc` links it); the DLL
 /// imports only system DLLs.
@@ -33,6 +47,7 @@ pub const WIN64: Platform = Platform {
     prefix: "",
     extension: "dll",
     objcopy: "x86_64-w64-mingw32-objcopy",
+    glibc: None,
 };
 
 /// Every platform a library FMU of `dist/` carries, in archive order.
@@ -93,10 +108,32 @@ impl Platform {
         Ok(bytes)
     }
 
+    /// `cargo build`'s subcommand and `--target` for this platform: `zigbuild` and
+    /// `<triple>.<glibc>` where a glibc is pinned.
+    pub fn cargo_target(&self) -> Option<(&'static str, String)> {
+        let triple = self.triple?;
+        Some(match self.glibc {
+            Some(glibc) => ("zigbuild", format!("{triple}.{glibc}")),
+            None => ("build", triple.to_owned()),
+        })
+    }
+
     /// What is missing to cross-build for this platform, said with how to get it; `None`
     /// when nothing is.
     pub fn missing_toolchain(&self) -> Option<String> {
         let triple = self.triple?;
+        if self.glibc.is_some() {
+            let runs = |cmd: &str, args: &[&str]| {
+                std::process::Command::new(cmd).args(args).output().is_ok_and(|o| o.status.success())
+            };
+            if !runs("cargo-zigbuild", &["--version"]) {
+                return Some("cargo-zigbuild is missing (scripts/setup.sh installs the pinned version)".into());
+            }
+            if !runs("zig", &["version"]) && !runs("python3", &["-m", "ziglang", "version"]) {
+                return Some("zig is missing (scripts/setup.sh installs the pinned ziglang)".into());
+            }
+            return None;
+        }
         let installed = std::process::Command::new("rustup")
             .args(["target", "list", "--installed"])
             .output()
@@ -132,7 +169,12 @@ mod tests {
     fn the_libraries_are_where_cargo_puts_them_and_named_as_fmi_wants() {
         let t = target(Kind::Lib);
         let dir = Path::new("/w/target");
-        assert_eq!(LINUX64.library_path(&t, dir), Path::new("/w/target/release/libteleop_controller.so"));
+        assert_eq!(
+            LINUX64.library_path(&t, dir),
+            Path::new("/w/target/x86_64-unknown-linux-gnu/release/libteleop_controller.so")
+        );
+        assert_eq!(LINUX64.cargo_target(), Some(("zigbuild", "x86_64-unknown-linux-gnu.2.17".to_owned())));
+        assert_eq!(WIN64.cargo_target(), Some(("build", "x86_64-pc-windows-gnu".to_owned())));
         assert_eq!(
             WIN64.library_path(&t, dir),
             Path::new("/w/target/x86_64-pc-windows-gnu/release/teleop_controller.dll")
@@ -142,7 +184,7 @@ mod tests {
         assert_eq!(of(Kind::Example), &[LINUX64]);
         assert_eq!(
             LINUX64.library_path(&target(Kind::Example), dir),
-            Path::new("/w/target/release/examples/libteleop_controller.so")
+            Path::new("/w/target/x86_64-unknown-linux-gnu/release/examples/libteleop_controller.so")
         );
     }
 }
