@@ -518,3 +518,66 @@ fn arrays_may_give_one_unit_per_element() {
         assert!(e.contains("unit"), "{e}");
     }
 }
+
+#[test]
+fn enumerations_are_type_definitions_and_their_variables_declare_them() {
+    use modeldescription::EnumType;
+    let light = || EnumType::new("Light", [(0, "off", "dark"), (1, "on", "lit"), (3, "blink", "on & off")]);
+    let d = build(|t| {
+        t.integer("i", |m| &mut m.i).parameter().start(1).min(0.0).max(3.0).enumeration(light());
+        t.real("r", |m| &mut m.r).parameter().start(0.5);
+    })
+    .unwrap();
+    let elements = parse(d.xml());
+    let top: Vec<_> = elements.iter().filter(|(p, _)| p.matches('/').count() == 1).map(|(p, _)| p.as_str()).collect();
+    assert_eq!(
+        top[..3],
+        [
+            "fmiModelDescription/CoSimulation",
+            "fmiModelDescription/TypeDefinitions",
+            "fmiModelDescription/LogCategories"
+        ]
+    );
+    let simple: Vec<_> = elements.iter().filter(|(p, _)| p.ends_with("TypeDefinitions/SimpleType")).collect();
+    assert_eq!(simple.len(), 1);
+    assert_eq!(get(&simple[0].1, "name"), Some("Light"));
+    let items: Vec<_> = elements
+        .iter()
+        .filter(|(p, _)| p.ends_with("SimpleType/Enumeration/Item"))
+        .map(|(_, a)| (get(a, "name").unwrap(), get(a, "value").unwrap(), get(a, "description").unwrap()))
+        .collect();
+    assert_eq!(items, [("off", "0", "dark"), ("on", "1", "lit"), ("blink", "3", "on & off")]);
+    let e = &elements.iter().find(|(p, _)| p.ends_with("ScalarVariable/Enumeration")).unwrap().1;
+    assert_eq!(get(e, "declaredType"), Some("Light"));
+    assert_eq!((get(e, "start"), get(e, "min"), get(e, "max")), (Some("1"), Some("0"), Some("3")));
+    assert!(!elements.iter().any(|(p, _)| p.ends_with("ScalarVariable/Integer")), "declared once, as Enumeration");
+    // Still an Integer for the C API and the checks.
+    assert_eq!(d.variables[0].var_type, modeldescription::VarType::Integer);
+
+    // A start value or bound that is no item, an enumeration of a Real, two types of one name.
+    let e = build(|t| {
+        t.integer("i", |m| &mut m.i).parameter().start(2).enumeration(light());
+    })
+    .err()
+    .expect("refused");
+    assert!(e.contains("is not an item of enumeration type Light"), "{e}");
+    let e = build(|t| {
+        t.real("r", |m| &mut m.r).parameter().start(0.0).enumeration(light());
+    })
+    .err()
+    .expect("refused");
+    assert!(e.contains("cannot be of enumeration type Light"), "{e}");
+    let e = build(|t| {
+        t.integer("i", |m| &mut m.i).parameter().start(1).enumeration(light());
+        t.integer_with("j", |m| &mut m.i).parameter().start(1).enumeration(EnumType::new("Light", [(1, "on", "")]));
+    })
+    .err()
+    .expect("refused");
+    assert!(e.contains("two enumeration types are called Light"), "{e}");
+    let e = build(|t| {
+        t.integer("i", |m| &mut m.i).parameter().start(1).enumeration(EnumType::new("L", [(1, "a", ""), (1, "b", "")]));
+    })
+    .err()
+    .expect("refused");
+    assert!(e.contains("is not unique"), "{e}");
+}
