@@ -162,3 +162,36 @@ fn an_optional_object_a_drive_lacks_is_skipped_and_counted() {
         }
     }
 }
+
+#[test]
+fn a_drive_told_the_cycle_period_takes_a_skipped_sync_for_a_lost_master() {
+    // What the drives would do to a master that wrote 0x1006 = its cycle (as CANopenNode
+    // does with it): one overrun of 1.5 periods and the drive is pre-operational.
+    use rt_target::canopen::sdo::SdoRequest;
+    let (mut rig, mut watch) = booted();
+    run(&mut rig, &mut watch, 20, 0.0);
+    let period = rig.cycle_us as u32;
+    let set = SdoRequest::Download { index: 0x1006, sub: 0, value: period, len: 4 }.frame(1);
+    let mut test_ep = rig.buses[0].bus.endpoint();
+    test_ep.send(&set).unwrap();
+    run(&mut rig, &mut watch, 20, 0.0);
+    let d = &rig.buses[0].rack.drives()[0];
+    assert_eq!(d.dictionary().cycle_period_us, period);
+    assert_eq!((d.state(), d.nmt_state()), (DriveState::OperationEnabled, NmtState::Operational), "SYNCs on time");
+    // Two cycles without SYNC.
+    let skipped = rig.now_us;
+    let b = &mut rig.buses[0];
+    for t in [skipped, skipped + 1000, skipped + 2000] {
+        b.rack.poll(&mut b.rack_ep, t);
+    }
+    let d = &rig.buses[0].rack.drives()[0];
+    assert_eq!(d.nmt_state(), NmtState::PreOperational, "SYNC timeout");
+    assert_ne!(d.state(), DriveState::OperationEnabled);
+    let mut sync_timeout = false;
+    while let Ok(Some(f)) = watch.recv() {
+        sync_timeout |= f.id() == 0x81 && f.data()[..2] == [0x00, 0x81];
+    }
+    assert!(sync_timeout, "EMCY 0x8100 from node 1");
+    // The other drives, not told the period, are unmoved.
+    assert!(rig.buses[0].rack.drives()[1..].iter().all(|d| d.nmt_state() == NmtState::Operational));
+}
