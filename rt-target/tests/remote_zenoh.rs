@@ -196,6 +196,24 @@ fn only_the_operator_reaches_the_commands_and_a_gain_takes_effect_without_a_jump
     drop(pose);
     drop(state);
 
+    // A whole fixture set, from the file a user edits: accepted with the count now in force;
+    // the same set moved beyond the slave's reach: refused, the set in force unchanged.
+    let walls = concat!(env!("CARGO_MANIFEST_DIR"), "/../teleop-core/data/walls/paper_cylinder.json");
+    let (out, reply) = client(&rig, &operator, &["fixtures", walls]);
+    assert_eq!(out.status.code(), Some(0), "{reply}\n{}", String::from_utf8_lossy(&out.stderr));
+    let count = reply["value"]["count"].as_u64().expect("the fixtures in force");
+    let written: Value = serde_json::from_str(&std::fs::read_to_string(walls).unwrap()).unwrap();
+    assert_eq!(count as usize, written["walls"].as_array().unwrap().len(), "{reply}");
+    let mut far = written.clone();
+    far["walls"][0]["center"] = serde_json::json!([5.0, 0.0, 0.16]);
+    let far_file = rig.dir.join("far.json");
+    std::fs::write(&far_file, far.to_string()).unwrap();
+    let (out, reply) = client(&rig, &operator, &["fixtures", far_file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{reply}");
+    assert!(reply["why"].as_str().unwrap_or("").contains("beyond its reach"), "{reply}");
+    let (_, reply) = client(&rig, &operator, &["fixtures", walls]);
+    assert_eq!(reply["old"]["count"].as_u64(), Some(count), "the refused set changed nothing: {reply}");
+
     // Out of range and malformed: refused with a reason, nothing changed.
     for (args, why) in [
         (&["set", "Gp", "1000"][..], "outside its range"),
