@@ -63,7 +63,7 @@ state enabled -> fault' \
   fi
 fi
 
-check bus-load-refused 2 '^\s*\[OVER\] bus `master-a` at 1000 kbit/s: 90\.0 %
+check bus-load-refused 2 '^\s*\[OVER\] bus `master-a` at 1000 kbit/s: 90\.7 %
 refused: bus load above the 70 % limit' \
   teleop-rt --bus data/bus-overload.json --duration 1 || true
 
