@@ -138,13 +138,7 @@ fn wiring(system: &System, fmus: &BTreeMap<&str, &Fmu>) -> Result<String, String
         md += "\nThe system's own outputs (output connectors of `teleop.ssp`'s system, named as the variables):\n\n";
         md += "| system output | from | type | unit |\n|---|---|---|---|\n";
         for (c, n) in &system.outputs {
-            let v = vars
-                .get(c)
-                .and_then(|t| t.get(n))
-                .ok_or_else(|| format!("system output: component `{c}` has no variable `{n}`"))?;
-            if v.causality != "output" {
-                return Err(format!("system output {c}.{n} is {}, not an output", v.causality));
-            }
+            let v = crate::ssp::system_output(&vars, c, n)?;
             md += &format!("| `{n}` | `{c}.{n}` | {} | {} |\n", v.ty, v.unit.clone().unwrap_or_default());
         }
     }

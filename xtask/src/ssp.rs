@@ -158,6 +158,22 @@ fn variables(fmu: &Path) -> Result<BTreeMap<String, Var>, String> {
     xmlscan::variables(&xml, &fmu.display().to_string())
 }
 
+/// The variable behind the system output `n` of component `c`: an output of that component.
+pub fn system_output<'a>(
+    vars: &'a BTreeMap<String, BTreeMap<String, Var>>,
+    c: &str,
+    n: &str,
+) -> Result<&'a Var, String> {
+    let var = vars
+        .get(c)
+        .and_then(|t| t.get(n))
+        .ok_or_else(|| format!("system output: component `{c}` has no variable `{n}`"))?;
+    if var.causality != "output" {
+        return Err(format!("system output {c}.{n} is {}, not an output", var.causality));
+    }
+    Ok(var)
+}
+
 /// Checks one scalar connection against the components' variables: both ends exist, an output
 /// drives an input, of the same type. Returns the two ends' variables.
 pub fn check_link<'a>(
@@ -266,13 +282,7 @@ pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
     // The system's own outputs, each the output of a component of the same name.
     let mut outputs = Vec::new();
     for (c, n) in &system.outputs {
-        let var = vars
-            .get(c)
-            .and_then(|t| t.get(n))
-            .ok_or_else(|| format!("system output: component `{c}` has no variable `{n}`"))?;
-        if var.causality != "output" {
-            return Err(format!("system output {c}.{n} is {}, not an output", var.causality));
-        }
+        let var = system_output(&vars, c, n)?;
         if outputs.iter().any(|(_, o, _): &(&str, &str, String)| o == n) {
             return Err(format!("two system outputs are called `{n}`"));
         }

@@ -31,8 +31,11 @@ impl CanBus for Wire {
             self.refuse -= 1;
             return Err(BusError::TxFull);
         }
-        let master = desc().master.node_id;
-        if f.id() == u32::from(crate::canopen::cob::HEARTBEAT + u16::from(master)) {
+        // The shipped description's master heartbeat COB-ID, parsed once.
+        static MASTER_HEARTBEAT: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
+        let id = *MASTER_HEARTBEAT
+            .get_or_init(|| u32::from(crate::canopen::cob::HEARTBEAT + u16::from(desc().master.node_id)));
+        if f.id() == id {
             self.heartbeats.push(*f);
         } else {
             self.sent.push(*f);
