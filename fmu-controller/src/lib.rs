@@ -133,7 +133,10 @@ impl Model for TeleopController {
     };
 
     fn declare(t: &mut Declarations<Self>) {
-        t.real("time", |m| &mut m.time).independent().unit("s").describe("simulation time");
+        t.real("time", |m| &mut m.time)
+            .clock()
+            .unit("s")
+            .describe("simulation time, kept by the FMU (a local: no independent variable)");
         t.real_array("master.q", |m| &mut m.master_q)
             .input()
             .unit_each(&JOINT_UNITS)

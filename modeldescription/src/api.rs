@@ -139,7 +139,7 @@ pub unsafe fn instantiate<M: Model>(
             Ok(g) => g,
             Err(e) => return fail(e),
         };
-        if given != desc.guid() {
+        if !desc.accepts_guid(given) {
             return fail(format!(
                 "fmuGUID {given} does not match this binary's {}: modelDescription.xml and the binary come from different builds",
                 desc.guid()
@@ -518,6 +518,8 @@ pub const DOC_HTML: u32 = 1;
 /// The model's section of the interface contract, Markdown (`cargo xtask docs` assembles
 /// `docs/interface.md` from these).
 pub const DOC_INTERFACE: u32 = 2;
+/// `modelDescription.xml` with coded variables as plain Integers (see [`crate::Codes`]).
+pub const DOC_MODEL_DESCRIPTION_INTEGER_CODES: u32 = 3;
 
 /// Renders a document of the model (for the packager): writes it to `buf` if `cap` is large
 /// enough and always stores its length in `*len`. Returns 0 on success, 1 if the table is
@@ -525,6 +527,9 @@ pub const DOC_INTERFACE: u32 = 2;
 pub unsafe fn export_document<M: Model>(what: u32, buf: *mut u8, cap: usize, len: *mut usize) -> i32 {
     let r = catch_unwind(|| match Description::<M>::of_model() {
         Ok(d) if what == DOC_MODEL_DESCRIPTION => Some((0, d.xml().to_owned())),
+        Ok(d) if what == DOC_MODEL_DESCRIPTION_INTEGER_CODES => {
+            Some((0, d.rendered(crate::Codes::Integers).1.to_owned()))
+        }
         Ok(d) if what == DOC_HTML => Some((0, docs::html(&d))),
         Ok(d) if what == DOC_INTERFACE => Some((0, crate::markdown::interface_section(&d))),
         Ok(_) => None,

@@ -39,6 +39,8 @@ pub struct ScalarVariable {
     pub dependencies: Option<Vec<usize>>,
     /// The enumeration type of an Integer declared as `<Enumeration declaredType=...>`.
     pub declared_type: Option<EnumType>,
+    /// The layer keeps it at the time (the independent variable, or a declared clock).
+    pub keeps_time: bool,
 }
 
 /// Why a table was refused.
@@ -66,6 +68,8 @@ pub struct Description<M> {
     access: Vec<(Access<M>, usize)>,
     guid: String,
     xml: String,
+    /// The same description with coded variables as plain Integers ([`crate::Codes::Integers`]).
+    integer_codes: (String, String),
 }
 
 impl<M: Model> Description<M> {
@@ -95,8 +99,8 @@ impl<M: 'static> Description<M> {
         }
         check_unique(&variables)?;
         enum_types(&variables)?;
-        if variables.iter().filter(|v| v.causality == Causality::Independent).count() > 1 {
-            return err("more than one variable has causality=independent".into());
+        if variables.iter().filter(|v| v.keeps_time).count() > 1 {
+            return err("more than one variable keeps the time (causality=independent or a clock)".into());
         }
         for (d, &(first, count)) in decls.items.iter().zip(&spans) {
             let deps = resolve_dependencies(d, &decls, &spans, &variables)?;
@@ -104,10 +108,14 @@ impl<M: 'static> Description<M> {
                 v.dependencies = deps.clone();
             }
         }
-        let unsigned = xml::emit(&info, &variables, "");
-        let guid = guid::guid_of(&unsigned);
-        let xml = xml::emit(&info, &variables, &guid);
-        Ok(Description { info, variables, access, guid, xml })
+        let render = |codes| {
+            let guid = guid::guid_of(&xml::emit(&info, &variables, "", codes));
+            let xml = xml::emit(&info, &variables, &guid, codes);
+            (guid, xml)
+        };
+        let (guid, xml) = render(crate::Codes::Enumerations);
+        let integer_codes = render(crate::Codes::Integers);
+        Ok(Description { info, variables, access, guid, xml, integer_codes })
     }
 
     /// The GUID: a hash of the XML rendered without it.
@@ -118,6 +126,20 @@ impl<M: 'static> Description<M> {
     /// The complete `modelDescription.xml`.
     pub fn xml(&self) -> &str {
         &self.xml
+    }
+
+    /// The GUID and `modelDescription.xml` rendered with `codes`: the binary is the same, and
+    /// `fmi2Instantiate` accepts either GUID.
+    pub fn rendered(&self, codes: crate::Codes) -> (&str, &str) {
+        match codes {
+            crate::Codes::Enumerations => (&self.guid, &self.xml),
+            crate::Codes::Integers => (&self.integer_codes.0, &self.integer_codes.1),
+        }
+    }
+
+    /// Whether `guid` is the GUID of one of this binary's renderings.
+    pub fn accepts_guid(&self, guid: &str) -> bool {
+        guid == self.guid || guid == self.integer_codes.0
     }
 
     /// The value reference of a scalar variable (`"master.q[2]"`).
@@ -296,6 +318,7 @@ fn expand(d: &Declaration<impl Sized>, out: &mut Vec<ScalarVariable>) -> Result<
             description: d.description.clone(),
             dependencies: None,
             declared_type: d.enumeration.clone(),
+            keeps_time: d.clock || causality == Causality::Independent,
         });
     }
     Ok(())

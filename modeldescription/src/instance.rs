@@ -46,7 +46,7 @@ pub struct Instance<M: Model> {
     strings_out: Vec<CString>,
     /// Values were set in Initialization Mode since `Model::initialize` last ran.
     dirty: bool,
-    /// The value reference of the independent variable, which the layer keeps at `time`.
+    /// The value reference of the variable the layer keeps at `time` (independent or clock).
     independent: Option<u32>,
 }
 
@@ -101,8 +101,7 @@ impl<M: Model> Instance<M> {
         resource_dir: Option<PathBuf>,
     ) -> Result<Self, String> {
         let model = Self::fresh_model(&desc, instance_name, resource_dir.as_deref())?;
-        let independent =
-            desc.variables.iter().find(|v| v.causality == Causality::Independent).map(|v| v.value_reference);
+        let independent = desc.variables.iter().find(|v| v.keeps_time).map(|v| v.value_reference);
         Ok(Instance {
             desc,
             model,
@@ -155,7 +154,7 @@ impl<M: Model> Instance<M> {
         self.logger.set_categories(on, categories).map(|()| FMI2_OK)
     }
 
-    /// Sets the time and the independent variable (if the table has one) together.
+    /// Sets the time and the variable that keeps it (if the table has one) together.
     fn set_time(&mut self, t: f64) {
         self.layer.time = t;
         if let Some(vr) = self.independent {
@@ -340,8 +339,8 @@ impl<M: Model> Instance<M> {
     fn settable(&self, var: &ScalarVariable) -> Result<(), String> {
         let why = if var.variability == Variability::Constant {
             Some("a constant can never be set")
-        } else if var.causality == Causality::Independent {
-            Some("the independent variable is set by fmi2DoStep only")
+        } else if var.keeps_time {
+            Some("the time is set by fmi2SetupExperiment and fmi2DoStep only")
         } else {
             let input = var.causality == Causality::Input;
             match self.layer.state {
@@ -518,10 +517,7 @@ impl<M: Model> Instance<M> {
         }
         if let Some(vr) = self.independent {
             if d.values[vr as usize] != Value::Real(d.layer.time) {
-                return Err(format!(
-                    "the independent variable is {:?}, the time {}",
-                    d.values[vr as usize], d.layer.time
-                ));
+                return Err(format!("the time variable is {:?}, the time {}", d.values[vr as usize], d.layer.time));
             }
         }
         Ok(d)

@@ -41,3 +41,4 @@ pub use variable::{
     Access, Accessor, Causality, CodedAccess, Declaration, Declarations, EnumItem, EnumType, Initial, Value, VarType,
     Variability,
 };
+pub use xml::Codes;

@@ -230,6 +230,7 @@ pub struct Declaration<M> {
     pub(crate) description: String,
     pub(crate) depends_on: Option<Vec<String>>,
     pub(crate) enumeration: Option<EnumType>,
+    pub(crate) clock: bool,
 }
 
 impl<M> Declaration<M> {
@@ -250,6 +251,7 @@ impl<M> Declaration<M> {
             description: String::new(),
             depends_on: None,
             enumeration: None,
+            clock: false,
         }
     }
 
@@ -281,6 +283,18 @@ impl<M> Declaration<M> {
     /// `causality="independent"`: the time variable.
     pub fn independent(&mut self) -> &mut Self {
         self.causality = Some(Causality::Independent);
+        self
+    }
+    /// A local, continuous Real the layer keeps at the FMU's time, readable like any local.
+    ///
+    /// The FMI 2.0 `independent` variable is optional, and importers built on the FMI Library
+    /// 2.1 to 2.4 log an error for one without a start value (which the standard forbids): a clock gives
+    /// the model and the importer the time without an independent variable.
+    pub fn clock(&mut self) -> &mut Self {
+        self.causality = Some(Causality::Local);
+        self.variability = Some(Variability::Continuous);
+        self.initial = Some(Initial::Calculated);
+        self.clock = true;
         self
     }
     /// `variability="constant"`.

@@ -57,8 +57,19 @@ fn join(indices: &[usize]) -> String {
     indices.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
 }
 
+/// How coded variables (those of an enumeration type) are declared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Codes {
+    /// `<Enumeration declaredType=...>` with the types in `TypeDefinitions` (the standard way,
+    /// which shows the items' names in a tool).
+    Enumerations,
+    /// Plain `<Integer>` with the same min, max and start, and no `TypeDefinitions`: for
+    /// importers without FMI enumerations (libcosim ignores such variables altogether).
+    Integers,
+}
+
 /// Renders the whole description; `guid` is empty when computing the GUID itself.
-pub fn emit(info: &ModelInfo, vars: &[ScalarVariable], guid: &str) -> String {
+pub fn emit(info: &ModelInfo, vars: &[ScalarVariable], guid: &str, codes: Codes) -> String {
     let mut x = String::with_capacity(512 + 400 * vars.len());
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<fmiModelDescription");
     attr(&mut x, "fmiVersion", "2.0");
@@ -87,7 +98,9 @@ pub fn emit(info: &ModelInfo, vars: &[ScalarVariable], guid: &str) -> String {
     }
     x.push_str("/>\n");
     emit_units(&mut x, vars);
-    emit_types(&mut x, vars);
+    if codes == Codes::Enumerations {
+        emit_types(&mut x, vars);
+    }
     x.push_str("  <LogCategories>\n");
     for c in CATEGORIES {
         x.push_str("    <Category");
@@ -105,7 +118,7 @@ pub fn emit(info: &ModelInfo, vars: &[ScalarVariable], guid: &str) -> String {
     }
     x.push_str("/>\n  <ModelVariables>\n");
     for (i, v) in vars.iter().enumerate() {
-        emit_variable(&mut x, i + 1, v);
+        emit_variable(&mut x, i + 1, v, codes);
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
     let outputs = output_indices(vars);
@@ -184,7 +197,7 @@ fn emit_types(x: &mut String, vars: &[ScalarVariable]) {
     x.push_str("  </TypeDefinitions>\n");
 }
 
-fn emit_variable(x: &mut String, index: usize, v: &ScalarVariable) {
+fn emit_variable(x: &mut String, index: usize, v: &ScalarVariable, codes: Codes) {
     let _ = write!(x, "    <!-- index {index} -->\n    <ScalarVariable");
     attr(x, "name", &v.name);
     attr(x, "valueReference", &v.value_reference.to_string());
@@ -196,7 +209,7 @@ fn emit_variable(x: &mut String, index: usize, v: &ScalarVariable) {
     if let Some(i) = v.initial {
         attr(x, "initial", initial_name(i));
     }
-    match &v.declared_type {
+    match v.declared_type.as_ref().filter(|_| codes == Codes::Enumerations) {
         Some(t) => {
             x.push_str(">\n      <Enumeration");
             attr(x, "declaredType", t.name);

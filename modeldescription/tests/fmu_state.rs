@@ -152,7 +152,7 @@ fn a_well_formed_state_with_values_set_would_refuse_is_refused_and_changes_nothi
         (Box::new(|l, _| l.experiment.stop_time = Some(0.25)), "stopTime"),
         (Box::new(|l, _| l.experiment.tolerance = Some(-1.0)), "tolerance = -1 must be finite and > 0"),
         (Box::new(|l, _| l.state = State::StepInProgress), "state StepInProgress is never reached"),
-        (Box::new(|_, v| v[at("time")] = Value::Real(7.0)), "the independent variable is Real(7.0), the time 0.5"),
+        (Box::new(|_, v| v[at("time")] = Value::Real(7.0)), "the time variable is Real(7.0), the time 0.5"),
     ];
     for (edit, why) in cases {
         let bad = edited(&bytes, edit);

@@ -163,7 +163,7 @@ fn bad_values_are_refused_and_lose_nothing() {
 #[test]
 fn causality_and_variability_decide_what_may_be_set_when() {
     let f = Fmu::new("rules");
-    // Before initialization: parameters, inputs; never an output or the independent variable.
+    // Before initialization: parameters, inputs; never an output or the time.
     assert_eq!(f.set_real(&[vr("x0")], &[2.0]), FMI2_OK);
     assert_eq!(f.set_real(&[vr("x")], &[2.0]), FMI2_ERROR);
     assert_eq!(
@@ -171,7 +171,7 @@ fn causality_and_variability_decide_what_may_be_set_when() {
         "fmi2SetReal: cannot set `x` (vr 9) (causality=output, variability=continuous) in state Instantiated: only variables with a start value (initial exact/approx) or inputs can be set before initialization"
     );
     assert_eq!(f.set_real(&[vr("time")], &[2.0]), FMI2_ERROR);
-    assert!(f.last().contains("the independent variable is set by fmi2DoStep only"));
+    assert!(f.last().contains("the time is set by fmi2SetupExperiment and fmi2DoStep only"));
     assert_eq!(f.setup(None, 0.0, None), FMI2_OK);
     assert_eq!(f.enter(), FMI2_OK);
     assert_eq!(f.exit(), FMI2_OK);

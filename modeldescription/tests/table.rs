@@ -276,7 +276,7 @@ fn other_illegal_tables_are_refused_with_a_clear_error() {
                 t.real("t1", |m| &mut m.r).independent();
                 t.real("t2", |m| &mut m.r2).independent();
             }),
-            "more than one variable has causality=independent",
+            "more than one variable keeps the time",
         ),
     ];
     for (i, (f, want)) in cases.iter().enumerate() {
@@ -580,4 +580,60 @@ fn enumerations_are_type_definitions_and_their_variables_declare_them() {
     .err()
     .expect("refused");
     assert!(e.contains("is not unique"), "{e}");
+}
+
+#[test]
+fn the_integer_codes_rendering_declares_the_same_variables_as_plain_integers() {
+    use modeldescription::{Codes, EnumType};
+    let d = build(|t| {
+        t.integer("i", |m| &mut m.i)
+            .parameter()
+            .start(1)
+            .min(0.0)
+            .max(3.0)
+            .enumeration(EnumType::new("Light", [(0, "off", ""), (1, "on", ""), (3, "blink", "")]));
+        t.real("r", |m| &mut m.r).parameter().start(0.5);
+    })
+    .unwrap();
+    let (guid, xml) = d.rendered(Codes::Integers);
+    assert_eq!(d.rendered(Codes::Enumerations), (d.guid(), d.xml()));
+    assert_ne!(guid, d.guid(), "another description, another GUID");
+    assert!(d.accepts_guid(guid) && d.accepts_guid(d.guid()) && !d.accepts_guid("{0}"));
+    let elements = parse(xml);
+    assert!(!elements.iter().any(|(p, _)| p.contains("TypeDefinitions") || p.ends_with("ScalarVariable/Enumeration")));
+    let i = &elements.iter().find(|(p, _)| p.ends_with("ScalarVariable/Integer")).unwrap().1;
+    assert_eq!((get(i, "start"), get(i, "min"), get(i, "max")), (Some("1"), Some("0"), Some("3")));
+    assert_eq!(get(i, "declaredType"), None);
+    // Everything else is the same text.
+    let strip = |x: &str| x.lines().filter(|l| !l.contains("guid=")).map(str::to_owned).collect::<Vec<_>>();
+    let (a, b) = (strip(d.xml()), strip(xml));
+    let differ: Vec<_> = a.iter().filter(|l| !b.contains(l)).collect();
+    let types = |l: &&String| ["TypeDefinitions", "SimpleType", "Enumeration", "<Item"].iter().any(|k| l.contains(k));
+    assert!(differ.iter().all(types), "{differ:?}");
+    assert_eq!(a.len() - differ.len(), b.len() - 1, "one line replaced: the variable's type element");
+}
+
+#[test]
+fn a_clock_is_a_local_continuous_variable_that_keeps_the_time() {
+    let d = build(|t| {
+        t.real("time", |m| &mut m.r).clock().unit("s");
+    })
+    .unwrap();
+    let v = &d.variables[0];
+    assert_eq!(
+        (v.causality, v.variability, v.initial),
+        (Causality::Local, Variability::Continuous, Some(Initial::Calculated))
+    );
+    assert!(v.keeps_time && v.start.is_none());
+    let elements = parse(d.xml());
+    let sv = &elements.iter().find(|(p, _)| p.ends_with("ModelVariables/ScalarVariable")).unwrap().1;
+    assert_eq!((get(sv, "causality"), get(sv, "initial")), (Some("local"), Some("calculated")));
+    assert!(!d.xml().contains("independent"));
+    let e = build(|t| {
+        t.real("time", |m| &mut m.r).clock();
+        t.real("t", |m| &mut m.r2).independent();
+    })
+    .err()
+    .expect("two time variables");
+    assert!(e.contains("more than one variable keeps the time"), "{e}");
 }

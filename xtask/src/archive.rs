@@ -61,6 +61,7 @@ mod tests {
 
     fn docs() -> Documents {
         Documents {
+            xml_integer_codes: String::new(),
             xml: "<x guid=\"{g}\"/>".into(),
             html: "<html/>".into(),
             guid: "{g}".into(),

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use libloading::Library;
-use modeldescription::api::{DOC_HTML, DOC_INTERFACE, DOC_MODEL_DESCRIPTION};
+use modeldescription::api::{DOC_HTML, DOC_INTERFACE, DOC_MODEL_DESCRIPTION, DOC_MODEL_DESCRIPTION_INTEGER_CODES};
 
 use crate::xmlscan::attribute;
 
@@ -49,9 +49,13 @@ pub const FMI2_CS_FUNCTIONS: [&str; 34] = [
 type ExportDocument = unsafe extern "C" fn(u32, *mut u8, usize, *mut usize) -> i32;
 
 /// What the library says about itself.
+#[derive(Clone)]
 pub struct Documents {
     /// `modelDescription.xml`.
     pub xml: String,
+    /// `modelDescription.xml` with coded variables as plain Integers, for importers without
+    /// FMI enumerations (the same binary accepts both GUIDs).
+    pub xml_integer_codes: String,
     /// `documentation/index.html`.
     pub html: String,
     /// The GUID found in the XML.
@@ -94,6 +98,8 @@ pub fn documents(so: &Path, model_identifier: &str) -> Result<Documents, String>
         format!("{} has no modeldescription_export_document (not built with export_fmi2!?): {e}", so.display())
     })?;
     let xml = document(*f, DOC_MODEL_DESCRIPTION).map_err(|e| format!("{}: {e}", so.display()))?;
+    let xml_integer_codes =
+        document(*f, DOC_MODEL_DESCRIPTION_INTEGER_CODES).map_err(|e| format!("{}: {e}", so.display()))?;
     let html = document(*f, DOC_HTML).map_err(|e| format!("{}: {e}", so.display()))?;
     let interface = document(*f, DOC_INTERFACE).map_err(|e| format!("{}: {e}", so.display()))?;
     let declared = attribute(&xml, "modelIdentifier");
@@ -104,5 +110,5 @@ pub fn documents(so: &Path, model_identifier: &str) -> Result<Documents, String>
         ));
     }
     let guid = attribute(&xml, "guid").ok_or("the XML has no guid")?;
-    Ok(Documents { xml, html, guid, interface, icon: Vec::new() })
+    Ok(Documents { xml, xml_integer_codes, html, guid, interface, icon: Vec::new() })
 }

@@ -1,6 +1,8 @@
 //! `cargo xtask dist [--examples]`: builds every FMU crate of the workspace in release mode and
 //! writes `dist/<modelIdentifier>.fmu`; with `--examples` also the example FMUs crates list
-//! under `[package.metadata.fmu-examples]`, into `target/test-fmus/`.
+//! under `[package.metadata.fmu-examples]`, into `target/test-fmus/`. It also writes
+//! `dist/integer-codes/`: the same FMUs with coded variables declared as plain Integers, and
+//! their SSP (see [`ssp::components`]), for importers without FMI enumerations.
 //!
 //! `cargo xtask docs [--check]`: builds the same FMU libraries and writes the interface
 //! contract `docs/interface.md` from them (see [`interface`]), a copy of the arms' URDF
@@ -41,6 +43,8 @@ const USAGE: &str = concat!(
 
 /// The closed loop's system file, relative to the workspace root.
 pub(crate) const SYSTEM_FILE: &str = "cosim/data/system.json";
+/// Under `dist/`: the FMUs with coded variables as plain Integers, and their SSP.
+const INTEGER_CODES_DIR: &str = "integer-codes";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -111,6 +115,14 @@ fn dist(examples: bool) -> Result<(), String> {
         docs.html = fmudoc::page(&docs.html, &docs.xml, &t.model_identifier, system.as_ref(), &resources)?;
         docs.icon = fmudoc::icon(&t.model_identifier);
         archive::write_fmu(&fmu, &docs, &binaries, &resources)?;
+        if t.kind == Kind::Lib {
+            // The same binaries under a description without enumerations, for importers that
+            // lack them (libcosim drops every Enumeration variable, parameters included).
+            let dir = out_dir.join(INTEGER_CODES_DIR);
+            std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            let integer = library::Documents { xml: docs.xml_integer_codes.clone(), ..docs.clone() };
+            archive::write_fmu(&dir.join(format!("{}.fmu", t.model_identifier)), &integer, &binaries, &resources)?;
+        }
         let platforms: Vec<&str> = platform::of(t.kind).iter().map(|p| p.fmi).collect();
         println!(
             "xtask dist: wrote {} (GUID {}, {}, {} resource files)",
@@ -198,6 +210,8 @@ fn write_system(root: &std::path::Path) -> Result<(), String> {
         return Ok(());
     }
     let out = ssp::write(&system, &dist)?;
+    println!("xtask dist: wrote {}", out.display());
+    let out = ssp::components::write(&system, &dist.join(INTEGER_CODES_DIR))?;
     println!("xtask dist: wrote {}", out.display());
     Ok(())
 }

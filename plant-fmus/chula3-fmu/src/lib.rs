@@ -134,7 +134,10 @@ impl Model for Chula3Fmu {
         let data = defaults::chula3();
         let home = Chula3Plant::from_defaults(data.payload).expect("shipped Chula III data is valid").home_actuators();
         let none: &[&str] = &[];
-        t.real("time", |m| &mut m.time).independent().unit("s").describe("simulation time");
+        t.real("time", |m| &mut m.time)
+            .clock()
+            .unit("s")
+            .describe("simulation time, kept by the FMU (a local: no independent variable)");
         t.real_array("tau", |m| &mut m.tau).input().start(0.0).unit("N.m").describe(
             "actuator torques at the link side (3: the forearm's five-bar actuator), clamped at the drives' limits",
         );

@@ -99,7 +99,10 @@ impl Model for MasterArmFmu {
         let arm = teleop_core::params::defaults::master_arm();
         let data = defaults::master_arm();
         let none: &[&str] = &[];
-        t.real("time", |m| &mut m.time).independent().unit("s").describe("simulation time");
+        t.real("time", |m| &mut m.time)
+            .clock()
+            .unit("s")
+            .describe("simulation time, kept by the FMU (a local: no independent variable)");
         t.real_array("tau", |m| &mut m.tau)
             .input()
             .start(0.0)

@@ -227,7 +227,10 @@ impl Model for OperatorFmu {
         let file = teleop_core::params::range_of::<OperatorData>;
         let (home_x, home_r): ([f64; 3], [f64; 9]) = (home.p.into(), rot_to_row_major(&home.r));
         let none: &[&str] = &[];
-        t.real("time", |m| &mut m.time).independent().unit("s").describe("simulation time");
+        t.real("time", |m| &mut m.time)
+            .clock()
+            .unit("s")
+            .describe("simulation time, kept by the FMU (a local: no independent variable)");
         t.real_array("x", |m| &mut m.x)
             .input()
             .start_each(&home_x)

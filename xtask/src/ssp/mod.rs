@@ -14,6 +14,8 @@ use serde_json::Value;
 
 use crate::xmlscan::{self, Var};
 
+pub mod components;
+
 /// A component of the system file.
 pub struct Component {
     /// Its name in the system.
@@ -146,8 +148,8 @@ impl System {
     }
 }
 
-/// The variables of an FMU, from its modelDescription.xml.
-fn variables(fmu: &Path) -> Result<BTreeMap<String, Var>, String> {
+/// An FMU's modelDescription.xml.
+fn model_description(fmu: &Path) -> Result<String, String> {
     let file = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
     let mut xml = String::new();
@@ -155,7 +157,12 @@ fn variables(fmu: &Path) -> Result<BTreeMap<String, Var>, String> {
         .map_err(|e| format!("{}: {e}", fmu.display()))?
         .read_to_string(&mut xml)
         .map_err(|e| format!("{}: {e}", fmu.display()))?;
-    xmlscan::variables(&xml, &fmu.display().to_string())
+    Ok(xml)
+}
+
+/// The variables of an FMU, from its modelDescription.xml.
+fn variables(fmu: &Path) -> Result<BTreeMap<String, Var>, String> {
+    xmlscan::variables(&model_description(fmu)?, &fmu.display().to_string())
 }
 
 /// The variable behind the system output `n` of component `c`: an output of that component.
@@ -219,18 +226,50 @@ pub struct ParameterSet {
     pub text: String,
 }
 
-/// The SSV of one scenario: every setting of it (includes and arrays expanded, as the runner
-/// reads it) as `component.variable`, typed as the FMU declares the variable (an enumeration
-/// as its Integer value, which importers set with `fmi2SetInteger`).
-fn parameter_set(path: &Path, vars: &BTreeMap<String, BTreeMap<String, Var>>) -> Result<ParameterSet, String> {
+/// One parameter of a scenario, typed as its FMU declares it.
+pub struct Setting {
+    /// The component.
+    pub component: String,
+    /// The variable of the component.
+    pub variable: String,
+    /// The SSV element: `Real`, `Integer` (an enumeration too: importers set it with
+    /// `fmi2SetInteger`) or `Boolean`.
+    pub ty: &'static str,
+    /// The value as SSV writes it.
+    pub value: String,
+}
+
+/// A scenario as parameters of the system's components.
+pub struct Scenario {
+    /// Its name.
+    pub name: String,
+    /// Every setting (includes and arrays expanded, as the runner reads it).
+    pub settings: Vec<Setting>,
+}
+
+impl Scenario {
+    /// `<ssv:Parameter>` lines of the settings `keep` selects, named by `name`.
+    pub fn parameters(&self, indent: &str, keep: impl Fn(&Setting) -> Option<String>) -> String {
+        let mut x = String::new();
+        for s in &self.settings {
+            if let Some(name) = keep(s) {
+                x += &format!(
+                    "{indent}<ssv:Parameter name=\"{}\"><ssv:{} value=\"{}\"/></ssv:Parameter>\n",
+                    escape(&name),
+                    s.ty,
+                    s.value
+                );
+            }
+        }
+        x
+    }
+}
+
+/// The settings of one scenario file, each checked to be a parameter of its component.
+fn scenario(path: &Path, vars: &BTreeMap<String, BTreeMap<String, Var>>) -> Result<Scenario, String> {
     use cosim::Value as V;
     let s = cosim::Scenario::load(path).map_err(|e| e.to_string())?;
-    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    x += &format!(
-        "<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
-         version=\"1.0\" name=\"{}\">\n  <ssv:Parameters>\n",
-        escape(&s.name)
-    );
+    let mut settings = Vec::new();
     for set in &s.settings {
         let what = format!("{}: {}.{}", path.display(), set.component, set.variable);
         let var = vars
@@ -247,69 +286,81 @@ fn parameter_set(path: &Path, vars: &BTreeMap<String, BTreeMap<String, Var>>) ->
             ("Boolean", V::Boolean(b)) => ("Boolean", b.to_string()),
             (ty, v) => return Err(format!("{what}: {v:?} is not a value of a {ty}")),
         };
-        x += &format!(
-            "    <ssv:Parameter name=\"{}.{}\"><ssv:{ty} value=\"{value}\"/></ssv:Parameter>\n",
-            escape(&set.component),
-            escape(&set.variable)
-        );
+        settings.push(Setting { component: set.component.clone(), variable: set.variable.clone(), ty, value });
     }
-    x += "  </ssv:Parameters>\n</ssv:ParameterSet>\n";
-    Ok(ParameterSet { name: s.name, text: x })
+    Ok(Scenario { name: s.name, settings })
 }
 
-/// The parameter sets of the system's scenario list (none without one).
-pub fn parameter_sets(system: &System, dir: &Path) -> Result<Vec<ParameterSet>, String> {
+/// The scenarios of the system's list, the default one first (none without a list).
+pub fn scenarios(system: &System, dir: &Path) -> Result<Vec<Scenario>, String> {
     let Some((list, default)) = &system.parameter_sets else { return Ok(Vec::new()) };
     let vars = component_variables(system, dir)?;
-    let sets = list.iter().map(|p| parameter_set(p, &vars)).collect::<Result<Vec<_>, _>>()?;
-    if !sets.iter().any(|s| &s.name == default) {
+    let mut all = list.iter().map(|p| scenario(p, &vars)).collect::<Result<Vec<_>, _>>()?;
+    let Some(k) = all.iter().position(|s| &s.name == default) else {
         return Err(format!("the default parameter set `{default}` is not one of the scenarios listed"));
+    };
+    let first = all.remove(k);
+    all.insert(0, first);
+    Ok(all)
+}
+
+/// The SSV of one scenario, parameters named `component.variable`.
+fn ssv(s: &Scenario) -> ParameterSet {
+    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    x += &format!(
+        "<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
+         version=\"1.0\" name=\"{}\">\n  <ssv:Parameters>\n",
+        escape(&s.name)
+    );
+    x += &s.parameters("    ", |p| Some(format!("{}.{}", p.component, p.variable)));
+    x += "  </ssv:Parameters>\n</ssv:ParameterSet>\n";
+    ParameterSet { name: s.name.clone(), text: x }
+}
+
+/// The parameter sets of the system's scenario list (none without one), in the list's order.
+pub fn parameter_sets(system: &System, dir: &Path) -> Result<Vec<ParameterSet>, String> {
+    let mut sets: Vec<ParameterSet> = scenarios(system, dir)?.iter().map(ssv).collect();
+    if let Some((list, _)) = &system.parameter_sets {
+        let stem = |p: &PathBuf| p.file_stem().map(|s| s.to_string_lossy().into_owned());
+        let order: Vec<_> = list.iter().filter_map(stem).collect();
+        sets.sort_by_key(|s| order.iter().position(|n| n == &s.name));
     }
     Ok(sets)
 }
 
-/// The SSD text, after checking every link against the FMUs in `dir`.
-pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
-    let vars = component_variables(system, dir)?;
-    // connectors[component] = {variable: (kind, type)}
-    let mut connectors: BTreeMap<&str, BTreeMap<&str, (&str, String)>> = BTreeMap::new();
-    let links = system.links();
-    for l in &links {
-        let (from, _) = check_link(&vars, &l.from, &l.to)?;
+/// connectors[component] = {variable: (kind, SSC type)}
+type Connectors<'a> = BTreeMap<&'a str, BTreeMap<&'a str, (&'static str, String)>>;
+
+/// The components' connectors every link needs, each link checked against the FMUs.
+fn link_connectors<'a>(
+    links: &'a [Link],
+    vars: &BTreeMap<String, BTreeMap<String, Var>>,
+) -> Result<Connectors<'a>, String> {
+    let mut connectors: Connectors = BTreeMap::new();
+    for l in links {
+        let (from, _) = check_link(vars, &l.from, &l.to)?;
         connectors.entry(&l.from.0).or_default().insert(&l.from.1, ("output", from.ty.clone()));
         connectors.entry(&l.to.0).or_default().insert(&l.to.1, ("input", from.ty.clone()));
     }
-    // The system's own outputs, each the output of a component of the same name.
-    let mut outputs = Vec::new();
-    for (c, n) in &system.outputs {
-        let var = system_output(&vars, c, n)?;
-        if outputs.iter().any(|(_, o, _): &(&str, &str, String)| o == n) {
-            return Err(format!("two system outputs are called `{n}`"));
-        }
-        connectors.entry(c).or_default().insert(n, ("output", var.ty.clone()));
-        outputs.push((c.as_str(), n.as_str(), var.ty.clone()));
-    }
+    Ok(connectors)
+}
+
+/// The SSD's opening up to `<ssd:System>`; `namespaces` adds declarations to the root.
+fn ssd_head(system: &System, namespaces: &str) -> String {
     let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     x += &format!(
         "<ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
-         xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" version=\"1.0\" name=\"{}\">\n",
+         xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
+         xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\"{namespaces} version=\"1.0\" name=\"{}\">\n",
         escape(&system.name)
     );
     x += &format!("  <ssd:System name=\"{}\">\n", escape(&system.name));
-    if !outputs.is_empty() {
-        x += "    <ssd:Connectors>\n";
-        for (_, n, ty) in &outputs {
-            x += &format!("      <ssd:Connector name=\"{}\" kind=\"output\"><ssc:{ty}/></ssd:Connector>\n", escape(n));
-        }
-        x += "    </ssd:Connectors>\n";
-    }
-    if let Some((_, default)) = &system.parameter_sets {
-        x += &format!(
-            "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding source=\"resources/{}.ssv\"/>\n    </ssd:ParameterBindings>\n",
-            escape(default)
-        );
-    }
-    x += "    <ssd:Elements>\n";
+    x
+}
+
+/// `<ssd:Elements>`: each component with its connectors and what `bindings` gives it.
+fn elements(system: &System, connectors: &Connectors, bindings: impl Fn(&str) -> String) -> String {
+    let mut x = String::from("    <ssd:Elements>\n");
     for c in &system.components {
         x += &format!(
             "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}\">\n",
@@ -323,10 +374,18 @@ pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
                 escape(name)
             );
         }
-        x += "        </ssd:Connectors>\n      </ssd:Component>\n";
+        x += "        </ssd:Connectors>\n";
+        x += &bindings(&c.name);
+        x += "      </ssd:Component>\n";
     }
-    x += "    </ssd:Elements>\n    <ssd:Connections>\n";
-    for l in &links {
+    x += "    </ssd:Elements>\n";
+    x
+}
+
+/// `<ssd:Connections>` between components (the system's own outputs are the caller's).
+fn connections(links: &[Link]) -> String {
+    let mut x = String::from("    <ssd:Connections>\n");
+    for l in links {
         x += &format!(
             "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" endElement=\"{}\" endConnector=\"{}\"/>\n",
             escape(&l.from.0),
@@ -335,6 +394,40 @@ pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
             escape(&l.to.1)
         );
     }
+    x
+}
+
+/// The SSD text, after checking every link against the FMUs in `dir`.
+pub fn ssd(system: &System, dir: &Path) -> Result<String, String> {
+    let vars = component_variables(system, dir)?;
+    let links = system.links();
+    let mut connectors = link_connectors(&links, &vars)?;
+    // The system's own outputs, each the output of a component of the same name.
+    let mut outputs = Vec::new();
+    for (c, n) in &system.outputs {
+        let var = system_output(&vars, c, n)?;
+        if outputs.iter().any(|(_, o, _): &(&str, &str, String)| o == n) {
+            return Err(format!("two system outputs are called `{n}`"));
+        }
+        connectors.entry(c).or_default().insert(n, ("output", var.ty.clone()));
+        outputs.push((c.as_str(), n.as_str(), var.ty.clone()));
+    }
+    let mut x = ssd_head(system, "");
+    if !outputs.is_empty() {
+        x += "    <ssd:Connectors>\n";
+        for (_, n, ty) in &outputs {
+            x += &format!("      <ssd:Connector name=\"{}\" kind=\"output\"><ssc:{ty}/></ssd:Connector>\n", escape(n));
+        }
+        x += "    </ssd:Connectors>\n";
+    }
+    if let Some((_, default)) = &system.parameter_sets {
+        x += &format!(
+            "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding source=\"resources/{}.ssv\"/>\n    </ssd:ParameterBindings>\n",
+            escape(default)
+        );
+    }
+    x += &elements(system, &connectors, |_| String::new());
+    x += &connections(&links);
     for (c, n, _) in &outputs {
         x += &format!(
             "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" endConnector=\"{}\"/>\n",
