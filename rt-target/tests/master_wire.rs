@@ -1,7 +1,7 @@
 //! The master's behaviour as a whole, pinned: every frame it sends and everything it reports
 //! (feedback, health, boot progress) over boot, commands inside and outside the limits, NaN,
-//! a quick stop, disable and re-enable, a drive fault with its EMCY and a fault reset, on the
-//! classic and the FD rig. The fingerprints were taken from the master before it was split by
+//! a quick stop, disable and re-enable, a drive fault with its EMCY, a fault reset and the
+//! enable that brings the drive back, on the classic and the CSP rig. The fingerprints were taken from the master before it was split by
 //! job, so a change to the frames on the wire or to what the master reports shows here.
 
 use rt_target::bus::description::BusDescription;
@@ -102,6 +102,12 @@ fn run(json: &str, b: usize) -> (u64, u64, u64) {
                 assert!(master.health(now).faulted().contains(nodes[0].node_id), "the injected fault is seen");
                 assert!(master.fault_reset(nodes[0].node_id));
             }
+            // Out of the fault the drive stays disabled until told to enable again.
+            320 => {
+                let h = master.health(now);
+                assert!(!h.ok(), "not back by itself: {h}");
+                master.enable();
+            }
             _ => {}
         }
         master.write(&mut wire, &commands).expect("write");
@@ -126,6 +132,6 @@ fn csp_rig_frames_and_reports_unchanged() {
 }
 
 const EXPECTED_CLASSIC: [(u64, u64, u64); 2] =
-    [(1782, 0x499df71004780250, 0xfdfa9a048ab82932), (1782, 0xa21f5e19023d1295, 0xbb8765fe62dbcae)];
+    [(1782, 0x30093b4f4ce25017, 0x8f1a93d532e2922a), (1782, 0xd4dd112440d96f5a, 0xe895aced573006ee)];
 const EXPECTED_CSP: [(u64, u64, u64); 2] =
-    [(1782, 0x499df71004780250, 0xfdfa9a048ab82932), (1342, 0x3d1825b1ce75e8c1, 0x829b6a378e6790ca)];
+    [(1782, 0x30093b4f4ce25017, 0x8f1a93d532e2922a), (1342, 0x3b815501011ad579, 0xabbdbc149ae40478)];

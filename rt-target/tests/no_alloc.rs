@@ -70,7 +70,10 @@ fn boot_bad_frames_intents_and_fault_reset_do_not_allocate() {
                     assert!(rig.buses[1].master.fault_reset(5));
                     rig.buses[3].master.disable();
                 }
-                200 => rig.buses[3].master.enable(),
+                200 => {
+                    rig.buses[1].master.enable();
+                    rig.buses[3].master.enable();
+                }
                 250 => {
                     rig.buses[0].bus.silence_node(2, true);
                     assert!(reboot(&mut rig).is_err(), "node 2 does not boot");

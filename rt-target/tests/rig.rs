@@ -249,7 +249,15 @@ fn a_drive_fault_is_reported_and_a_fault_reset_brings_it_back() {
     assert_eq!(rig.buses[2].feedback.axes()[2].state, Some(DriveState::Fault));
     assert!(rig.buses[2].master.fault_reset(13));
     assert!(!rig.buses[2].master.fault_reset(99));
+    // Out of the fault, the drive stays without power: the master brings back no drive that
+    // left operation enabled on its own.
     let mut cleared = false;
+    for _ in 0..30 {
+        rig.cycle(|_, _, _| {});
+        cleared |= rig.buses[2].feedback.axes()[2].emcy.is_some_and(|e| e.code == 0x0000);
+    }
+    assert_eq!(rig.buses[2].feedback.axes()[2].state, Some(DriveState::SwitchOnDisabled));
+    rig.buses[2].master.enable();
     let mut back_after = None;
     for c in 1..=20 {
         rig.cycle(|_, _, _| {});
@@ -260,7 +268,7 @@ fn a_drive_fault_is_reported_and_a_fault_reset_brings_it_back() {
         }
     }
     assert!(cleared, "EMCY 0000 (error reset) after the reset");
-    // Fault reset edge, then shutdown, switch on, enable operation, one cycle each, plus the
+    // Told to enable: shutdown, switch on, enable operation, one cycle each, plus the
     // SYNC-to-feedback delay.
     assert!(back_after.is_some_and(|c| c <= 7), "{back_after:?}");
     assert!(rig.buses[2].master.health(rig.now_us).ok());
@@ -340,12 +348,20 @@ fn boot_fails_clearly_for_a_missing_node_and_a_wrong_drive() {
     let mut desc = BusDescription::from_json(rt_target::DEFAULT_BUS_JSON).unwrap();
     let emulated = desc.clone();
     desc.buses[0].nodes[1].rated_torque *= 2.0;
-    let mut rig = SimRig::new(emulated);
+    let mut rig = SimRig::new(emulated.clone());
     rig.buses[0].master = CanopenMaster::new(&desc, 0).unwrap();
     match rig.boot() {
-        Err(BootError::Mismatch { node: 2, index: 0x6076, expected, found, .. }) => assert_eq!(expected, 2 * found),
+        Err(BootError::Unusable { node: 2, index: 0x6076, found, .. }) => {
+            assert_eq!(f64::from(found), (emulated.buses[0].nodes[1].rated_torque * 1000.0).round())
+        }
         other => panic!("{other:?}"),
     }
+    // One 1 % off (a datasheet's rounding): boots.
+    let mut desc = emulated.clone();
+    desc.buses[0].nodes[1].rated_torque *= 1.01;
+    let mut rig = SimRig::new(emulated.clone());
+    rig.buses[0].master = CanopenMaster::new(&desc, 0).unwrap();
+    rig.boot().expect("within the tolerance");
 
     // A CSP drive described with its torque in the target torque, which CSP ignores: refused
     // before anything touches a bus.

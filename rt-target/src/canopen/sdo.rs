@@ -1,6 +1,8 @@
 //! Expedited SDO (CiA 301 §7.2.4): download/upload of up to 4 bytes, abort codes, and a
-//! non-blocking client with a timeout. Segmented and block transfers are answered with an abort
-//! ("command specifier not valid"): every object this rig configures fits in 4 bytes.
+//! non-blocking client with a timeout. Every object this rig configures fits in 4 bytes, so the
+//! server side answers segmented and block requests with an abort ("command specifier not
+//! valid"); the client takes a segmented upload of up to 4 bytes, which some servers send for
+//! small objects too, and responses shorter than 8 bytes (zero padded), which some send.
 //!
 //! Byte 0 of every SDO frame is the command specifier; bytes 1-2 the index (little-endian),
 //! byte 3 the sub-index, bytes 4-7 the data or the abort code (little-endian).
@@ -170,8 +172,11 @@ pub enum SdoError {
         /// Sub-index in the response.
         sub: u8,
     },
-    /// A response that does not answer the request (wrong command specifier, segmented upload).
+    /// A response that does not answer the request (wrong command specifier, a segment out of
+    /// turn).
     Unexpected(u8),
+    /// A segmented upload of more than the 4 bytes an object of this rig has.
+    TooLong,
     /// The request could not be sent.
     Bus(BusError),
 }
@@ -183,6 +188,7 @@ impl core::fmt::Display for SdoError {
             SdoError::Timeout => write!(f, "no response (timeout)"),
             SdoError::WrongObject { index, sub } => write!(f, "response for another object {index:04X}:{sub:02X}"),
             SdoError::Unexpected(cs) => write!(f, "unexpected response, command specifier {cs:#04x}"),
+            SdoError::TooLong => write!(f, "segmented upload longer than 4 bytes"),
             SdoError::Bus(e) => write!(f, "bus: {e}"),
         }
     }
@@ -197,6 +203,17 @@ fn frame(base: u16, node: u8, cs: u8, index: u16, sub: u8, payload: u32) -> Fram
 fn fields(f: &Frame) -> Option<(u8, u16, u8, u32)> {
     let d: &[u8; 8] = f.data().try_into().ok()?;
     Some((d[0], u16::from_le_bytes([d[1], d[2]]), d[3], u32::from_le_bytes([d[4], d[5], d[6], d[7]])))
+}
+
+/// A response's bytes, zero padded to 8 (`None` below the 4 of specifier, index and sub-index).
+fn padded(f: &Frame) -> Option<[u8; 8]> {
+    let d = f.data();
+    if d.len() < 4 || d.len() > 8 {
+        return None;
+    }
+    let mut b = [0u8; 8];
+    b[..d.len()].copy_from_slice(d);
+    Some(b)
 }
 
 fn mask(len: u8) -> u32 {
@@ -257,9 +274,11 @@ impl SdoResponse {
         }
     }
 
-    /// Decodes a response frame (client side).
+    /// Decodes a response frame (client side; one shorter than 8 bytes is zero padded).
     pub fn decode(f: &Frame) -> Result<SdoResponse, SdoError> {
-        let (cs, index, sub, data) = fields(f).ok_or(SdoError::Unexpected(0))?;
+        let d = padded(f).ok_or(SdoError::Unexpected(0))?;
+        let (cs, index, sub, data) =
+            (d[0], u16::from_le_bytes([d[1], d[2]]), d[3], u32::from_le_bytes([d[4], d[5], d[6], d[7]]));
         match cs {
             0x60 => Ok(SdoResponse::Downloaded { index, sub }),
             0x80 => Ok(SdoResponse::Abort { index, sub, code: AbortCode(data) }),
@@ -273,19 +292,36 @@ impl SdoResponse {
     }
 }
 
+/// A segmented upload in progress: what came so far.
+#[derive(Clone, Copy, Debug)]
+struct Segments {
+    /// The toggle bit the next segment carries.
+    toggle: bool,
+    data: [u8; 4],
+    len: usize,
+    /// The size the server announced, if it did.
+    size: Option<u32>,
+    /// The next segment request is to be sent by [`SdoClient::poll_timeout`].
+    request_due: bool,
+}
+
 /// A non-blocking SDO client for one server: one transfer at a time, completed by
-/// [`SdoClient::on_frame`] or failed by [`SdoClient::poll_timeout`].
+/// [`SdoClient::on_frame`] or failed by [`SdoClient::poll_timeout`], which also sends what a
+/// segmented upload asks next.
 #[derive(Clone, Debug)]
 pub struct SdoClient {
     node: u8,
     timeout_us: u64,
     pending: Option<(SdoRequest, u64)>,
+    segments: Option<Segments>,
+    /// An abort owed to the server (a segmented upload ended by the client).
+    abort_due: Option<Frame>,
 }
 
 impl SdoClient {
     /// A client for the server of `node`.
     pub fn new(node: u8, timeout_us: u64) -> SdoClient {
-        SdoClient { node, timeout_us, pending: None }
+        SdoClient { node, timeout_us, pending: None, segments: None, abort_due: None }
     }
 
     /// True while a transfer waits for its response.
@@ -297,19 +333,90 @@ impl SdoClient {
     /// the transfer is left there to abort).
     pub fn cancel(&mut self) {
         self.pending = None;
+        self.segments = None;
+        self.abort_due = None;
     }
 
     /// Sends `request`, replacing any pending one.
     pub fn start<B: CanBus + ?Sized>(&mut self, bus: &mut B, request: SdoRequest, now_us: u64) -> Result<(), SdoError> {
         bus.send(&request.frame(self.node)).map_err(SdoError::Bus)?;
         self.pending = Some((request, now_us));
+        self.segments = None;
         Ok(())
+    }
+
+    /// Ends the transfer with `error`, owing the server an abort with `code`.
+    fn fail(&mut self, request: SdoRequest, code: AbortCode, error: SdoError) -> Option<Result<SdoResponse, SdoError>> {
+        let (index, sub) = request.object();
+        self.abort_due = Some(frame(cob::SDO_RX, self.node, 0x80, index, sub, code.0));
+        self.pending = None;
+        self.segments = None;
+        Some(Err(error))
+    }
+
+    /// A segment of the upload in progress (server command specifier 0: toggle in bit 4, the
+    /// bytes without data in bits 1-3, the last segment in bit 0).
+    fn on_segment(
+        &mut self,
+        request: SdoRequest,
+        mut s: Segments,
+        d: &[u8; 8],
+    ) -> Option<Result<SdoResponse, SdoError>> {
+        let cs = d[0];
+        if cs >> 5 != 0 || (cs & 0x10 != 0) != s.toggle {
+            let code = if cs >> 5 == 0 { AbortCode::TOGGLE } else { AbortCode::COMMAND };
+            return self.fail(request, code, SdoError::Unexpected(cs));
+        }
+        let bytes = 7 - usize::from(cs >> 1 & 0x07);
+        if s.len + bytes > s.data.len() {
+            return self.fail(request, AbortCode::LENGTH, SdoError::TooLong);
+        }
+        s.data[s.len..s.len + bytes].copy_from_slice(&d[1..1 + bytes]);
+        s.len += bytes;
+        if cs & 0x01 == 0 {
+            self.segments = Some(Segments { toggle: !s.toggle, request_due: true, ..s });
+            return None;
+        }
+        self.pending = None;
+        self.segments = None;
+        if s.size.is_some_and(|n| n as usize != s.len) || s.len == 0 {
+            return Some(Err(SdoError::Unexpected(cs)));
+        }
+        let (index, sub) = request.object();
+        Some(Ok(SdoResponse::Uploaded { index, sub, value: u32::from_le_bytes(s.data), len: s.len as u8 }))
     }
 
     /// Offers a received frame; the outcome of the pending transfer if this frame ends it.
     pub fn on_frame(&mut self, f: &Frame) -> Option<Result<SdoResponse, SdoError>> {
         let (request, _) = self.pending?;
         if f.id() != u32::from(cob::SDO_TX + u16::from(self.node)) {
+            return None;
+        }
+        let Some(d) = padded(f) else {
+            self.pending = None;
+            return Some(Err(SdoError::Unexpected(0)));
+        };
+        if let Some(s) = self.segments {
+            if d[0] == 0x80 {
+                self.pending = None;
+                self.segments = None;
+                return Some(Err(SdoError::Abort(AbortCode(u32::from_le_bytes([d[4], d[5], d[6], d[7]])))));
+            }
+            return self.on_segment(request, s, &d);
+        }
+        // The start of a segmented upload: server command specifier 2 with e = 0 (s = 1: the
+        // size in bytes 4-7).
+        if matches!(request, SdoRequest::Upload { .. }) && d[0] & 0xE2 == 0x40 {
+            let (index, sub) = (u16::from_le_bytes([d[1], d[2]]), d[3]);
+            if (index, sub) != request.object() {
+                self.pending = None;
+                return Some(Err(SdoError::WrongObject { index, sub }));
+            }
+            let size = (d[0] & 0x01 != 0).then(|| u32::from_le_bytes([d[4], d[5], d[6], d[7]]));
+            if size.is_some_and(|n| n > 4) {
+                return self.fail(request, AbortCode::LENGTH, SdoError::TooLong);
+            }
+            self.segments = Some(Segments { toggle: false, data: [0; 4], len: 0, size, request_due: true });
             return None;
         }
         self.pending = None;
@@ -331,14 +438,34 @@ impl SdoClient {
         })
     }
 
-    /// Fails the pending transfer once it is older than the timeout, telling the server with an
-    /// abort "SDO protocol timed out" as CiA 301 asks.
+    /// Sends what the transfer owes the server (the next segment request of an upload, an
+    /// abort), and fails the pending transfer once it is older than the timeout, telling the
+    /// server with an abort "SDO protocol timed out" as CiA 301 asks. (The timeout runs from
+    /// the last frame sent.)
     pub fn poll_timeout<B: CanBus + ?Sized>(&mut self, bus: &mut B, now_us: u64) -> Option<SdoError> {
+        if let Some(f) = self.abort_due.take() {
+            // A courtesy to the server, as the timeout's abort is.
+            let _ = bus.send(&f);
+        }
+        if let (Some(s), Some((request, _))) = (&mut self.segments, self.pending) {
+            if s.request_due {
+                s.request_due = false;
+                let toggle = if s.toggle { 0x10 } else { 0x00 };
+                if let Err(e) =
+                    bus.send(&Frame::classic(cob::SDO_RX + u16::from(self.node), &[0x60 | toggle, 0, 0, 0, 0, 0, 0, 0]))
+                {
+                    self.cancel();
+                    return Some(SdoError::Bus(e));
+                }
+                self.pending = Some((request, now_us));
+            }
+        }
         let (request, sent) = self.pending?;
         if now_us.saturating_sub(sent) < self.timeout_us {
             return None;
         }
         self.pending = None;
+        self.segments = None;
         let (index, sub) = request.object();
         // The abort is a courtesy to the server; the timeout is reported whether it goes out or not.
         let _ = bus.send(&frame(cob::SDO_RX, self.node, 0x80, index, sub, AbortCode::TIMEOUT.0));

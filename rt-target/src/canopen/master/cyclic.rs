@@ -252,9 +252,14 @@ impl CanopenMaster {
     }
 
     /// Sets the intent of every drive: (re-)enable operation, stepping through the CiA 402
-    /// sequence over the next cycles. A faulted drive stays faulted until [`Self::fault_reset`].
+    /// sequence over the next cycles. A faulted drive stays faulted until [`Self::fault_reset`];
+    /// a drive that left "operation enabled" on its own since the last call is brought back
+    /// only by this call, never by the master alone.
     pub fn enable(&mut self) {
         self.set_intent(Intent::Enabled);
+        for n in &mut self.nodes {
+            n.profile.rearm();
+        }
     }
 
     fn set_intent(&mut self, intent: Intent) {
@@ -263,8 +268,10 @@ impl CanopenMaster {
         }
     }
 
-    /// Requests a fault reset of `node` (a rising edge of controlword bit 7 on the next cycles);
-    /// `false` when the node is not on this bus.
+    /// Requests a fault reset of `node`: bit 7 of its controlword rises on the next cycle it
+    /// reports Fault and stays high for a few milliseconds or until the drive leaves Fault; a
+    /// request the drive does not take within half a second is dropped. `false` when the node
+    /// is not on this bus.
     pub fn fault_reset(&mut self, node: u8) -> bool {
         match self.node_of(node) {
             Some(n) => {
@@ -337,16 +344,16 @@ mod tests {
     }
 
     #[test]
-    fn a_statusword_that_codes_no_state_drops_the_whole_pdo() {
+    fn a_statusword_that_codes_no_state_is_not_acted_on_but_the_position_beside_it_is_kept() {
         let (mut r, n) = quiet_rig();
         let mut fb = Feedback::default();
         let before = r.master.health(r.now_us).nodes[0].unwrap();
         // 0x0009: fault bit with "ready to switch on": no state of CiA 402.
         r.test_ep.send(&tpdo1(&n, 0x0009, 777_777)).unwrap();
         r.master.read(&mut r.ep, r.now_us, &mut fb);
-        assert!(!fb.axes()[0].fresh);
-        assert!((fb.axes()[0].position * counts_per_rad(&n) - 777_777.0).abs() > 1.0, "position not taken");
-        assert_eq!(fb.axes()[0].state, Some(DriveState::OperationEnabled));
+        assert!(!fb.axes()[0].fresh, "a damaged frame is no fresh feedback");
+        assert!((fb.axes()[0].position * counts_per_rad(&n) - 777_777.0).abs() < 1e-6, "the position is the drive's");
+        assert_eq!(fb.axes()[0].state, Some(DriveState::OperationEnabled), "the last state stands");
         assert_eq!(r.master.health(r.now_us).nodes[0].unwrap().malformed_pdos, before.malformed_pdos + 1);
     }
 

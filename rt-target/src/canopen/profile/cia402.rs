@@ -15,10 +15,37 @@ use crate::canopen::units::Scaling;
 /// The CiA 402 device profile number, the low 16 bits of the device type (0x1000).
 const DEVICE_PROFILE: u32 = 402;
 
+/// How far the drive's own rated torque (0x6076) may be from the description's: the value a
+/// drive reports comes from its motor data and rounds differently from a datasheet. Within it,
+/// the drive's value is the unit of its torque objects (per mille of it).
+const RATED_TORQUE_TOLERANCE: f64 = 0.02;
+
+/// How long a fault reset holds controlword bit 7 high (while the drive stays in Fault): drives
+/// sample the controlword at their own rate, and some take the reset only after bit 7 has been
+/// high for a few of their cycles (a one-cycle pulse can fall between two samples).
+const FAULT_RESET_HOLD_S: f64 = 0.010;
+
+/// How long a fault reset request waits for the drive to report Fault before it is dropped: a
+/// request belongs to the fault present when it was made, never to one hours later.
+const FAULT_RESET_WINDOW_S: f64 = 0.5;
+
+/// Where a fault reset request stands; the counts are cycles left.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ResetRequest {
+    /// None asked, or the last one is spent.
+    Idle,
+    /// Asked; waits (at most its window) for a Fault state and a low bit 7 to make an edge.
+    Armed(u32),
+    /// Bit 7 is high; held until the drive leaves Fault or the hold ends.
+    Holding(u32),
+}
+
 /// One CiA 402 drive: its description and what its TPDOs last said.
 pub struct Cia402Drive {
     mode: OperationMode,
+    /// The units of the objects: the description's, the torque's from the drive's 0x6076 once read.
     scaling: Scaling,
+    described_torque_per_permille: f64,
     limits: Limits,
     has_velocity: bool,
     has_torque: bool,
@@ -30,7 +57,12 @@ pub struct Cia402Drive {
     previous_position: Option<(i32, u64)>,
     /// Position change per cycle (joint units), from the last two positions.
     finite_difference_velocity: f64,
-    fault_reset: bool,
+    reset: ResetRequest,
+    /// The drive reached "operation enabled" under the intent to enable.
+    was_enabled: bool,
+    /// It then left it without being told (quick-stop input, STO, a fault): no step toward
+    /// "operation enabled" until the master is told to enable again ([`DriveProfile::rearm`]).
+    dropped_out: bool,
     last_cw: u16,
     rated_mnm: u32,
     quick_stop_option: i16,
@@ -47,6 +79,7 @@ impl Cia402Drive {
         Cia402Drive {
             mode: node.mode,
             scaling: Scaling::of(node),
+            described_torque_per_permille: Scaling::of(node).torque_per_permille,
             limits: node.limits,
             has_velocity: mapped(PdoObject::VelocityActual),
             has_torque: mapped(PdoObject::TorqueActual),
@@ -57,7 +90,9 @@ impl Cia402Drive {
             torque: 0,
             previous_position: None,
             finite_difference_velocity: 0.0,
-            fault_reset: false,
+            reset: ResetRequest::Idle,
+            was_enabled: false,
+            dropped_out: false,
             last_cw: 0,
             rated_mnm: (node.rated_torque * 1000.0).round() as u32,
             quick_stop_option: node.quick_stop_option,
@@ -66,23 +101,53 @@ impl Cia402Drive {
         }
     }
 
+    /// Cycles in `seconds`, at least one.
+    fn cycles(&self, seconds: f64) -> u32 {
+        (seconds / self.cycle_s).ceil().max(1.0) as u32
+    }
+
+    /// The fault reset's command this cycle, if a reset is under way: the rising edge of bit 7
+    /// and its hold, whatever the intent (resetting a fault powers nothing: the drive goes to
+    /// "switch on disabled", and the intent's sequence goes on from there).
+    fn reset_command(&mut self) -> Option<Command> {
+        let in_fault = self.state == Some(DriveState::Fault);
+        let out_of_fault =
+            self.state.is_some_and(|s| !matches!(s, DriveState::Fault | DriveState::FaultReactionActive));
+        let (next, command) = match self.reset {
+            ResetRequest::Idle => (ResetRequest::Idle, None),
+            // Out of fault (or never in one): nothing to reset, the request is spent.
+            _ if out_of_fault => (ResetRequest::Idle, None),
+            ResetRequest::Holding(1) => (ResetRequest::Idle, None),
+            ResetRequest::Holding(n) => (ResetRequest::Holding(n - 1), Some(Command::FaultReset)),
+            // An edge needs bit 7 low first.
+            ResetRequest::Armed(_) if in_fault && self.last_cw & cia402::cw::FAULT_RESET == 0 => {
+                (ResetRequest::Holding(self.cycles(FAULT_RESET_HOLD_S)), Some(Command::FaultReset))
+            }
+            ResetRequest::Armed(1) => (ResetRequest::Idle, None),
+            ResetRequest::Armed(n) => (ResetRequest::Armed(n - 1), None),
+        };
+        self.reset = next;
+        command
+    }
+
     /// The device-control command for this cycle.
     fn device_command(&mut self, intent: Intent) -> Command {
-        // A reset is asked for the fault present when it was asked: once the drive reports a
-        // state out of fault (or never was in one), the request is spent, and a later fault
-        // stays until a reset is asked again. An unknown state (a reboot) keeps it.
-        if self.state.is_some_and(|s| !matches!(s, DriveState::Fault | DriveState::FaultReactionActive)) {
-            self.fault_reset = false;
+        if let Some(c) = self.reset_command() {
+            return c;
+        }
+        match (intent, self.state) {
+            (Intent::Enabled, Some(DriveState::OperationEnabled)) => self.was_enabled = true,
+            (Intent::Enabled, Some(_)) if self.was_enabled => self.dropped_out = true,
+            (Intent::Enabled, _) => {}
+            _ => self.was_enabled = false,
         }
         match (intent, self.state) {
             (Intent::QuickStop, _) => Command::QuickStop,
             (Intent::Disabled, _) | (Intent::Enabled, None) => Command::DisableVoltage,
-            (Intent::Enabled, Some(DriveState::Fault))
-                if self.fault_reset && self.last_cw & cia402::cw::FAULT_RESET == 0 =>
-            {
-                self.fault_reset = false;
-                Command::FaultReset
-            }
+            // Left "operation enabled" on its own: a drive holding in quick stop keeps holding,
+            // any other stays without power, until told to enable again.
+            (Intent::Enabled, Some(DriveState::QuickStopActive)) if self.dropped_out => Command::QuickStop,
+            (Intent::Enabled, Some(_)) if self.dropped_out => Command::DisableVoltage,
             (Intent::Enabled, Some(s)) => cia402::step_toward_enabled(s),
         }
     }
@@ -122,7 +187,6 @@ impl DriveProfile for Cia402Drive {
     fn configuration(&mut self, bus: &BusContext) -> ProfileSteps {
         self.cycle_s = f64::from(bus.cycle_us) * 1e-6;
         let scaling = self.scaling;
-        let rated_mnm = self.rated_mnm;
         let max_pm =
             (self.limits.torque_max / scaling.torque_per_permille).round().clamp(1.0, f64::from(i16::MAX)) as u32;
         let mode = u32::from(self.mode.code() as u8);
@@ -138,12 +202,10 @@ impl DriveProfile for Cia402Drive {
                     expect: DEVICE_PROFILE,
                     what: "device profile",
                 },
-                Step::Check {
+                Step::Read {
                     index: od::MOTOR_RATED_TORQUE,
                     sub: 0,
-                    mask: u32::MAX,
-                    expect: rated_mnm,
-                    what: "motor rated torque (mN·m)",
+                    what: "motor rated torque (mN·m; more than 2 % from the description's)",
                 },
             ],
             parameters: vec![
@@ -170,25 +232,47 @@ impl DriveProfile for Cia402Drive {
         }
     }
 
+    fn on_upload(&mut self, index: u16, sub: u8, value: u32) -> bool {
+        if (index, sub) != (od::MOTOR_RATED_TORQUE, 0) || value == 0 {
+            return false;
+        }
+        let described = f64::from(self.rated_mnm);
+        if (f64::from(value) - described).abs() > RATED_TORQUE_TOLERANCE * described {
+            return false;
+        }
+        self.scaling = Scaling {
+            torque_per_permille: self.described_torque_per_permille * f64::from(value) / described,
+            ..self.scaling
+        };
+        true
+    }
+
     fn reset(&mut self) {
         self.state = None;
+        // A new boot enables the drives deliberately.
+        self.was_enabled = false;
+        self.dropped_out = false;
+    }
+
+    fn rearm(&mut self) {
+        self.was_enabled = false;
+        self.dropped_out = false;
     }
 
     fn receive_tpdo(&mut self, layout: &PdoLayout, data: &[u8], cycle: u64) -> bool {
-        // A statusword that codes no CiA 402 state is a damaged frame: drop the whole PDO
-        // rather than act on it (an unknown state would make the master disable the drive).
+        // A statusword that codes no CiA 402 state is not acted on (an unknown state would make
+        // the master disable the drive): the last state stands. The measurements beside it are
+        // the drive's all the same, and taken.
         let mut statusword = None;
         layout.unpack(data, |o, v| {
             if o == PdoObject::Statusword {
                 statusword = Some(v as u16);
             }
         });
-        if statusword.is_some_and(|w| DriveState::from_statusword(w).is_none()) {
-            return false;
-        }
+        let decodable = statusword.is_none_or(|w| DriveState::from_statusword(w).is_some());
         let mut position = None;
         layout.unpack(data, |o, v| match o {
-            PdoObject::Statusword => {
+            PdoObject::Statusword if decodable => {
                 self.statusword = v as u16;
                 self.state = DriveState::from_statusword(v as u16);
             }
@@ -206,7 +290,7 @@ impl DriveProfile for Cia402Drive {
             self.previous_position = Some((p, cycle));
             self.position = p;
         }
-        true
+        decodable
     }
 
     fn feedback(&self, cycle_s: f64) -> DriveFeedback {
@@ -283,7 +367,9 @@ impl DriveProfile for Cia402Drive {
     }
 
     fn request_fault_reset(&mut self) {
-        self.fault_reset = true;
+        if self.reset == ResetRequest::Idle {
+            self.reset = ResetRequest::Armed(self.cycles(FAULT_RESET_WINDOW_S));
+        }
     }
 }
 
@@ -360,40 +446,120 @@ mod tests {
         assert_eq!(cw(&mut in_state(&n, OperationEnabled, 0), Intent::Disabled), 0x00);
     }
 
+    /// Cycles of `seconds` on the 1 ms bus of the tests.
+    fn ms(seconds: f64) -> usize {
+        (seconds * 1e3).round() as usize
+    }
+
     #[test]
-    fn a_fault_reset_is_one_rising_edge_of_bit_7() {
+    fn a_fault_reset_is_a_rising_edge_of_bit_7_held_until_the_drive_leaves_fault() {
         let n = cst_node();
         let mut d = in_state(&n, DriveState::Fault, 0);
         assert_eq!(cw(&mut d, Intent::Enabled), 0x00, "no reset unasked");
         d.request_fault_reset();
-        assert_eq!(cw(&mut d, Intent::Enabled), 0x80);
-        // The drive has not left the fault yet: bit 7 low again, and no second edge unasked.
-        for _ in 0..3 {
+        // High for the whole hold while the drive stays in Fault, then low: the request is
+        // spent, and no second edge comes unasked.
+        let hold = ms(FAULT_RESET_HOLD_S);
+        assert!(hold >= 5);
+        for k in 0..hold {
+            assert_eq!(cw(&mut d, Intent::Enabled), 0x80, "cycle {k} of the hold");
+        }
+        for _ in 0..100 {
             assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
         }
-        // Asked while quick-stopping: the reset waits for the intent to enable.
+        // Asked again: the drive leaves Fault in the second cycle, bit 7 drops at once and the
+        // enable sequence goes on from "switch on disabled".
         d.request_fault_reset();
-        assert_eq!(cw(&mut d, Intent::QuickStop), 0x02);
         assert_eq!(cw(&mut d, Intent::Enabled), 0x80);
+        assert!(tpdo(&mut d, &n, DriveState::SwitchOnDisabled.statusword_bits(), 0, 0, 0, 2));
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x06);
+        // Asked while disabled or quick-stopping, it goes out at once, not at the next enable.
+        for intent in [Intent::Disabled, Intent::QuickStop] {
+            let mut d = in_state(&n, DriveState::Fault, 0);
+            d.request_fault_reset();
+            assert_eq!(cw(&mut d, intent), 0x80, "{intent:?}");
+            assert!(tpdo(&mut d, &n, DriveState::SwitchOnDisabled.statusword_bits(), 0, 0, 0, 2));
+            assert_eq!(cw(&mut d, intent), Command::QuickStop.controlword() * u16::from(intent == Intent::QuickStop));
+        }
     }
 
     #[test]
-    fn a_fault_reset_asked_while_the_drive_was_fine_does_not_clear_a_later_fault() {
+    fn a_fault_reset_request_belongs_to_the_fault_of_its_time_and_expires() {
         let n = cst_node();
+        // Asked while the drive was fine: spent at once, a later fault stays.
         let mut d = in_state(&n, DriveState::OperationEnabled, 0);
         d.request_fault_reset();
         assert_eq!(cw(&mut d, Intent::Enabled), 0x0F);
-        // Later the drive faults: it stays in fault until a reset is asked for this fault.
         assert!(tpdo(&mut d, &n, DriveState::Fault.statusword_bits(), 0, 0, 0, 2));
         for _ in 0..3 {
             assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
         }
-        // A reset asked before a reboot still applies to the fault the drive boots into.
+        // Asked while the drive says nothing (rebooting, silent): it waits half a second for a
+        // Fault, then is dropped; a fault reported later stays.
+        let mut d = Cia402Drive::new(&n);
         d.request_fault_reset();
-        d.reset();
+        for _ in 0..ms(FAULT_RESET_WINDOW_S) {
+            assert_eq!(cw(&mut d, Intent::Disabled), 0x00);
+        }
+        assert!(tpdo(&mut d, &n, DriveState::Fault.statusword_bits(), 0, 0, 0, 600));
+        for _ in 0..3 {
+            assert_eq!(cw(&mut d, Intent::Enabled), 0x00, "an expired request fires nothing");
+        }
+        // Within the window, the fault the drive boots into is reset.
+        let mut d = Cia402Drive::new(&n);
+        d.request_fault_reset();
+        for _ in 0..ms(FAULT_RESET_WINDOW_S) - 1 {
+            cw(&mut d, Intent::Disabled);
+        }
+        assert!(tpdo(&mut d, &n, DriveState::Fault.statusword_bits(), 0, 0, 0, 499));
+        assert_eq!(cw(&mut d, Intent::Disabled), 0x80);
+    }
+
+    #[test]
+    fn a_drive_that_leaves_operation_enabled_on_its_own_is_not_re_enabled_until_told() {
+        let n = cst_node();
+        use DriveState::*;
+        // Safe torque off: the drive falls to "switch on disabled"; the master keeps it there.
+        let mut d = in_state(&n, OperationEnabled, 0);
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x0F);
+        assert!(tpdo(&mut d, &n, SwitchOnDisabled.statusword_bits(), 0, 0, 0, 2));
+        for _ in 0..100 {
+            assert_eq!(cw(&mut d, Intent::Enabled), 0x00, "no shutdown / switch on / enable on its own");
+        }
+        d.rearm();
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x06, "told to enable: the sequence runs");
+        // Its quick-stop input: a drive holding in "quick stop active" keeps holding.
+        let mut d = in_state(&n, OperationEnabled, 0);
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x0F);
+        assert!(tpdo(&mut d, &n, QuickStopActive.statusword_bits(), 0, 0, 0, 2));
+        for _ in 0..100 {
+            assert_eq!(cw(&mut d, Intent::Enabled), 0x02);
+        }
+        // A fault, then its reset: out of Fault the drive stays disabled until told to enable.
+        let mut d = in_state(&n, OperationEnabled, 0);
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x0F);
+        assert!(tpdo(&mut d, &n, Fault.statusword_bits(), 0, 0, 0, 2));
         assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
-        assert!(tpdo(&mut d, &n, DriveState::Fault.statusword_bits(), 0, 0, 0, 3));
+        d.request_fault_reset();
         assert_eq!(cw(&mut d, Intent::Enabled), 0x80);
+        assert!(tpdo(&mut d, &n, SwitchOnDisabled.statusword_bits(), 0, 0, 0, 3));
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
+        d.rearm();
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x06);
+        // Disabled by the master itself, then enabled: no drop-out to answer.
+        let mut d = in_state(&n, OperationEnabled, 0);
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x0F);
+        assert_eq!(cw(&mut d, Intent::Disabled), 0x00);
+        assert!(tpdo(&mut d, &n, SwitchOnDisabled.statusword_bits(), 0, 0, 0, 2));
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x06);
+        // A new boot enables deliberately.
+        let mut d = in_state(&n, OperationEnabled, 0);
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x0F);
+        assert!(tpdo(&mut d, &n, SwitchOnDisabled.statusword_bits(), 0, 0, 0, 2));
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x00);
+        d.reset();
+        assert!(tpdo(&mut d, &n, SwitchOnDisabled.statusword_bits(), 0, 0, 0, 3));
+        assert_eq!(cw(&mut d, Intent::Enabled), 0x06);
     }
 
     #[test]
@@ -456,9 +622,41 @@ mod tests {
         let counts_per_rad = m.gear_ratio * f64::from(m.counts_per_rev) / TAU;
         assert!((f.velocity - 8192.0 / counts_per_rad).abs() < 1e-12);
         assert!((f.torque + 100.0 * m.gear_ratio * m.rated_torque / 1000.0).abs() < 1e-12);
-        // A statusword that is no state: nothing taken.
-        assert!(!tpdo(&mut d, &m, 0x0009, 5, 5, 5, 2));
-        assert_eq!(d.feedback(1e-3), f);
+        // A statusword that is no state: the state and statusword stand, the measurements are
+        // taken (the frame counts as damaged).
+        assert!(!tpdo(&mut d, &m, 0x0009, 5, 7, 3, 2));
+        let g = d.feedback(1e-3);
+        assert_eq!((g.state, g.statusword), (f.state, f.statusword));
+        assert!((g.position - 5.0 / counts_per_rad).abs() < 1e-15 && (g.velocity - 7.0 / counts_per_rad).abs() < 1e-15);
+        assert!((g.torque - 3.0 * m.gear_ratio * m.rated_torque / 1000.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_drives_rated_torque_within_2_percent_is_the_unit_of_its_torques() {
+        let n = cst_node();
+        let described = (n.rated_torque * 1000.0).round();
+        let newton_metre_per_permille = n.gear_ratio * n.rated_torque / 1000.0;
+        let target = |d: &mut Cia402Drive| {
+            d.command(Intent::Enabled, &AxisCommand { torque: 1.0, position: 0.0 }, &mut CommandCounters::default())
+                .get(PdoObject::TargetTorque)
+        };
+        let mut d = in_state(&n, DriveState::OperationEnabled, 0);
+        assert_eq!(target(&mut d), (1.0 / newton_metre_per_permille).round() as i64);
+        // The drive says 1.5 % more: accepted, and a per mille is now 1.5 % more torque.
+        let reported = (described * 1.015).round();
+        assert!(d.on_upload(0x6076, 0, reported as u32));
+        let per_permille = newton_metre_per_permille * reported / described;
+        assert_eq!(target(&mut d), (1.0 / per_permille).round() as i64);
+        assert!(tpdo(&mut d, &n, DriveState::OperationEnabled.statusword_bits(), 0, 0, 0, 2));
+        // 3 % off, zero, or another object: refused (the boot fails naming 0x6076).
+        for (index, value) in [
+            (0x6076, (described * 1.03) as u32),
+            (0x6076, (described * 0.97) as u32),
+            (0x6076, 0),
+            (0x6075, described as u32),
+        ] {
+            assert!(!Cia402Drive::new(&n).on_upload(index, 0, value), "{index:04X} {value}");
+        }
     }
 
     #[test]

@@ -160,8 +160,13 @@ pub trait DriveProfile: Send {
     /// A new boot: the drive's state is unknown until its next TPDO.
     fn reset(&mut self);
 
+    /// The master is told to enable: a drive that left its operating state on its own may be
+    /// brought back (until then the profile keeps it stopped). Nothing for a profile without one.
+    fn rearm(&mut self) {}
+
     /// Takes one received TPDO laid out as `layout`; the master has checked its length.
-    /// `cycle` is the master's SYNC count. `false` when the values are damaged: nothing taken.
+    /// `cycle` is the master's SYNC count. `false` when the frame is damaged (what of it is
+    /// sound may be taken: a CiA 402 drive's position beside a statusword that is no state).
     fn receive_tpdo(&mut self, layout: &PdoLayout, data: &[u8], cycle: u64) -> bool;
 
     /// The feedback as of the last TPDO taken; `cycle_s` is the SYNC period (s).
@@ -174,7 +179,8 @@ pub trait DriveProfile: Send {
     /// or disable sequence, and the targets (clipped, NaN replaced, counted in `counters`).
     fn command(&mut self, intent: Intent, command: &AxisCommand, counters: &mut CommandCounters) -> ObjectValues;
 
-    /// Asks for a fault reset of the drive's present fault on the next cycles.
+    /// Asks for a fault reset of the drive's present fault on the next cycles (the request
+    /// expires when the drive reports no fault within a short window).
     fn request_fault_reset(&mut self);
 
     /// The wrench as of the last TPDOs taken, for a profile that measures one (the wrist
