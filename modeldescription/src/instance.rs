@@ -47,7 +47,7 @@ pub struct Instance<M: Model> {
     /// Values were set in Initialization Mode since `Model::initialize` last ran.
     dirty: bool,
     /// The value reference of the variable the layer keeps at `time` (independent or clock).
-    independent: Option<u32>,
+    time_vr: Option<u32>,
 }
 
 fn describe(v: &ScalarVariable) -> String {
@@ -101,7 +101,7 @@ impl<M: Model> Instance<M> {
         resource_dir: Option<PathBuf>,
     ) -> Result<Self, String> {
         let model = Self::fresh_model(&desc, instance_name, resource_dir.as_deref())?;
-        let independent = desc.variables.iter().find(|v| v.keeps_time).map(|v| v.value_reference);
+        let time_vr = desc.variables.iter().find(|v| v.keeps_time).map(|v| v.value_reference);
         Ok(Instance {
             desc,
             model,
@@ -111,7 +111,7 @@ impl<M: Model> Instance<M> {
             resource_dir,
             strings_out: Vec::new(),
             dirty: true,
-            independent,
+            time_vr,
         })
     }
 
@@ -157,7 +157,7 @@ impl<M: Model> Instance<M> {
     /// Sets the time and the variable that keeps it (if the table has one) together.
     fn set_time(&mut self, t: f64) {
         self.layer.time = t;
-        if let Some(vr) = self.independent {
+        if let Some(vr) = self.time_vr {
             access::write(self.desc.access(vr), &mut self.model, t);
         }
     }
@@ -515,7 +515,7 @@ impl<M: Model> Instance<M> {
             };
             checked.map_err(|why| format!("value {value:?} of {} {why}", describe(var)))?;
         }
-        if let Some(vr) = self.independent {
+        if let Some(vr) = self.time_vr {
             if d.values[vr as usize] != Value::Real(d.layer.time) {
                 return Err(format!("the time variable is {:?}, the time {}", d.values[vr as usize], d.layer.time));
             }
