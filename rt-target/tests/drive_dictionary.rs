@@ -66,7 +66,7 @@ fn pdo_mapping_follows_the_cia301_procedure() {
         d(0x1A00, 1, 0x6064_0020, 4), // mapping disabled (sub 0 = 0) at power-on: allowed
         d(0x1A00, 0, 1, 1),           // enable mapping with one entry
         d(0x1A00, 2, 0x6041_0010, 4), // change while enabled: refused
-        d(0x1800, 1, 0x0000_0181, 4), // make the PDO valid
+        d(0x1800, 1, 0x4000_0181, 4), // make the PDO valid (bit 30: no RTR)
         d(0x1A00, 0, 0, 1),           // mapping change while valid: refused
         d(0x1A01, 1, 0x6040_0010, 4), // controlword in a TPDO...
         d(0x1A01, 0, 1, 1),           // ...cannot be mapped
@@ -83,4 +83,27 @@ fn pdo_mapping_follows_the_cia301_procedure() {
     assert_eq!(r[4], abort(AbortCode::DEVICE_STATE));
     assert_eq!(r[6], abort(AbortCode::NOT_MAPPABLE));
     assert_eq!(r[13], abort(AbortCode::PDO_TOO_LONG));
+}
+
+#[test]
+fn a_tpdo_cob_id_must_say_no_rtr_and_an_rpdo_s_bit_30_is_reserved() {
+    let d = |index, sub, value, len| SdoRequest::Download { index, sub, value, len };
+    // CiA 301: TPDO COB-ID bit 30 = 1 "no RTR allowed", which a drive without remote frames
+    // requires; an RPDO's bit 30 is reserved (either value).
+    let r = transfers(&[
+        d(0x1A00, 1, 0x6064_0020, 4),
+        d(0x1A00, 0, 1, 1),
+        d(0x1800, 1, 0x0000_0181, 4), // RTR allowed: refused
+        d(0x1800, 1, 0x4000_0181, 4),
+        d(0x1600, 1, 0x6040_0010, 4),
+        d(0x1600, 0, 1, 1),
+        d(0x1400, 1, 0x0000_0201, 4),
+        d(0x1400, 1, 0x8000_0201, 4),
+        d(0x1400, 1, 0x4000_0201, 4),
+        d(0x1800, 1, 0x6000_0181, 4), // an extended (29-bit) id: refused
+    ]);
+    assert!(r[0].is_ok() && r[1].is_ok() && r[3].is_ok() && r[4].is_ok() && r[5].is_ok(), "{r:?}");
+    assert_eq!(r[2], abort(AbortCode::INVALID_VALUE));
+    assert!(r[6].is_ok() && r[7].is_ok() && r[8].is_ok(), "{r:?}");
+    assert_eq!(r[9], abort(AbortCode::INVALID_VALUE));
 }

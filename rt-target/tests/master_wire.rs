@@ -132,6 +132,6 @@ fn csp_rig_frames_and_reports_unchanged() {
 }
 
 const EXPECTED_CLASSIC: [(u64, u64, u64); 2] =
-    [(1782, 0x30093b4f4ce25017, 0x8f1a93d532e2922a), (1782, 0xd4dd112440d96f5a, 0xe895aced573006ee)];
+    [(1782, 0xa8fc5395f2c599d7, 0x8f1a93d532e2922a), (1782, 0x4380da6ebf2411a, 0xe895aced573006ee)];
 const EXPECTED_CSP: [(u64, u64, u64); 2] =
-    [(1782, 0x30093b4f4ce25017, 0x8f1a93d532e2922a), (1342, 0x3b815501011ad579, 0xabbdbc149ae40478)];
+    [(1782, 0xa8fc5395f2c599d7, 0x8f1a93d532e2922a), (1342, 0x2215e4614845d4f9, 0xabbdbc149ae40478)];

@@ -22,6 +22,11 @@ use crate::bus::description::{MasterNode, NodeConfig};
 /// Bit 31 of a PDO COB-ID: the PDO is invalid (does not exist).
 const INVALID: u32 = 1 << 31;
 
+/// Bit 30 of a TPDO COB-ID: no remote request (RTR) for this PDO. This master never asks for a
+/// TPDO by RTR, and a drive that offers no RTR (CiA recommends against it; many drives have
+/// none) refuses a COB-ID without this bit. In an RPDO's COB-ID the bit is reserved: 0.
+const NO_RTR: u32 = 1 << 30;
+
 /// One configuration step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Step {
@@ -121,7 +126,8 @@ pub fn script(node: &Plan, profile: ProfileSteps, sync_cob: u16) -> Vec<Step> {
     ];
     for (comm, map, objects, cob_of) in pdos {
         for i in 0..MAX_PDOS {
-            let (comm, map, cob_id) = (comm + i as u16, map + i as u16, u32::from(cob_of(i, id)));
+            let rtr = if comm >= od::TPDO_COMM { NO_RTR } else { 0 };
+            let (comm, map, cob_id) = (comm + i as u16, map + i as u16, rtr | u32::from(cob_of(i, id)));
             s.push(w(comm, 1, INVALID | cob_id, 4));
             if let Some(objs) = objects.get(i) {
                 s.push(w(map, 0, 0, 1));

@@ -348,8 +348,11 @@ impl Dictionary {
                 let was_valid = p.cob_id & PDO_INVALID == 0;
                 let valid = value & PDO_INVALID == 0;
                 // CiA 301: the COB-ID may only change while the PDO is invalid; extended ids
-                // and RTR (bits 29, 30) are not supported here.
-                if value & 0x7FFF_F800 != 0 || (was_valid && valid && value != p.cob_id) {
+                // (bit 29) are not supported. Bit 30: reserved in an RPDO's (either value), "no
+                // RTR" in a TPDO's, which this drive requires, as drives without remote frames do.
+                let tpdo = index >= 0x1800;
+                let no_rtr = value & 1 << 30 != 0;
+                if value & 0x3FFF_F800 != 0 || (tpdo && valid && !no_rtr) || (was_valid && valid && value != p.cob_id) {
                     return Err(AbortCode::INVALID_VALUE);
                 }
                 p.cob_id = value;

@@ -167,5 +167,16 @@ mod tests {
         };
         assert_eq!(entries(0x1600), n.rpdo[0].len());
         assert_eq!(entries(0x1A00), n.tpdo[0].len());
+        // Every TPDO COB-ID says "no RTR" (bit 30); an RPDO's leaves the reserved bit 0.
+        let cob_ids = |comm: u16| -> Vec<u32> {
+            s.iter()
+                .filter_map(|st| match st {
+                    Step::Write { index, sub: 1, value, .. } if (comm..comm + 4).contains(index) => Some(*value),
+                    _ => None,
+                })
+                .collect()
+        };
+        assert!(cob_ids(0x1800).len() >= 4 && cob_ids(0x1800).iter().all(|v| v & 1 << 30 != 0));
+        assert!(cob_ids(0x1400).len() >= 4 && cob_ids(0x1400).iter().all(|v| v & 1 << 30 == 0));
     }
 }
