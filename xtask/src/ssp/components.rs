@@ -11,7 +11,9 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{connections, elements, escape, link_connectors, model_description, scenarios, Scenario, System};
+use super::{
+    connections, elements, escape, link_connectors, model_description, scenarios, Connectors, Scenario, System,
+};
 use crate::xmlscan::attribute;
 
 /// The namespace of the Open Simulation Platform's SSP annotations.
@@ -35,12 +37,10 @@ fn step_size(system: &System, dir: &Path) -> Result<f64, String> {
 }
 
 /// The SSD of one scenario.
-fn ssd(system: &System, dir: &Path, scenario: &Scenario, step: f64) -> Result<String, String> {
-    let vars = super::component_variables(system, dir)?;
+fn ssd(system: &System, connectors: &Connectors, scenario: &Scenario, step: f64) -> String {
     let links = system.links();
-    let connectors = link_connectors(&links, &vars)?;
     let mut x = super::ssd_head(system, &format!(" xmlns:osp=\"{OSP}\""));
-    x += &elements(system, &connectors, |component| {
+    x += &elements(system, connectors, |component| {
         let own = scenario.parameters("                ", |s| (s.component == component).then(|| s.variable.clone()));
         if own.is_empty() {
             return String::new();
@@ -61,7 +61,7 @@ fn ssd(system: &System, dir: &Path, scenario: &Scenario, step: f64) -> Result<St
          </ssd:Annotations>\n  </ssd:DefaultExperiment>\n</ssd:SystemStructureDescription>\n",
         system.start_time, system.stop_time
     );
-    Ok(x)
+    x
 }
 
 /// Writes `dir/<name>.ssp` from the FMUs in `dir`: `SystemStructure.ssd` (the default
@@ -70,16 +70,13 @@ pub fn write(system: &System, dir: &Path) -> Result<PathBuf, String> {
     let step = step_size(system, dir)?;
     let all = scenarios(system, dir)?;
     let default = all.first().ok_or("the system file lists no scenarios (parameter_sets)")?;
-    let mut entries = vec![("SystemStructure.ssd".to_owned(), ssd(system, dir, default, step)?.into_bytes())];
+    // The FMUs' variables are read once: every scenario has the same connectors.
+    let vars = super::component_variables(system, dir)?;
+    let links = system.links();
+    let connectors = link_connectors(&links, &vars)?;
+    let mut entries = vec![("SystemStructure.ssd".to_owned(), ssd(system, &connectors, default, step).into_bytes())];
     for s in &all {
-        entries.push((format!("{}.ssd", s.name), ssd(system, dir, s, step)?.into_bytes()));
+        entries.push((format!("{}.ssd", s.name), ssd(system, &connectors, s, step).into_bytes()));
     }
-    for c in &system.components {
-        let path = dir.join(&c.fmu);
-        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        entries.push((format!("resources/{}", c.fmu), bytes));
-    }
-    let out = dir.join(format!("{}.ssp", system.name));
-    crate::archive::write_zip(&out, &entries)?;
-    Ok(out)
+    super::package(system, dir, entries)
 }

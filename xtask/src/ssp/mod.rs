@@ -451,6 +451,11 @@ pub fn write(system: &System, dir: &Path) -> Result<PathBuf, String> {
     for set in parameter_sets(system, dir)? {
         entries.push((format!("resources/{}.ssv", set.name), set.text.into_bytes()));
     }
+    package(system, dir, entries)
+}
+
+/// Writes `dir/<name>.ssp`: `entries`, then the components' FMUs from `dir` under `resources/`.
+fn package(system: &System, dir: &Path, mut entries: Vec<crate::archive::Entry>) -> Result<PathBuf, String> {
     for c in &system.components {
         let path = dir.join(&c.fmu);
         let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
